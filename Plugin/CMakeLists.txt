@@ -1,0 +1,16 @@
+# One XML file per feature, so each proxy's documentation sits next to no other.
+set(sortlast_xmls
+  ${CMAKE_CURRENT_SOURCE_DIR}/SortLastDemoScene.xml)
+
+set(sortlast_module_files
+  ${CMAKE_CURRENT_SOURCE_DIR}/../Filters/vtk.module)
+set(sortlast_modules
+  SortLast::Filters)
+
+paraview_add_plugin(SortLast
+  REQUIRED_ON_CLIENT
+  REQUIRED_ON_SERVER
+  VERSION "${PROJECT_VERSION}"
+  MODULES ${sortlast_modules}
+  MODULE_FILES ${sortlast_module_files}
+  SERVER_MANAGER_XML ${sortlast_xmls})
