@@ -6,3 +6,9 @@ foreach (np 1 2 3 4)
   sortlast_add_pvbatch_test(NAME DemoScene SCRIPT ${py}/TestDemoScene.py NP ${np} LABELS quick)
 endforeach ()
 sortlast_add_client_server_test(NAME DemoScene SCRIPT ${py}/TestDemoScene.py NP 2 LABELS quick)
+
+# Module tests live beside their modules (VTK's layout).
+add_subdirectory(${CMAKE_SOURCE_DIR}/Filters/Testing ${CMAKE_BINARY_DIR}/Filters/Testing)
+if (TARGET SortLast::Rendering)
+  add_subdirectory(${CMAKE_SOURCE_DIR}/Rendering/Testing ${CMAKE_BINARY_DIR}/Rendering/Testing)
+endif ()
