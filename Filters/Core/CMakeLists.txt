@@ -1,7 +1,9 @@
 # Plain C++17 cores (namespace sortlast): no VTK or ParaView includes here, so
 # they can be unit-tested and benchmarked on their own.
 set(sortlast_filters_core_sources
-  slDemoScene.cxx)
+  slDemoScene.cxx
+  slSphereTessellation.cxx
+  slMolecularSpheres.cxx)
 
 add_library(SortLastFiltersCore STATIC ${sortlast_filters_core_sources})
 target_include_directories(SortLastFiltersCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,3 +1,9 @@
 sortlast_add_core_test(NAME TestDemoScene
   SOURCES TestDemoScene.cxx
   LIBRARIES SortLastFiltersCore)
+sortlast_add_core_test(NAME TestSphereTessellation
+  SOURCES TestSphereTessellation.cxx
+  LIBRARIES SortLastFiltersCore)
+sortlast_add_core_test(NAME TestMolecularSpheres
+  SOURCES TestMolecularSpheres.cxx
+  LIBRARIES SortLastFiltersCore)

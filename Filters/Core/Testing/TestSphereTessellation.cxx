@@ -1,0 +1,375 @@
+// The icosphere and its error bound, against independent references:
+// - counts 20*4^L / 10*4^L+2, points on the sphere, closed and outward
+//   (every directed edge once, its reverse once; Euler characteristic 2);
+// - the closed-form triangle gap against dense barycentric sampling of
+//   random inscribed triangles (acute and obtuse) and of every triangle of
+//   levels 0..5 (the measured max distance to the sphere);
+// - tolerance -> level: the level meets the bound and the level below does not;
+// - screen tolerance: projecting sampled mesh points and their true sphere
+//   points through an independent pinhole / parallel camera, the measured
+//   pixel error never exceeds the tolerance.
+#include "slCheck.h"
+#include "slSphereTessellation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <utility>
+
+namespace
+{
+using sortlast::UnitSphere;
+
+double Norm(const double p[3])
+{
+  return std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+}
+
+// Max of 1 - |p| over a barycentric grid of n steps per edge (corners included).
+double SampledGap(const double* a, const double* b, const double* c, int n)
+{
+  double worst = 0;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n - i; ++j)
+    {
+      const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
+      const double p[3] = { u * a[0] + v * b[0] + w * c[0], u * a[1] + v * b[1] + w * c[1],
+        u * a[2] + v * b[2] + w * c[2] };
+      worst = std::max(worst, 1 - Norm(p));
+    }
+  return worst;
+}
+
+double Dist2(const double* a, const double* b)
+{
+  return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
+}
+
+void RandomUnit(std::mt19937& g, double p[3])
+{
+  std::normal_distribution<double> n(0, 1);
+  do
+  {
+    p[0] = n(g);
+    p[1] = n(g);
+    p[2] = n(g);
+  } while (Norm(p) < 1e-3);
+  const double l = Norm(p);
+  for (int k = 0; k < 3; ++k)
+    p[k] /= l;
+}
+
+// Independent camera: eye, orthonormal right/up/back from the view direction.
+struct Projector
+{
+  sortlast::SphereCamera C;
+  double R[3], U[3], W[3];
+  explicit Projector(const sortlast::SphereCamera& c)
+    : C(c)
+  {
+    for (int k = 0; k < 3; ++k)
+      W[k] = c.FocalPoint[k] - c.Position[k];
+    double l = Norm(W);
+    for (double& x : W)
+      x /= l;
+    double up[3] = { 0, 1, 0 };
+    if (std::fabs(W[1]) > 0.9)
+    {
+      up[1] = 0;
+      up[2] = 1;
+    }
+    R[0] = W[1] * up[2] - W[2] * up[1];
+    R[1] = W[2] * up[0] - W[0] * up[2];
+    R[2] = W[0] * up[1] - W[1] * up[0];
+    l = Norm(R);
+    for (double& x : R)
+      x /= l;
+    U[0] = R[1] * W[2] - R[2] * W[1];
+    U[1] = R[2] * W[0] - R[0] * W[2];
+    U[2] = R[0] * W[1] - R[1] * W[0];
+  }
+  void Project(const double q[3], double s[2]) const
+  {
+    const double v[3] = { q[0] - C.Position[0], q[1] - C.Position[1], q[2] - C.Position[2] };
+    const double x = v[0] * R[0] + v[1] * R[1] + v[2] * R[2];
+    const double y = v[0] * U[0] + v[1] * U[1] + v[2] * U[2];
+    const double z = v[0] * W[0] + v[1] * W[1] + v[2] * W[2];
+    if (C.Parallel)
+    {
+      const double k = C.ViewportHeight / (2 * C.ParallelScale);
+      s[0] = k * x;
+      s[1] = k * y;
+      return;
+    }
+    const double f = C.ViewportHeight / (2 * std::tan(C.ViewAngle * M_PI / 360));
+    s[0] = f * x / z;
+    s[1] = f * y / z;
+  }
+};
+
+// Max screen distance between sampled mesh points of the sphere (center, r) at
+// `level` and the true sphere points in the same directions.
+double MeasuredPixelError(const Projector& pr, const double c[3], double r, int level, int n)
+{
+  const UnitSphere& s = sortlast::GetUnitIcosphere(level);
+  double worst = 0;
+  for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+  {
+    const double* a = &s.Points[3 * s.Triangles[3 * t]];
+    const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+    const double* d = &s.Points[3 * s.Triangles[3 * t + 2]];
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n - i; ++j)
+      {
+        const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
+        double p[3], q[3];
+        for (int k = 0; k < 3; ++k)
+          p[k] = u * a[k] + v * b[k] + w * d[k];
+        const double l = Norm(p);
+        for (int k = 0; k < 3; ++k)
+        {
+          q[k] = c[k] + r * p[k] / l;
+          p[k] = c[k] + r * p[k];
+        }
+        double sp[2], sq[2];
+        pr.Project(p, sp);
+        pr.Project(q, sq);
+        worst = std::max(worst, std::hypot(sp[0] - sq[0], sp[1] - sq[1]));
+      }
+  }
+  return worst;
+}
+}
+
+int main()
+{
+  // Counts, points on the sphere, closed and outward, for levels 0..7.
+  for (int l = 0; l <= 7; ++l)
+  {
+    const UnitSphere& s = sortlast::GetUnitIcosphere(l);
+    SL_CHECK(s.Level == l);
+    SL_CHECK(s.NumberOfTriangles() == sortlast::IcosphereTriangles(l));
+    SL_CHECK(s.NumberOfTriangles() == (std::size_t(20) << (2 * l)));
+    SL_CHECK(s.NumberOfPoints() == sortlast::IcospherePoints(l));
+    SL_CHECK(s.Normals.size() == s.Points.size());
+    double worstLen = 0, worstNormal = 0;
+    for (std::size_t i = 0; i < s.NumberOfPoints(); ++i)
+    {
+      worstLen = std::max(worstLen, std::fabs(Norm(&s.Points[3 * i]) - 1));
+      for (int k = 0; k < 3; ++k)
+        worstNormal = std::max(worstNormal, std::fabs(s.Normals[3 * i + k] - s.Points[3 * i + k]));
+    }
+    SL_CHECK(worstLen < 1e-15);
+    SL_CHECK(worstNormal < 1e-7);
+    if (l > 5)
+      continue; // the edge map below is slow for the biggest levels
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+    int inward = 0, degenerate = 0;
+    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+    {
+      const std::uint32_t* v = &s.Triangles[3 * t];
+      SL_CHECK(v[0] < s.NumberOfPoints() && v[1] < s.NumberOfPoints() && v[2] < s.NumberOfPoints());
+      degenerate += (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]);
+      for (int e = 0; e < 3; ++e)
+        directed[{ v[e], v[(e + 1) % 3] }]++;
+      const double* a = &s.Points[3 * v[0]];
+      const double* b = &s.Points[3 * v[1]];
+      const double* c = &s.Points[3 * v[2]];
+      const double ab[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+      const double ac[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
+      const double n[3] = { ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+        ab[0] * ac[1] - ab[1] * ac[0] };
+      inward += (n[0] * (a[0] + b[0] + c[0]) + n[1] * (a[1] + b[1] + c[1]) + n[2] * (a[2] + b[2] + c[2])) <= 0;
+    }
+    bool manifold = true;
+    for (const auto& kv : directed)
+    {
+      const auto rev = directed.find({ kv.first.second, kv.first.first });
+      manifold = manifold && kv.second == 1 && rev != directed.end() && rev->second == 1;
+    }
+    SL_CHECK(manifold);
+    SL_CHECK(inward == 0);
+    SL_CHECK(degenerate == 0);
+    const long long edges = (long long)directed.size() / 2;
+    SL_CHECK((long long)s.NumberOfPoints() - edges + (long long)s.NumberOfTriangles() == 2);
+  }
+
+  // Closed form vs dense sampling on random inscribed triangles. Sampling can
+  // only find a smaller gap, by at most the quadratic term near the minimum:
+  // |p| ~ h + rho^2/(2h) with rho <= (longest edge)/n.
+  {
+    std::mt19937 g(11);
+    int obtuse = 0;
+    for (int trial = 0; trial < 3000; ++trial)
+    {
+      double a[3], b[3], c[3];
+      RandomUnit(g, a);
+      // Small and large, acute and obtuse triangles near a.
+      const double spread = std::pow(10.0, -2.5 * (trial % 5) / 4.0);
+      for (double* p : { b, c })
+      {
+        RandomUnit(g, p);
+        for (int k = 0; k < 3; ++k)
+          p[k] = a[k] + spread * p[k];
+        const double l = Norm(p);
+        for (int k = 0; k < 3; ++k)
+          p[k] /= l;
+      }
+      const double la = Dist2(b, c), lb = Dist2(a, c), lc = Dist2(a, b);
+      const double lmax = std::max({ la, lb, lc });
+      if (lmax < 1e-12)
+        continue;
+      obtuse += lmax > la + lb + lc - lmax;
+      const double formula = sortlast::TriangleSphereGap(a, b, c);
+      const int n = 200;
+      const double sampled = SampledGap(a, b, c, n);
+      const double slack = 0.5 * lmax / (double(n) * n) + 1e-13;
+      SL_CHECK(sampled <= formula + 1e-13);
+      SL_CHECK(formula - sampled <= slack);
+      if (!(sampled <= formula + 1e-13 && formula - sampled <= slack))
+        std::printf("trial %d: formula %.17g sampled %.17g\n", trial, formula, sampled);
+    }
+    SL_CHECK(obtuse > 100); // both branches of the formula were exercised
+  }
+
+  // Per level: the cached error equals the measured max over every triangle.
+  std::printf("level  triangles  error (R=1)  measured  error*triangles\n");
+  for (int l = 0; l <= 5; ++l)
+  {
+    const UnitSphere& s = sortlast::GetUnitIcosphere(l);
+    const int n = l <= 2 ? 64 : (l <= 4 ? 16 : 8);
+    double measured = 0, lmax = 0;
+    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+    {
+      const double* a = &s.Points[3 * s.Triangles[3 * t]];
+      const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+      const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+      measured = std::max(measured, SampledGap(a, b, c, n));
+      lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+    }
+    std::printf("%5d  %9zu  %.6g  %.6g  %.4g\n", l, s.NumberOfTriangles(), s.MaxError, measured,
+      s.MaxError * s.NumberOfTriangles());
+    SL_CHECK(measured <= s.MaxError + 1e-13);
+    SL_CHECK(s.MaxError - measured <= 0.5 * lmax / (double(n) * n) + 1e-13);
+    SL_CHECK(sortlast::IcosphereError(l) == s.MaxError);
+    if (l > 0)
+      SL_CHECK(s.MaxError < 0.35 * sortlast::IcosphereError(l - 1));
+  }
+  // Level 0 is the icosahedron: 1 - inradius/circumradius, analytically.
+  {
+    const double g = (1 + std::sqrt(5.0)) / 2;
+    const double ratio = g * g / std::sqrt(3.0) / std::sqrt(1 + g * g); // r_in / r_circ
+    SL_CHECK_NEAR(sortlast::IcosphereError(0), 1 - ratio, 1e-14);
+  }
+  // Published icosphere errors (reference notes): 0.0658, 0.0178, 0.00453, 0.00114, 0.00028.
+  SL_CHECK_NEAR(sortlast::IcosphereError(1), 0.0658, 0.0005);
+  SL_CHECK_NEAR(sortlast::IcosphereError(2), 0.0178, 0.0002);
+  SL_CHECK_NEAR(sortlast::IcosphereError(3), 0.00453, 0.00005);
+
+  // World tolerance: the chosen level meets it, the one below does not.
+  {
+    std::mt19937 g(5);
+    std::uniform_real_distribution<double> lr(-3, 1), lt(-5, 0);
+    int notMet = 0;
+    for (int trial = 0; trial < 2000; ++trial)
+    {
+      const double r = std::pow(10.0, lr(g)), tol = std::pow(10.0, lt(g));
+      bool met = false;
+      const int l = sortlast::LevelForWorldTolerance(r, tol, 6, &met);
+      SL_CHECK(l >= 0 && l <= 6);
+      if (met)
+      {
+        SL_CHECK(r * sortlast::IcosphereError(l) <= tol);
+        if (l > 0)
+          SL_CHECK(r * sortlast::IcosphereError(l - 1) > tol);
+      }
+      else
+      {
+        ++notMet;
+        SL_CHECK(l == 6 && r * sortlast::IcosphereError(6) > tol);
+      }
+    }
+    SL_CHECK(notMet > 0);
+    bool met = true;
+    SL_CHECK(sortlast::LevelForWorldTolerance(1.0, 0.0, 4, &met) == 4 && !met);
+    SL_CHECK(sortlast::LevelForWorldTolerance(1.0, std::nan(""), 4, &met) == 4 && !met);
+    SL_CHECK(sortlast::LevelForWorldTolerance(1.0, 1.0, 4, &met) == 0 && met);
+    SL_CHECK(sortlast::LevelForWorldTolerance(1.0, 1.0, 99) == 0);
+  }
+
+  // Projected radius: the brief's formulas.
+  {
+    sortlast::SphereCamera cam;
+    cam.Position[2] = 50;
+    cam.ViewAngle = 30;
+    cam.ViewportHeight = 1000;
+    const double c[3] = { 0, 0, 0 };
+    SL_CHECK_NEAR(sortlast::ProjectedRadiusPixels(cam, c, 2.0),
+      2.0 * 1000 / (2 * 50 * std::tan(15 * M_PI / 180)), 1e-9);
+    // On the axis, far away, the bound is the estimate's f/d within 1%.
+    const double f = 1000 / (2 * std::tan(15 * M_PI / 180));
+    const double far[3] = { 0, 0, -950 };
+    const double bound = sortlast::PixelsPerWorldUnitBound(cam, far, 1.0);
+    SL_CHECK(bound >= f / 1000 && bound < 1.01 * f / 1000);
+    cam.Parallel = true;
+    cam.ParallelScale = 20;
+    SL_CHECK_NEAR(sortlast::ProjectedRadiusPixels(cam, c, 2.0), 2.0 * 1000 / 40, 1e-12);
+    // Behind the eye: not seen, level 0; touching the eye plane: unbounded.
+    cam.Parallel = false;
+    const double behind[3] = { 0, 0, 100 };
+    const double touching[3] = { 0, 0, 49.5 };
+    bool met = false;
+    SL_CHECK(sortlast::LevelForPixelTolerance(cam, behind, 1.0, 0.5, 6, &met) == 0 && met);
+    SL_CHECK(sortlast::LevelForPixelTolerance(cam, touching, 1.0, 0.5, 6, &met) == 6 && !met);
+  }
+
+  // Screen tolerance: measured pixel error of the chosen level <= tolerance,
+  // for random atoms anywhere in front of random cameras (also off axis and
+  // near the eye), perspective and parallel.
+  {
+    std::mt19937 g(9);
+    std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
+    int checked = 0, levelsSeen[7] = {};
+    double tightest = 0;
+    for (int trial = 0; trial < 400; ++trial)
+    {
+      sortlast::SphereCamera cam;
+      for (int k = 0; k < 3; ++k)
+      {
+        cam.Position[k] = 30 * u(g);
+        cam.FocalPoint[k] = 30 * u(g);
+      }
+      cam.ViewAngle = 20 + 40 * (u(g) + 1);
+      cam.ViewportHeight = 300 + 500 * (u(g) + 1);
+      cam.Parallel = trial % 4 == 3;
+      cam.ParallelScale = 5 + 20 * (u(g) + 1);
+      const Projector pr(cam);
+      // An atom inside the view frustum-ish: along the view direction, off axis.
+      const double depth = 3 + 60 * (u(g) + 1);
+      double c[3];
+      for (int k = 0; k < 3; ++k)
+        c[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
+      const double r = std::pow(10.0, lr(g));
+      const double tol = std::pow(10.0, lp(g));
+      bool met = false;
+      const int l = sortlast::LevelForPixelTolerance(cam, c, r, tol, 6, &met);
+      if (!met)
+        continue;
+      levelsSeen[l]++;
+      const double measured = MeasuredPixelError(pr, c, r, l, l <= 3 ? 6 : 2);
+      SL_CHECK(measured <= tol * (1 + 1e-9));
+      tightest = std::max(tightest, measured / tol);
+      ++checked;
+    }
+    std::printf("screen tolerance: %d atoms checked, worst measured/tolerance %.3f\n", checked, tightest);
+    SL_CHECK(checked > 300);
+    SL_CHECK(tightest > 0.2); // the bound is not uselessly loose
+    int distinct = 0;
+    for (int c : levelsSeen)
+      distinct += c > 0;
+    SL_CHECK(distinct >= 4);
+  }
+  return sortlast::test::Result();
+}

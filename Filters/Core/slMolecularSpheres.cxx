@@ -1,0 +1,337 @@
+#include "slMolecularSpheres.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+namespace sortlast
+{
+namespace
+{
+// Auto precision: double points when float rounding (|x| * 2^-24) could
+// exceed this share of the smallest tessellation error bound.
+constexpr double FloatRoundingShare = 0.05;
+
+int ThreadCount(int requested, std::size_t work)
+{
+  int t = requested > 0 ? requested : int(std::thread::hardware_concurrency());
+  t = std::max(1, std::min(t, 64));
+  // Below ~64k output values a thread costs more than it saves.
+  const std::size_t maxUseful = std::max<std::size_t>(1, work / 65536);
+  return int(std::min<std::size_t>(std::size_t(t), maxUseful));
+}
+
+template <typename F>
+void ParallelFor(std::size_t n, int threads, F&& fn)
+{
+  if (threads <= 1 || n < 2)
+  {
+    fn(std::size_t(0), n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const std::size_t chunk = (n + threads - 1) / threads;
+  for (int t = 1; t < threads; ++t)
+  {
+    const std::size_t b = std::min(n, t * chunk), e = std::min(n, (t + 1) * chunk);
+    if (b < e)
+      pool.emplace_back([&fn, b, e]() { fn(b, e); });
+  }
+  fn(std::size_t(0), std::min(n, chunk));
+  for (auto& th : pool)
+    th.join();
+}
+
+bool Finite3(const double* p)
+{
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
+
+int ClampResolution(int r)
+{
+  return std::max(3, std::min(1024, r));
+}
+
+// Writes one open cylinder side from `s` to `e`: ring at s then ring at e,
+// n points each, 2n outward triangles.
+template <typename P, typename I>
+void WriteHalfBond(const double s[3], const double e[3], double r, int n, const unsigned char* rgb,
+  std::int64_t p0, std::int64_t t0, P* pts, float* nrm, unsigned char* col, I* conn)
+{
+  double d[3] = { e[0] - s[0], e[1] - s[1], e[2] - s[2] };
+  const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  for (double& x : d)
+    x /= len;
+  // u perpendicular to d (crossed with the axis d is least aligned with), v = d x u.
+  int k = 0;
+  if (std::fabs(d[1]) < std::fabs(d[k]))
+    k = 1;
+  if (std::fabs(d[2]) < std::fabs(d[k]))
+    k = 2;
+  double ax[3] = { 0, 0, 0 };
+  ax[k] = 1;
+  double u[3] = { d[1] * ax[2] - d[2] * ax[1], d[2] * ax[0] - d[0] * ax[2],
+    d[0] * ax[1] - d[1] * ax[0] };
+  const double ul = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (double& x : u)
+    x /= ul;
+  const double v[3] = { d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2],
+    d[0] * u[1] - d[1] * u[0] };
+  const double twoPi = 6.283185307179586476925;
+  for (int i = 0; i < n; ++i)
+  {
+    const double a = twoPi * i / n;
+    const double ca = std::cos(a), sa = std::sin(a);
+    const double nv[3] = { ca * u[0] + sa * v[0], ca * u[1] + sa * v[1], ca * u[2] + sa * v[2] };
+    for (int ring = 0; ring < 2; ++ring)
+    {
+      const double* c = ring ? e : s;
+      const std::int64_t id = p0 + ring * n + i;
+      for (int j = 0; j < 3; ++j)
+        pts[3 * id + j] = static_cast<P>(c[j] + r * nv[j]);
+      if (nrm)
+        for (int j = 0; j < 3; ++j)
+          nrm[3 * id + j] = static_cast<float>(nv[j]);
+      if (col)
+        for (int j = 0; j < 3; ++j)
+          col[3 * id + j] = rgb[j];
+    }
+  }
+  if (conn)
+    for (int i = 0; i < n; ++i)
+    {
+      const int i1 = (i + 1) % n;
+      I* t = conn + 3 * (t0 + 2 * i);
+      const I s0 = I(p0 + i), s1 = I(p0 + i1), e0 = I(p0 + n + i), e1 = I(p0 + n + i1);
+      t[0] = s0;
+      t[1] = s1;
+      t[2] = e1;
+      t[3] = s0;
+      t[4] = e1;
+      t[5] = e0;
+    }
+}
+
+template <typename P, typename I>
+void Generate(const MolecularInput& in, const MolecularOptions& opt, const MolecularPlan& plan,
+  P* pts, float* nrm, unsigned char* col, I* conn, I* offsets)
+{
+  const UnitSphere* unit[MaxSphereLevel + 1] = {};
+  for (int l = 0; l <= MaxSphereLevel; ++l)
+    if (plan.LevelCount[l])
+      unit[l] = &GetUnitIcosphere(l);
+  const int threads = ThreadCount(opt.NumberOfThreads, std::size_t(plan.NumberOfPoints) * 3);
+
+  ParallelFor(in.NumberOfAtoms, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t a = b; a < e; ++a)
+    {
+      const int l = plan.AtomLevel[a];
+      if (l < 0)
+        continue;
+      const UnitSphere& s = *unit[l];
+      const double* c = in.Points + 3 * a;
+      const double r = in.Radius[a];
+      const std::int64_t p0 = plan.AtomPointOffset[a];
+      const std::size_t np = s.NumberOfPoints();
+      const double* u = s.Points.data();
+      P* out = pts + 3 * p0;
+      for (std::size_t i = 0; i < 3 * np; i += 3)
+      {
+        out[i + 0] = static_cast<P>(c[0] + r * u[i + 0]);
+        out[i + 1] = static_cast<P>(c[1] + r * u[i + 1]);
+        out[i + 2] = static_cast<P>(c[2] + r * u[i + 2]);
+      }
+      if (nrm)
+        std::copy(s.Normals.begin(), s.Normals.end(), nrm + 3 * p0);
+      if (col)
+      {
+        const unsigned char* rgb = in.Colors + 3 * a;
+        unsigned char* o = col + 3 * p0;
+        for (std::size_t i = 0; i < 3 * np; i += 3)
+        {
+          o[i] = rgb[0];
+          o[i + 1] = rgb[1];
+          o[i + 2] = rgb[2];
+        }
+      }
+      if (conn)
+      {
+        const std::uint32_t* t = s.Triangles.data();
+        const std::size_t nt3 = s.Triangles.size();
+        I* o = conn + 3 * plan.AtomTriangleOffset[a];
+        const I base = static_cast<I>(p0);
+        for (std::size_t i = 0; i < nt3; ++i)
+          o[i] = base + static_cast<I>(t[i]);
+      }
+    }
+  });
+
+  const int n = plan.BondResolution;
+  ParallelFor(plan.KeptBonds.size(), threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k)
+    {
+      const std::int64_t bi = plan.KeptBonds[k];
+      const std::int64_t i = in.Bonds[2 * bi], j = in.Bonds[2 * bi + 1];
+      const double* ci = in.Points + 3 * i;
+      const double* cj = in.Points + 3 * j;
+      const double mid[3] = { 0.5 * (ci[0] + cj[0]), 0.5 * (ci[1] + cj[1]), 0.5 * (ci[2] + cj[2]) };
+      const std::int64_t p0 = plan.SpherePoints + std::int64_t(k) * 4 * n;
+      const std::int64_t t0 = plan.SphereTriangles + std::int64_t(k) * 4 * n;
+      const unsigned char grey[3] = { 200, 200, 200 };
+      const unsigned char* ri = in.Colors ? in.Colors + 3 * i : grey;
+      const unsigned char* rj = in.Colors ? in.Colors + 3 * j : grey;
+      WriteHalfBond(ci, mid, opt.BondRadius, n, ri, p0, t0, pts, nrm, col, conn);
+      WriteHalfBond(cj, mid, opt.BondRadius, n, rj, p0 + 2 * n, t0 + 2 * n, pts, nrm, col, conn);
+    }
+  });
+
+  if (offsets)
+  {
+    const std::size_t nt = std::size_t(plan.NumberOfTriangles);
+    ParallelFor(nt + 1, threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t t = b; t < e; ++t)
+        offsets[t] = static_cast<I>(3 * t);
+    });
+  }
+}
+}
+
+std::size_t MolecularPlan::KeptAtoms() const
+{
+  std::size_t n = 0;
+  for (std::size_t c : this->LevelCount)
+    n += c;
+  return n;
+}
+
+MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOptions& opt)
+{
+  MolecularPlan plan;
+  const std::size_t n = in.NumberOfAtoms;
+  plan.AtomLevel.assign(n, -1);
+  plan.AtomPointOffset.assign(n + 1, 0);
+  plan.AtomTriangleOffset.assign(n + 1, 0);
+  const int maxLevel = std::max(0, std::min(MaxSphereLevel, opt.MaxLevel));
+  const int fixed = std::max(0, std::min(MaxSphereLevel, opt.Level));
+  double maxAbs = 0;
+  double minBound = std::numeric_limits<double>::infinity();
+  std::int64_t np = 0, nt = 0;
+  for (std::size_t a = 0; a < n; ++a)
+  {
+    plan.AtomPointOffset[a] = np;
+    plan.AtomTriangleOffset[a] = nt;
+    const double r = in.Radius ? in.Radius[a] : std::numeric_limits<double>::quiet_NaN();
+    const double* c = in.Points + 3 * a;
+    if (!(r > 0) || !std::isfinite(r))
+    {
+      ++plan.SkippedRadius;
+      continue;
+    }
+    if (!Finite3(c))
+    {
+      ++plan.SkippedPosition;
+      continue;
+    }
+    int level = fixed;
+    bool met = true;
+    if (opt.Mode == TessellationMode::WorldTolerance)
+      level = LevelForWorldTolerance(r, opt.WorldTolerance, maxLevel, &met);
+    else if (opt.Mode == TessellationMode::ScreenTolerance)
+    {
+      level = LevelForPixelTolerance(opt.Camera, c, r, opt.PixelTolerance, maxLevel, &met);
+      const double px = r * IcosphereError(level) * PixelsPerWorldUnitBound(opt.Camera, c, r);
+      if (std::isfinite(px))
+        plan.MaxPixelError = std::max(plan.MaxPixelError, px);
+    }
+    plan.AtomsOverBound += !met;
+    plan.AtomLevel[a] = std::int8_t(level);
+    plan.LevelCount[level]++;
+    const double err = r * IcosphereError(level);
+    plan.MaxWorldError = std::max(plan.MaxWorldError, err);
+    minBound = std::min(minBound, err);
+    maxAbs = std::max(maxAbs, std::max({ std::fabs(c[0]), std::fabs(c[1]), std::fabs(c[2]) }) + r);
+    np += std::int64_t(IcospherePoints(level));
+    nt += std::int64_t(IcosphereTriangles(level));
+  }
+  plan.AtomPointOffset[n] = np;
+  plan.AtomTriangleOffset[n] = nt;
+  plan.SpherePoints = np;
+  plan.SphereTriangles = nt;
+
+  if (opt.Bonds && in.Bonds && opt.BondRadius > 0 && std::isfinite(opt.BondRadius))
+  {
+    plan.BondResolution = ClampResolution(opt.BondResolution);
+    for (std::size_t b = 0; b < in.NumberOfBonds; ++b)
+    {
+      const std::int64_t i = in.Bonds[2 * b], j = in.Bonds[2 * b + 1];
+      const bool ok = i >= 0 && j >= 0 && std::size_t(i) < n && std::size_t(j) < n && i != j &&
+        plan.AtomLevel[i] >= 0 && plan.AtomLevel[j] >= 0;
+      if (ok)
+      {
+        const double* ci = in.Points + 3 * i;
+        const double* cj = in.Points + 3 * j;
+        if (ci[0] != cj[0] || ci[1] != cj[1] || ci[2] != cj[2])
+        {
+          plan.KeptBonds.push_back(std::int64_t(b));
+          continue;
+        }
+      }
+      ++plan.SkippedBonds;
+    }
+    if (!plan.KeptBonds.empty())
+    {
+      const double pi = 3.14159265358979323846;
+      minBound = std::min(minBound, opt.BondRadius * (1 - std::cos(pi / plan.BondResolution)));
+      maxAbs += opt.BondRadius;
+    }
+  }
+  else if (opt.Bonds && in.Bonds)
+    plan.SkippedBonds = in.NumberOfBonds;
+  const std::int64_t bondItems = std::int64_t(plan.KeptBonds.size()) * 4 * plan.BondResolution;
+  plan.NumberOfPoints = np + bondItems;
+  plan.NumberOfTriangles = nt + bondItems;
+
+  switch (opt.Precision)
+  {
+    case PointPrecision::Float:
+      plan.DoublePoints = false;
+      break;
+    case PointPrecision::Double:
+      plan.DoublePoints = true;
+      break;
+    default:
+      plan.DoublePoints =
+        std::isfinite(minBound) && maxAbs * std::ldexp(1.0, -24) > FloatRoundingShare * minBound;
+  }
+  return plan;
+}
+
+bool Fits32BitIds(const MolecularPlan& plan)
+{
+  const std::int64_t limit = std::numeric_limits<std::int32_t>::max();
+  return plan.NumberOfPoints <= limit && 3 * plan.NumberOfTriangles <= limit;
+}
+
+void GenerateMolecularSpheres(const MolecularInput& in, const MolecularOptions& opt,
+  const MolecularPlan& plan, const MolecularOutput& out)
+{
+  float* nrm = opt.Normals ? out.Normals : nullptr;
+  unsigned char* col = (opt.Colors && in.Colors) ? out.Colors : nullptr;
+  if (out.PointsD)
+  {
+    if (out.Connectivity32 || out.Offsets32)
+      Generate<double, std::int32_t>(in, opt, plan, out.PointsD, nrm, col, out.Connectivity32, out.Offsets32);
+    else
+      Generate<double, std::int64_t>(in, opt, plan, out.PointsD, nrm, col, out.Connectivity64, out.Offsets64);
+  }
+  else if (out.PointsF)
+  {
+    if (out.Connectivity32 || out.Offsets32)
+      Generate<float, std::int32_t>(in, opt, plan, out.PointsF, nrm, col, out.Connectivity32, out.Offsets32);
+    else
+      Generate<float, std::int64_t>(in, opt, plan, out.PointsF, nrm, col, out.Connectivity64, out.Offsets64);
+  }
+}
+
+} // namespace sortlast

@@ -1,0 +1,116 @@
+// SortLast filters core: the unit sphere as an icosphere, and how finely to
+// tessellate a sphere for a given error bound.
+//
+// Level L is the icosahedron with every face split L times into four by its
+// edge midpoints pushed out to the sphere: 20*4^L triangles, 10*4^L+2 points,
+// closed, counter-clockwise seen from outside. Each level is built once (from
+// the level below it) and cached for the life of the process; access is
+// thread-safe. The points lie exactly on the unit sphere (to double rounding),
+// so each point is also its exact unit normal.
+//
+// Error. Every triangle is flat with its corners on the unit sphere, so it
+// lies inside the ball and its distance to the true sphere at a point p is
+// 1 - |p|. The worst point is the point of the triangle closest to the centre:
+// the foot of the perpendicular from the centre on the triangle's plane, which
+// is the triangle's circumcentre (the corners are equidistant from the
+// centre, so the foot is equidistant from the corners). If the triangle is
+// not obtuse the circumcentre is inside it and the gap is 1 - h, h the
+// distance of the plane from the centre, h^2 = 1 - rc^2 (rc the circumradius).
+// If it is obtuse, the closest point is on the longest edge, whose closest
+// point to the centre is its midpoint: the gap is 1 - cos(a/2) = the sagitta
+// of that edge (a its angle). The level's error is the max over its triangles
+// (computed when it is built), and scales with the radius R.
+//
+// Screen space. With a perspective camera of vertical view angle va and a
+// viewport H pixels high, the focal length is f = H/(2 tan(va/2)) pixels and
+// a sphere of radius R at distance d projects to R_px = R*f/d pixels. The
+// level chosen for a pixel tolerance uses a bound, not that estimate: the
+// projection (X/Z, Y/Z) stretches lengths by at most f*|q-eye|/Z(q)^2 at a
+// point q of depth Z(q) (the largest singular value of its Jacobian), so over
+// the ball of the atom (|q-eye| <= d+R, Z >= z-R) an error e in world units is
+// at most e*f*(d+R)/(z-R)^2 pixels. That is the exact worst case, slightly
+// above e*f/d on the view axis. Parallel projection: f/d becomes
+// H/(2*ParallelScale), exactly.
+//
+// Not here: anything VTK, UV spheres, adaptive (non-uniform) subdivision.
+#ifndef slSphereTessellation_h
+#define slSphereTessellation_h
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sortlast
+{
+
+/// Highest level built: 20*4^8 = 1,310,720 triangles per sphere.
+constexpr int MaxSphereLevel = 8;
+
+struct UnitSphere
+{
+  int Level = 0;
+  std::vector<double> Points;           // 3 per point, |p| = 1: also the exact normal
+  std::vector<float> Normals;           // the same, rounded to float
+  std::vector<std::uint32_t> Triangles; // 3 point ids per triangle, outward (CCW)
+  double MaxError = 0;                  // max over the triangles of TriangleSphereGap
+  std::size_t NumberOfPoints() const { return this->Points.size() / 3; }
+  std::size_t NumberOfTriangles() const { return this->Triangles.size() / 3; }
+};
+
+/// The cached icosphere of `level` (clamped to [0, MaxSphereLevel]).
+const UnitSphere& GetUnitIcosphere(int level);
+
+/// Max distance from the unit sphere of the triangle (a, b, c) whose corners
+/// are on the unit sphere: the closed form above (circumcentre or longest
+/// edge's midpoint). For radius R multiply by R.
+double TriangleSphereGap(const double a[3], const double b[3], const double c[3]);
+
+/// Error of level `level` for the unit sphere (GetUnitIcosphere(level).MaxError).
+double IcosphereError(int level);
+
+/// Triangles and points of level L: 20*4^L and 10*4^L+2.
+inline std::size_t IcosphereTriangles(int level)
+{
+  return std::size_t(20) << (2 * level);
+}
+inline std::size_t IcospherePoints(int level)
+{
+  return (std::size_t(10) << (2 * level)) + 2;
+}
+
+/// Smallest level in [0, maxLevel] whose error R*IcosphereError(L) is at most
+/// `tolerance`. If none is, returns maxLevel and sets *met = false (when given).
+/// tolerance <= 0 or not finite gives maxLevel (and *met = false unless R = 0).
+int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met = nullptr);
+
+struct SphereCamera
+{
+  double Position[3] = { 0, 0, 1 };
+  double FocalPoint[3] = { 0, 0, 0 };
+  double ViewAngle = 30;       // degrees, vertical (vtkCamera's ViewAngle)
+  double ViewportHeight = 1080; // pixels
+  bool Parallel = false;
+  double ParallelScale = 1; // half the viewport height in world units
+};
+
+/// R*f/d: the projected radius in pixels of a sphere (the usual estimate:
+/// f = H/(2 tan(va/2)), d the distance from the eye to the centre);
+/// parallel: R*H/(2*ParallelScale). Returns +inf when d <= 0.
+double ProjectedRadiusPixels(const SphereCamera& camera, const double center[3], double radius);
+
+/// An upper bound of how many pixels one world unit of error can become
+/// anywhere on the ball (center, radius): f*(d+R)/(z-R)^2 (see above), z the
+/// depth of the centre along the view direction. +inf if the ball reaches the
+/// eye's plane (z-R <= 0); 0 if it is wholly behind the eye (z+R <= 0).
+/// Parallel: H/(2*ParallelScale).
+double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3], double radius);
+
+/// Smallest level whose error in pixels (bound above) is at most
+/// `pixelTolerance`; maxLevel and *met = false if none is. Spheres wholly
+/// behind the eye get level 0 (they are not seen) and *met = true.
+int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
+  double pixelTolerance, int maxLevel, bool* met = nullptr);
+
+} // namespace sortlast
+
+#endif
