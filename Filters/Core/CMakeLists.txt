@@ -3,7 +3,9 @@
 set(sortlast_filters_core_sources
   slDemoScene.cxx
   slSphereTessellation.cxx
-  slMolecularSpheres.cxx)
+  slMolecularSpheres.cxx
+  slIsosurface.cxx
+  slMarchingCubesTable.cxx)
 
 add_library(SortLastFiltersCore STATIC ${sortlast_filters_core_sources})
 target_include_directories(SortLastFiltersCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -7,3 +7,6 @@ sortlast_add_core_test(NAME TestSphereTessellation
 sortlast_add_core_test(NAME TestMolecularSpheres
   SOURCES TestMolecularSpheres.cxx
   LIBRARIES SortLastFiltersCore)
+sortlast_add_core_test(NAME TestIsosurface
+  SOURCES TestIsosurface.cxx
+  LIBRARIES SortLastFiltersCore)

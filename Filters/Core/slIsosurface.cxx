@@ -1,0 +1,803 @@
+#include "slIsosurface.h"
+
+#include "slMarchingCubesTable.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <thread>
+#include <type_traits>
+
+namespace sortlast
+{
+namespace
+{
+
+// Sample classes: 0 outside, 1 inside, 2 non-finite. An edge is crossed
+// exactly when the xor of its two classes is 1.
+enum : std::uint8_t
+{
+  Out = 0,
+  In = 1,
+  Bad = 2
+};
+
+// The iso value rounded once into the sample type, so that s >= Threshold
+// holds exactly when (double)s >= iso (long double is exact for 64-bit ints).
+template <typename T>
+struct Threshold
+{
+  T Value{};
+  bool NoneInside = false;
+  bool AllInside = false;
+  explicit Threshold(double iso)
+  {
+    if constexpr (std::is_floating_point<T>::value)
+    {
+      T v = static_cast<T>(iso);
+      if (static_cast<double>(v) < iso)
+        v = std::nextafter(v, std::numeric_limits<T>::infinity());
+      this->Value = v;
+    }
+    else
+    {
+      const long double c = std::ceil(static_cast<long double>(iso));
+      if (c > static_cast<long double>(std::numeric_limits<T>::max()))
+        this->NoneInside = true;
+      else if (c <= static_cast<long double>(std::numeric_limits<T>::lowest()))
+        this->AllInside = true;
+      else
+        this->Value = static_cast<T>(c);
+    }
+  }
+};
+
+struct SliceClass
+{
+  std::vector<std::uint8_t> C; // nx * ny classes
+  std::vector<int> Lo, Hi;     // per row: first / last i with C[i] != C[i+1]
+  std::vector<std::uint8_t> RowBad;
+  std::int64_t XYCrossings = 0;
+};
+
+struct Layout
+{
+  int N[3];         // region vertex counts
+  int O[3];         // region origin in the block
+  int D[3];         // block dims
+  std::int64_t S[3]; // element strides in the block
+  std::int64_t TS[3]; // tuple strides in the block
+};
+
+// Vertex range [start, end) of rows r[0..n) worth visiting for edges between
+// the rows (outside it every row is constant and all rows agree).
+inline void VertexRange(const SliceClass* const* s, const int* rows, int n, int nx, int& start, int& end)
+{
+  int lo = nx, hi = -1;
+  bool firstEq = true, lastEq = true;
+  const std::uint8_t f = s[0]->C[static_cast<std::size_t>(rows[0]) * nx];
+  const std::uint8_t l = s[0]->C[static_cast<std::size_t>(rows[0]) * nx + nx - 1];
+  for (int r = 0; r < n; ++r)
+  {
+    const SliceClass& c = *s[r];
+    lo = std::min(lo, c.Lo[rows[r]]);
+    hi = std::max(hi, c.Hi[rows[r]]);
+    firstEq = firstEq && c.C[static_cast<std::size_t>(rows[r]) * nx] == f;
+    lastEq = lastEq && c.C[static_cast<std::size_t>(rows[r]) * nx + nx - 1] == l;
+  }
+  start = firstEq ? lo + 1 : 0;
+  end = lastEq ? hi + 1 : nx;
+}
+
+template <typename T>
+class Contourer
+{
+public:
+  const T* Base; // sample (0,0,0) of the block, component applied
+  Layout L;
+  double Iso;
+  Threshold<T> Th;
+  const IsoGrid* Grid;
+  const IsoOptions* Opt;
+  double A[12];  // index -> world
+  double NM[9];  // gradient index -> world (inverse transpose of A's 3x3)
+  const MarchingCubesCase* Cases;
+  std::uint8_t TriCount[256];
+
+  Contourer(const T* base, const Layout& l, double iso, const IsoGrid& g, const IsoOptions& o)
+    : Base(base)
+    , L(l)
+    , Iso(iso)
+    , Th(iso)
+    , Grid(&g)
+    , Opt(&o)
+  {
+    std::copy(g.IndexToWorld, g.IndexToWorld + 12, this->A);
+    const double* m = this->A;
+    const double a = m[0], b = m[1], c = m[2], d = m[4], e = m[5], f = m[6], gg = m[8], h = m[9],
+                 i = m[10];
+    const double det = a * (e * i - f * h) - b * (d * i - f * gg) + c * (d * h - e * gg);
+    const double inv = det != 0 ? 1.0 / det : 0.0;
+    // Inverse transpose = cofactor matrix / det.
+    this->NM[0] = (e * i - f * h) * inv;
+    this->NM[1] = -(d * i - f * gg) * inv;
+    this->NM[2] = (d * h - e * gg) * inv;
+    this->NM[3] = -(b * i - c * h) * inv;
+    this->NM[4] = (a * i - c * gg) * inv;
+    this->NM[5] = -(a * h - b * gg) * inv;
+    this->NM[6] = (b * f - c * e) * inv;
+    this->NM[7] = -(a * f - c * d) * inv;
+    this->NM[8] = (a * e - b * d) * inv;
+    this->Cases = MarchingCubesCases();
+    for (int k = 0; k < 256; ++k)
+      this->TriCount[k] = this->Cases[k].NumberOfTriangles;
+  }
+
+  bool Trivial() const { return this->Th.NoneInside || this->Th.AllInside; }
+
+  void InitSlice(SliceClass& s) const
+  {
+    const std::size_t n = static_cast<std::size_t>(this->L.N[0]) * this->L.N[1];
+    s.C.resize(n);
+    s.Lo.resize(this->L.N[1]);
+    s.Hi.resize(this->L.N[1]);
+    s.RowBad.resize(this->L.N[1]);
+  }
+
+  // Classes of region slice k, row bounds, and x/y crossings of the slice.
+  void Classify(int k, SliceClass& s) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1];
+    const T thr = this->Th.Value;
+    s.XYCrossings = 0;
+    for (int j = 0; j < ny; ++j)
+    {
+      const T* p = this->Base + (this->L.O[2] + k) * this->L.S[2] + (this->L.O[1] + j) * this->L.S[1] +
+        this->L.O[0] * this->L.S[0];
+      std::uint8_t* c = s.C.data() + static_cast<std::size_t>(j) * nx;
+      const std::int64_t sx = this->L.S[0];
+      std::uint8_t bad = 0;
+      if constexpr (std::is_floating_point<T>::value)
+      {
+        if (sx == 1)
+          for (int i = 0; i < nx; ++i)
+          {
+            const T v = p[i];
+            const std::uint8_t b = !(v - v == 0);
+            c[i] = b ? std::uint8_t(Bad) : static_cast<std::uint8_t>(v >= thr);
+            bad |= b;
+          }
+        else
+          for (int i = 0; i < nx; ++i)
+          {
+            const T v = p[i * sx];
+            const std::uint8_t b = !(v - v == 0);
+            c[i] = b ? std::uint8_t(Bad) : static_cast<std::uint8_t>(v >= thr);
+            bad |= b;
+          }
+      }
+      else
+      {
+        if (sx == 1)
+          for (int i = 0; i < nx; ++i)
+            c[i] = static_cast<std::uint8_t>(p[i] >= thr);
+        else
+          for (int i = 0; i < nx; ++i)
+            c[i] = static_cast<std::uint8_t>(p[i * sx] >= thr);
+      }
+      s.RowBad[j] = bad;
+      int diffs = 0, cross = 0;
+      for (int i = 0; i + 1 < nx; ++i)
+      {
+        const std::uint8_t x = c[i] ^ c[i + 1];
+        diffs += x != 0;
+        cross += x == 1;
+      }
+      s.XYCrossings += cross;
+      if (diffs == 0)
+      {
+        s.Lo[j] = nx - 1;
+        s.Hi[j] = -1;
+      }
+      else
+      {
+        int lo = 0, hi = nx - 2;
+        while (c[lo] == c[lo + 1])
+          ++lo;
+        while (c[hi] == c[hi + 1])
+          --hi;
+        s.Lo[j] = lo;
+        s.Hi[j] = hi;
+      }
+    }
+    // y-edges inside the slice.
+    for (int j = 0; j + 1 < ny; ++j)
+    {
+      const SliceClass* ss[2] = { &s, &s };
+      const int rows[2] = { j, j + 1 };
+      int a, b;
+      VertexRange(ss, rows, 2, nx, a, b);
+      const std::uint8_t* c0 = s.C.data() + static_cast<std::size_t>(j) * nx;
+      const std::uint8_t* c1 = c0 + nx;
+      int cross = 0;
+      for (int i = a; i < b; ++i)
+        cross += (c0[i] ^ c1[i]) == 1;
+      s.XYCrossings += cross;
+    }
+  }
+
+  std::int64_t CountZ(const SliceClass& s0, const SliceClass& s1) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1];
+    std::int64_t n = 0;
+    for (int j = 0; j < ny; ++j)
+    {
+      const SliceClass* ss[2] = { &s0, &s1 };
+      const int rows[2] = { j, j };
+      int a, b;
+      VertexRange(ss, rows, 2, nx, a, b);
+      const std::uint8_t* c0 = s0.C.data() + static_cast<std::size_t>(j) * nx;
+      const std::uint8_t* c1 = s1.C.data() + static_cast<std::size_t>(j) * nx;
+      int cross = 0;
+      for (int i = a; i < b; ++i)
+        cross += (c0[i] ^ c1[i]) == 1;
+      n += cross;
+    }
+    return n;
+  }
+
+  // Visits every cell of layer k (between slices s0 and s1) that makes
+  // triangles: f(case, j, i).
+  template <typename F>
+  void ForCells(const SliceClass& s0, const SliceClass& s1, F&& f) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1];
+    for (int j = 0; j + 1 < ny; ++j)
+    {
+      const SliceClass* ss[4] = { &s0, &s0, &s1, &s1 };
+      const int rows[4] = { j, j + 1, j, j + 1 };
+      int a, b;
+      VertexRange(ss, rows, 4, nx, a, b);
+      // Cells i with both corners in [a - 1, b]: i in [a - 1, b).
+      const int cs = std::max(a - 1, 0), ce = std::min(b, nx - 1);
+      if (cs >= ce)
+        continue;
+      const std::size_t o0 = static_cast<std::size_t>(j) * nx;
+      const std::uint8_t* r0 = s0.C.data() + o0;
+      const std::uint8_t* r1 = r0 + nx;
+      const std::uint8_t* r2 = s1.C.data() + o0;
+      const std::uint8_t* r3 = r2 + nx;
+      const bool bad = s0.RowBad[j] | s0.RowBad[j + 1] | s1.RowBad[j] | s1.RowBad[j + 1];
+      if (!bad)
+      {
+        unsigned q = r0[cs] | (r1[cs] << 2) | (r2[cs] << 4) | (r3[cs] << 6);
+        for (int i = cs; i < ce; ++i)
+        {
+          const unsigned qn = r0[i + 1] | (r1[i + 1] << 2) | (r2[i + 1] << 4) | (r3[i + 1] << 6);
+          const unsigned cas = q | (qn << 1);
+          q = qn;
+          if (cas == 0 || cas == 255)
+            continue;
+          f(cas, j, i);
+        }
+      }
+      else
+      {
+        for (int i = cs; i < ce; ++i)
+        {
+          const unsigned v[8] = { r0[i], r0[i + 1], r1[i], r1[i + 1], r2[i], r2[i + 1], r3[i],
+            r3[i + 1] };
+          unsigned any = 0, cas = 0;
+          for (int c = 0; c < 8; ++c)
+          {
+            any |= v[c];
+            cas |= (v[c] & 1u) << c;
+          }
+          if ((any & Bad) || cas == 0 || cas == 255)
+            continue;
+          f(cas, j, i);
+        }
+      }
+    }
+  }
+
+  std::int64_t CountTriangles(const SliceClass& s0, const SliceClass& s1) const
+  {
+    std::int64_t n = 0;
+    this->ForCells(s0, s1, [&](unsigned cas, int, int) { n += this->TriCount[cas]; });
+    return n;
+  }
+
+  T At(int x, int y, int z) const
+  {
+    return this->Base[x * this->L.S[0] + y * this->L.S[1] + z * this->L.S[2]];
+  }
+
+  // Index-space gradient at block vertex (x, y, z), finite where possible.
+  void Gradient(int x, int y, int z, double g[3]) const
+  {
+    const int p[3] = { x, y, z };
+    const double s = static_cast<double>(this->At(x, y, z));
+    for (int d = 0; d < 3; ++d)
+    {
+      int q[3] = { x, y, z };
+      const bool hasM = p[d] > 0, hasP = p[d] + 1 < this->L.D[d];
+      double m = 0, pl = 0;
+      if (hasM)
+      {
+        q[d] = p[d] - 1;
+        m = static_cast<double>(this->At(q[0], q[1], q[2]));
+      }
+      if (hasP)
+      {
+        q[d] = p[d] + 1;
+        pl = static_cast<double>(this->At(q[0], q[1], q[2]));
+      }
+      double v;
+      if (hasM && hasP)
+        v = 0.5 * (pl - m);
+      else if (hasP)
+        v = pl - s;
+      else if (hasM)
+        v = s - m;
+      else
+        v = 0;
+      if constexpr (std::is_floating_point<T>::value)
+      {
+        if (!std::isfinite(v))
+        {
+          const double fw = hasP ? pl - s : NAN, bw = hasM ? s - m : NAN;
+          v = std::isfinite(fw) ? fw : (std::isfinite(bw) ? bw : 0.0);
+        }
+      }
+      g[d] = v;
+    }
+  }
+
+  // Writes point `id` on the edge from region vertex (i, j, k) along `axis`.
+  void EmitPoint(const IsoBuffers& out, std::int64_t id, int i, int j, int k, int axis) const
+  {
+    const int x = this->L.O[0] + i, y = this->L.O[1] + j, z = this->L.O[2] + k;
+    const std::int64_t off = x * this->L.S[0] + y * this->L.S[1] + z * this->L.S[2];
+    const double s0 = static_cast<double>(this->Base[off]);
+    const double s1 = static_cast<double>(this->Base[off + this->L.S[axis]]);
+    double t = (this->Iso - s0) / (s1 - s0);
+    t = std::min(std::max(t, IsoEdgeMargin), 1.0 - IsoEdgeMargin);
+    double p[3] = { static_cast<double>(x), static_cast<double>(y), static_cast<double>(z) };
+    p[axis] += t;
+    const double* m = this->A;
+    const double w0 = m[0] * p[0] + m[1] * p[1] + m[2] * p[2] + m[3];
+    const double w1 = m[4] * p[0] + m[5] * p[1] + m[6] * p[2] + m[7];
+    const double w2 = m[8] * p[0] + m[9] * p[1] + m[10] * p[2] + m[11];
+    if (out.PointsD)
+    {
+      double* o = out.PointsD + 3 * id;
+      o[0] = w0;
+      o[1] = w1;
+      o[2] = w2;
+    }
+    else
+    {
+      float* o = out.PointsF + 3 * id;
+      o[0] = static_cast<float>(w0);
+      o[1] = static_cast<float>(w1);
+      o[2] = static_cast<float>(w2);
+    }
+    if (out.Normals)
+    {
+      double g0[3], g1[3];
+      this->Gradient(x, y, z, g0);
+      int q[3] = { x, y, z };
+      q[axis] += 1;
+      this->Gradient(q[0], q[1], q[2], g1);
+      double g[3];
+      for (int d = 0; d < 3; ++d)
+        g[d] = g0[d] + t * (g1[d] - g0[d]);
+      double n[3];
+      const double* a = this->NM;
+      for (int pass = 0; pass < 2; ++pass)
+      {
+        n[0] = -(a[0] * g[0] + a[1] * g[1] + a[2] * g[2]);
+        n[1] = -(a[3] * g[0] + a[4] * g[1] + a[5] * g[2]);
+        n[2] = -(a[6] * g[0] + a[7] * g[1] + a[8] * g[2]);
+        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (len > 0 && std::isfinite(len))
+        {
+          n[0] /= len;
+          n[1] /= len;
+          n[2] /= len;
+          break;
+        }
+        // Degenerate gradient: fall back to the difference along the edge.
+        g[0] = g[1] = g[2] = 0;
+        g[axis] = s1 - s0;
+        if (pass == 1)
+          n[0] = n[1] = n[2] = 0;
+      }
+      float* o = out.Normals + 3 * id;
+      o[0] = static_cast<float>(n[0]);
+      o[1] = static_cast<float>(n[1]);
+      o[2] = static_cast<float>(n[2]);
+    }
+    if (out.Edges)
+    {
+      IsoEdge& e = out.Edges[id];
+      e.A = x * this->L.TS[0] + y * this->L.TS[1] + z * this->L.TS[2];
+      e.B = e.A + this->L.TS[axis];
+      e.T = t;
+    }
+  }
+
+  // Ids (and, when Write, points) of the x- and y-edges of slice k, in the
+  // fixed order: row j's x-edges, then the y-edges between rows j and j+1.
+  template <bool Write>
+  void Edges(int k, const SliceClass& s, std::int64_t* xid, std::int64_t* yid, std::int64_t& next,
+    const IsoBuffers& out) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1];
+    for (int j = 0; j < ny; ++j)
+    {
+      const std::size_t o = static_cast<std::size_t>(j) * nx;
+      const std::uint8_t* c = s.C.data() + o;
+      for (int i = s.Lo[j]; i <= s.Hi[j]; ++i)
+        if ((c[i] ^ c[i + 1]) == 1)
+        {
+          xid[o + i] = next;
+          if (Write)
+            this->EmitPoint(out, next, i, j, k, 0);
+          ++next;
+        }
+      if (j + 1 < ny)
+      {
+        const SliceClass* ss[2] = { &s, &s };
+        const int rows[2] = { j, j + 1 };
+        int a, b;
+        VertexRange(ss, rows, 2, nx, a, b);
+        const std::uint8_t* c1 = c + nx;
+        for (int i = a; i < b; ++i)
+          if ((c[i] ^ c1[i]) == 1)
+          {
+            yid[o + i] = next;
+            if (Write)
+              this->EmitPoint(out, next, i, j, k, 1);
+            ++next;
+          }
+      }
+    }
+  }
+
+  void ZEdges(int k, const SliceClass& s0, const SliceClass& s1, std::int64_t* zid, std::int64_t& next,
+    const IsoBuffers& out) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1];
+    for (int j = 0; j < ny; ++j)
+    {
+      const SliceClass* ss[2] = { &s0, &s1 };
+      const int rows[2] = { j, j };
+      int a, b;
+      VertexRange(ss, rows, 2, nx, a, b);
+      const std::size_t o = static_cast<std::size_t>(j) * nx;
+      const std::uint8_t* c0 = s0.C.data() + o;
+      const std::uint8_t* c1 = s1.C.data() + o;
+      for (int i = a; i < b; ++i)
+        if ((c0[i] ^ c1[i]) == 1)
+        {
+          zid[o + i] = next;
+          this->EmitPoint(out, next, i, j, k, 2);
+          ++next;
+        }
+    }
+  }
+
+  // Pass 1 over slices [a, b): points owned (x/y-edges of those slices, z-edges
+  // leaving them) and triangles of layers [a, min(b, nz - 1)).
+  void Count(int a, int b, std::int64_t& points, std::int64_t& tris) const
+  {
+    const int nz = this->L.N[2];
+    SliceClass s[2];
+    this->InitSlice(s[0]);
+    this->InitSlice(s[1]);
+    points = tris = 0;
+    this->Classify(a, s[0]);
+    points += s[0].XYCrossings;
+    for (int k = a; k < b && k + 1 < nz; ++k)
+    {
+      SliceClass& c0 = s[(k - a) & 1];
+      SliceClass& c1 = s[(k - a + 1) & 1];
+      this->Classify(k + 1, c1);
+      points += this->CountZ(c0, c1);
+      tris += this->CountTriangles(c0, c1);
+      if (k + 1 < b)
+        points += c1.XYCrossings;
+    }
+  }
+
+  // Pass 2 over slices [a, b): writes points [p0, p1) and triangles from t0.
+  // Returns false if the counts of pass 1 are not met (a bug).
+  bool Generate(int a, int b, std::int64_t p0, std::int64_t p1, std::int64_t t0, std::int64_t t1,
+    const IsoBuffers& out) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1], nz = this->L.N[2];
+    const std::size_t n = static_cast<std::size_t>(nx) * ny;
+    SliceClass s[2];
+    this->InitSlice(s[0]);
+    this->InitSlice(s[1]);
+    // Ids: x and y of two slices, z of one layer.
+    std::unique_ptr<std::int64_t[]> idmem(new std::int64_t[5 * n]);
+    std::int64_t* xid[2] = { idmem.get(), idmem.get() + n };
+    std::int64_t* yid[2] = { idmem.get() + 2 * n, idmem.get() + 3 * n };
+    std::int64_t* zid = idmem.get() + 4 * n;
+    std::int64_t next = p0, tri = t0;
+    this->Classify(a, s[0]);
+    this->Edges<true>(a, s[0], xid[0], yid[0], next, out);
+    for (int k = a; k < b && k + 1 < nz; ++k)
+    {
+      const int c = (k - a) & 1, d = c ^ 1;
+      this->Classify(k + 1, s[d]);
+      this->ZEdges(k, s[c], s[d], zid, next, out);
+      if (k + 1 < b)
+        this->Edges<true>(k + 1, s[d], xid[d], yid[d], next, out);
+      else
+      {
+        std::int64_t other = p1; // the next slab's first point: same order
+        this->Edges<false>(k + 1, s[d], xid[d], yid[d], other, out);
+      }
+      const std::int64_t* e[12] = { xid[c], xid[c] + nx, xid[d], xid[d] + nx, yid[c], yid[c] + 1,
+        yid[d], yid[d] + 1, zid, zid + 1, zid + nx, zid + nx + 1 };
+      std::int64_t* tout = out.Triangles;
+      const MarchingCubesCase* cases = this->Cases;
+      this->ForCells(s[c], s[d], [&](unsigned cas, int j, int i) {
+        const MarchingCubesCase& mc = cases[cas];
+        const std::size_t o = static_cast<std::size_t>(j) * nx + i;
+        std::int64_t* t = tout + 3 * tri;
+        const int m = 3 * mc.NumberOfTriangles;
+        for (int v = 0; v < m; ++v)
+          t[v] = e[mc.Edges[v]][o];
+        tri += mc.NumberOfTriangles;
+      });
+    }
+    return next == p1 && tri == t1;
+  }
+};
+
+void DefaultParallelFor(int threads, std::size_t n, const std::function<void(std::size_t, std::size_t)>& body)
+{
+  if (threads <= 1 || n <= 1)
+  {
+    body(0, n);
+    return;
+  }
+  std::atomic<std::size_t> nextItem{ 0 };
+  auto work = [&]() {
+    for (std::size_t i; (i = nextItem.fetch_add(1)) < n;)
+      body(i, i + 1);
+  };
+  const int t = static_cast<int>(std::min<std::size_t>(threads, n));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < t; ++i)
+    pool.emplace_back(work);
+  work();
+  for (auto& th : pool)
+    th.join();
+}
+
+template <typename T>
+IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<double>& values,
+  const IsoOptions& opt, const IsoAllocate& allocate)
+{
+  IsoResult result;
+  const std::size_t nv = values.size();
+  result.PointsPerValue.assign(nv, 0);
+  result.TrianglesPerValue.assign(nv, 0);
+  const T* base = static_cast<const T*>(grid.Samples) + grid.Component;
+  std::vector<std::unique_ptr<Contourer<T>>> work(nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (std::isfinite(values[v]))
+    {
+      work[v].reset(new Contourer<T>(base, layout, values[v], grid, opt));
+      if (work[v]->Trivial())
+        work[v].reset();
+    }
+
+  int threads = opt.NumberOfThreads > 0 ? opt.NumberOfThreads
+                                        : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, threads);
+  const int nz = layout.N[2];
+  // Slabs: enough for the threads and for progress, few enough that the extra
+  // boundary slice each slab classifies stays cheap.
+  const int wanted = std::max(8, 4 * threads);
+  const int slabLen = std::max(std::max(4, (nz + wanted - 1) / wanted), 1);
+  const int slabs = (nz + slabLen - 1) / slabLen;
+  const std::size_t items = nv * static_cast<std::size_t>(slabs);
+  std::vector<std::int64_t> pts(items + 1, 0), tris(items + 1, 0);
+
+  auto parallel = [&](std::size_t n, const std::function<void(std::size_t, std::size_t)>& body) {
+    if (opt.ParallelFor)
+      opt.ParallelFor(n, body);
+    else
+      DefaultParallelFor(threads, n, body);
+  };
+  // Runs f over all items in rounds, reporting progress between rounds.
+  const std::size_t round = static_cast<std::size_t>(std::max(threads, 1)) * 2;
+  auto rounds = [&](double p0, double p1, const std::function<void(std::size_t)>& f) -> bool {
+    for (std::size_t r0 = 0; r0 < items; r0 += round)
+    {
+      const std::size_t r1 = std::min(items, r0 + round);
+      parallel(r1 - r0, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i)
+          f(r0 + i);
+      });
+      if (opt.Progress && !opt.Progress(p0 + (p1 - p0) * static_cast<double>(r1) / items))
+        return false;
+    }
+    return true;
+  };
+
+  if (!rounds(0.0, 0.3, [&](std::size_t it) {
+        const std::size_t v = it / slabs;
+        const int s = static_cast<int>(it % slabs);
+        if (!work[v])
+          return;
+        work[v]->Count(s * slabLen, std::min(nz, (s + 1) * slabLen), pts[it + 1], tris[it + 1]);
+      }))
+  {
+    result.Aborted = true;
+    return result;
+  }
+  for (std::size_t it = 0; it < items; ++it)
+  {
+    result.PointsPerValue[it / slabs] += pts[it + 1];
+    result.TrianglesPerValue[it / slabs] += tris[it + 1];
+    pts[it + 1] += pts[it];
+    tris[it + 1] += tris[it];
+  }
+  result.NumberOfPoints = pts[items];
+  result.NumberOfTriangles = tris[items];
+  IsoBuffers out = allocate(result.NumberOfPoints, result.NumberOfTriangles);
+  if (result.NumberOfTriangles == 0 && result.NumberOfPoints == 0)
+    return result;
+  if ((!out.PointsD && !out.PointsF) || !out.Triangles || (opt.ComputeNormals && !out.Normals) ||
+    (opt.RecordEdges && !out.Edges))
+  {
+    result.Ok = false;
+    result.Error = "the allocator returned no buffer";
+    return result;
+  }
+  if (!opt.ComputeNormals)
+    out.Normals = nullptr;
+  if (!opt.RecordEdges)
+    out.Edges = nullptr;
+  std::atomic<bool> consistent{ true };
+  if (!rounds(0.3, 1.0, [&](std::size_t it) {
+        const std::size_t v = it / slabs;
+        const int s = static_cast<int>(it % slabs);
+        if (!work[v])
+          return;
+        if (!work[v]->Generate(s * slabLen, std::min(nz, (s + 1) * slabLen), pts[it], pts[it + 1],
+              tris[it], tris[it + 1], out))
+          consistent = false;
+      }))
+  {
+    result.Aborted = true;
+    return result;
+  }
+  if (!consistent)
+  {
+    result.Ok = false;
+    result.Error = "internal error: pass 2 did not meet the counts of pass 1";
+  }
+  return result;
+}
+
+} // namespace
+
+IsoResult Isosurface(
+  const IsoGrid& grid, const std::vector<double>& values, const IsoOptions& options, const IsoAllocate& allocate)
+{
+  IsoResult bad;
+  bad.Ok = false;
+  bad.PointsPerValue.assign(values.size(), 0);
+  bad.TrianglesPerValue.assign(values.size(), 0);
+  Layout l;
+  std::int64_t total = 1;
+  for (int d = 0; d < 3; ++d)
+  {
+    if (grid.Dims[d] < 0)
+    {
+      bad.Error = "negative grid dimension";
+      return bad;
+    }
+    l.D[d] = grid.Dims[d];
+    total *= grid.Dims[d];
+  }
+  if (grid.NumberOfComponents < 1 || grid.Component < 0 || grid.Component >= grid.NumberOfComponents)
+  {
+    bad.Error = "component out of range";
+    return bad;
+  }
+  if (total > 0 && !grid.Samples)
+  {
+    bad.Error = "no samples";
+    return bad;
+  }
+  bool empty = total == 0;
+  for (int d = 0; d < 3 && !empty; ++d)
+  {
+    const int lo = grid.RegionMin[d];
+    const int hi = grid.RegionMax[d] < 0 ? grid.Dims[d] - 1 : grid.RegionMax[d];
+    if (lo < 0 || hi >= grid.Dims[d])
+    {
+      bad.Error = "region outside the block";
+      return bad;
+    }
+    l.O[d] = lo;
+    l.N[d] = hi - lo + 1;
+    empty = empty || l.N[d] < 2;
+  }
+  for (double v : grid.IndexToWorld)
+    if (!std::isfinite(v))
+    {
+      bad.Error = "IndexToWorld is not finite";
+      return bad;
+    }
+  if (empty)
+  {
+    IsoResult r;
+    r.PointsPerValue.assign(values.size(), 0);
+    r.TrianglesPerValue.assign(values.size(), 0);
+    allocate(0, 0);
+    return r;
+  }
+  const std::int64_t nc = grid.NumberOfComponents;
+  l.TS[0] = 1;
+  l.TS[1] = l.D[0];
+  l.TS[2] = static_cast<std::int64_t>(l.D[0]) * l.D[1];
+  for (int d = 0; d < 3; ++d)
+    l.S[d] = l.TS[d] * nc;
+
+  switch (grid.Type)
+  {
+    case IsoScalarType::Char: return Run<char>(grid, l, values, options, allocate);
+    case IsoScalarType::SignedChar: return Run<signed char>(grid, l, values, options, allocate);
+    case IsoScalarType::UnsignedChar: return Run<unsigned char>(grid, l, values, options, allocate);
+    case IsoScalarType::Short: return Run<short>(grid, l, values, options, allocate);
+    case IsoScalarType::UnsignedShort: return Run<unsigned short>(grid, l, values, options, allocate);
+    case IsoScalarType::Int: return Run<int>(grid, l, values, options, allocate);
+    case IsoScalarType::UnsignedInt: return Run<unsigned int>(grid, l, values, options, allocate);
+    case IsoScalarType::Long: return Run<long>(grid, l, values, options, allocate);
+    case IsoScalarType::UnsignedLong: return Run<unsigned long>(grid, l, values, options, allocate);
+    case IsoScalarType::LongLong: return Run<long long>(grid, l, values, options, allocate);
+    case IsoScalarType::UnsignedLongLong:
+      return Run<unsigned long long>(grid, l, values, options, allocate);
+    case IsoScalarType::Float: return Run<float>(grid, l, values, options, allocate);
+    case IsoScalarType::Double: return Run<double>(grid, l, values, options, allocate);
+  }
+  bad.Error = "unknown scalar type";
+  return bad;
+}
+
+IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, const IsoOptions& options)
+{
+  IsoMesh m;
+  IsoOptions o = options;
+  o.DoublePoints = true;
+  m.Result = Isosurface(grid, values, o, [&](std::int64_t np, std::int64_t nt) {
+    m.Points.resize(3 * np);
+    m.Triangles.resize(3 * nt);
+    if (o.ComputeNormals)
+      m.Normals.resize(3 * np);
+    if (o.RecordEdges)
+      m.Edges.resize(np);
+    IsoBuffers b;
+    b.PointsD = m.Points.data();
+    b.Normals = m.Normals.data();
+    b.Triangles = m.Triangles.data();
+    b.Edges = m.Edges.data();
+    return b;
+  });
+  return m;
+}
+
+} // namespace sortlast
