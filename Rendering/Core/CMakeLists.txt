@@ -2,7 +2,18 @@
 # No VTK, ParaView or MPI includes here; a communicator interface lets the
 # compositor run over MPI (adapter in Rendering/) or threads (tests).
 set(sortlast_rendering_core_sources
-  slImage.cxx)
+  slImage.cxx
+  slCommunicator.cxx
+  slCompositor.cxx
+  slCompositePairwiseTree.cxx
+  slCompositeBinarySwap.cxx
+  slCompositeDynamicPairing.cxx
+  slSparseImage.cxx
+  slZMerge.cxx
+  slRasterTransform.cxx
+  slRasterClip.cxx
+  slRasterShade.cxx
+  slRasterizer.cxx)
 
 add_library(SortLastRenderingCore STATIC ${sortlast_rendering_core_sources})
 target_include_directories(SortLastRenderingCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

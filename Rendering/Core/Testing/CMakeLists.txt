@@ -1,3 +1,21 @@
 sortlast_add_core_test(NAME TestImage
   SOURCES TestImage.cxx
   LIBRARIES SortLastRenderingCore)
+
+sortlast_add_core_test(NAME TestCompositor
+  SOURCES TestCompositor.cxx
+  LIBRARIES SortLastRenderingCore
+  TIMEOUT 240)
+# The same binary with 8192 x 8192 images at P = 2 (about 5 GB of memory).
+add_test(NAME core.TestCompositorLarge
+  COMMAND ${SORTLAST_RUN} --timeout 240 -- $<TARGET_FILE:TestCompositor> large)
+_sortlast_finish_test(core.TestCompositorLarge "slow" 240)
+
+# Rasterizer core: coverage vs an exact integer reference, watertightness,
+# clipping / guard band / depth / 1e7 offset / lighting vs analytic references.
+sortlast_add_core_test(NAME TestRasterCoverage
+  SOURCES TestRasterCoverage.cxx
+  LIBRARIES SortLastRenderingCore)
+sortlast_add_core_test(NAME TestRasterClip
+  SOURCES TestRasterClip.cxx
+  LIBRARIES SortLastRenderingCore)

@@ -1,0 +1,569 @@
+// Compositor core tests at P = 1..8 ranks as threads (ThreadCommunicatorGroup
+// with synchronous sends, so a protocol that would deadlock over MPI hangs
+// here too and the harness timeout fails it).
+//
+// Every algorithm, full and sparse, must give the serial nearest-depth
+// reference (TestCompositorScene.h) BIT FOR BIT, on: odd sizes as IceT's
+// OddImageSizes (1x1, 997x1, 1x997, 509x503) and OddProcessCounts (all P in
+// 1..8), random empty ranks (RenderEmpty), the root drawing nothing
+// (DisplayNoDraw), all ranks empty, W*H < P. Plus: the same compositor
+// reused over frames switching full/sparse; sizes disagreeing (false on every
+// rank, no message left behind); dynamic pairing under shuffled arrival
+// orders; the kernels and the sparse codec on their own.
+//
+//   TestCompositor          the quick set
+//   TestCompositor large    adds 8192 x 8192 at P = 2
+#include "slCheck.h"
+#include "slCompositeDynamicPairing.h"
+#include "slCompositor.h"
+#include "TestCompositorScene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <numeric>
+#include <random>
+#include <string>
+#include <thread>
+
+using namespace sortlast;
+
+namespace
+{
+
+const CompositeAlgorithm Algorithms[] = { CompositeAlgorithm::PairwiseTree,
+  CompositeAlgorithm::BinarySwap, CompositeAlgorithm::DynamicPairing };
+
+struct Case
+{
+  std::vector<ImageRGBAZ> Inputs;
+  ImageRGBAZ Reference;
+};
+
+Case MakeCase(const test::SceneParams& p, const std::uint8_t bg[4])
+{
+  Case c;
+  const auto spheres = test::MakeSpheres(p);
+  c.Inputs.resize(static_cast<std::size_t>(p.Ranks));
+  for (int r = 0; r < p.Ranks; ++r)
+  {
+    test::RenderRank(p, spheres, r, c.Inputs[static_cast<std::size_t>(r)]);
+  }
+  test::ReferenceComposite(c.Inputs, bg, c.Reference);
+  return c;
+}
+
+// Runs one frame on P threads; returns rank 0's result and every rank's return value.
+struct Frame
+{
+  ImageRGBAZ Result;
+  std::vector<int> Returned;
+  std::vector<CompositeStats> Stats;
+  std::size_t Pending = 0;
+};
+
+Frame RunFrame(const std::vector<ImageRGBAZ>& inputs, std::vector<std::unique_ptr<Compositor>>& comps,
+  const CompositeOptions& o, const std::vector<int>& delayMs = {})
+{
+  const int P = static_cast<int>(inputs.size());
+  ThreadCommunicatorGroup group(P, true);
+  std::vector<ImageRGBAZ> images = inputs;
+  Frame f;
+  f.Returned.assign(static_cast<std::size_t>(P), -1);
+  f.Stats.resize(static_cast<std::size_t>(P));
+  group.Run([&](Communicator& c) {
+    const auto r = static_cast<std::size_t>(c.Rank());
+    if (r < delayMs.size() && delayMs[r] > 0)
+    {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delayMs[r]));
+    }
+    f.Returned[r] = comps[r]->Composite(c, images[r], o, &f.Stats[r]) ? 1 : 0;
+  });
+  f.Pending = group.PendingMessages();
+  f.Result = std::move(images[0]);
+  return f;
+}
+
+std::vector<std::unique_ptr<Compositor>> MakeCompositors(CompositeAlgorithm a, int P)
+{
+  std::vector<std::unique_ptr<Compositor>> v;
+  for (int r = 0; r < P; ++r)
+  {
+    v.push_back(CreateCompositor(a));
+  }
+  return v;
+}
+
+int failuresReported = 0;
+
+void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
+{
+  const int P = static_cast<int>(c.Inputs.size());
+  for (CompositeAlgorithm a : Algorithms)
+  {
+    auto comps = MakeCompositors(a, P);
+    for (int sparse = 0; sparse < 2; ++sparse)
+    {
+      CompositeOptions o;
+      o.Sparse = sparse != 0;
+      std::memcpy(o.Background, bg, 4);
+      Frame f = RunFrame(c.Inputs, comps, o);
+      const bool same = test::SameBytes(f.Result, c.Reference);
+      const bool allTrue = std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; });
+      SL_CHECK(same);
+      SL_CHECK(allTrue);
+      SL_CHECK(f.Pending == 0);
+      if ((!same || !allTrue || f.Pending) && failuresReported++ < 20)
+      {
+        std::printf("  case %s P=%d %s %s: same=%d allTrue=%d pending=%zu\n", what, P,
+          CompositeAlgorithmName(a), sparse ? "sparse" : "full", same, allTrue, f.Pending);
+      }
+    }
+  }
+}
+
+void TestKernels()
+{
+  // Tie rule and background on single keys.
+  const std::uint8_t red[4] = { 255, 0, 0, 255 }, blue[4] = { 0, 0, 255, 255 };
+  SL_CHECK(MakeKey(0.25f, red) < MakeKey(0.5f, blue));
+  SL_CHECK(MakeKey(0.5f, red) < MakeKey(0.5f, blue)); // packed 0xff0000ff < 0xffff0000
+  SL_CHECK(MakeKey(1.0f, red) == BackgroundKey);
+  SL_CHECK(MakeKey(2.0f, red) == BackgroundKey);
+  SL_CHECK(MakeKey(std::numeric_limits<float>::quiet_NaN(), red) == BackgroundKey);
+  SL_CHECK(MakeKey(0.99999994f, red) != BackgroundKey);
+  SL_CHECK(MakeKey(0.0f, red) < MakeKey(1e-30f, red));
+  SL_CHECK(MakeKey(-0.5f, red) < MakeKey(0.0f, red));
+  SL_CHECK(DepthFromOrderedBits(OrderedDepthBits(0.375f)) == 0.375f);
+  SL_CHECK(DepthFromOrderedBits(OrderedDepthBits(-2.5f)) == -2.5f);
+
+  // Kernels against scalar definitions on random data (odd length).
+  std::mt19937 g(5);
+  const std::size_t n = 1001;
+  std::vector<std::uint8_t> rgba(4 * n);
+  std::vector<float> z(n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      rgba[4 * i + k] = static_cast<std::uint8_t>(g());
+    }
+    z[i] = (g() % 4 == 0) ? 1.0f : static_cast<float>(g() % 1000) / 1000.0f;
+  }
+  std::vector<PixelKey> keys(n), keys2(n), merged(n);
+  KeysFromImage(rgba.data(), z.data(), n, keys.data());
+  bool same = true;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    same = same && keys[i] == MakeKey(z[i], &rgba[4 * i]);
+  }
+  SL_CHECK(same);
+  std::reverse_copy(keys.begin(), keys.end(), keys2.begin());
+  merged = keys;
+  MergeKeys(merged.data(), keys2.data(), n);
+  same = true;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    same = same && merged[i] == std::min(keys[i], keys2[i]);
+  }
+  SL_CHECK(same);
+  const std::uint8_t bg[4] = { 9, 8, 7, 6 };
+  std::vector<std::uint8_t> rgba2(4 * n);
+  std::vector<float> z2(n);
+  ImageFromKeys(keys.data(), n, bg, rgba2.data(), z2.data());
+  same = true;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (z[i] < 1.0f)
+    {
+      same = same && z2[i] == z[i] && std::memcmp(&rgba2[4 * i], &rgba[4 * i], 4) == 0;
+    }
+    else
+    {
+      same = same && z2[i] == 1.0f && std::memcmp(&rgba2[4 * i], bg, 4) == 0;
+    }
+  }
+  SL_CHECK(same);
+  SL_CHECK(CountActiveKeys(keys.data(), n) == static_cast<std::size_t>(std::count_if(z.begin(), z.end(), [](float v) { return v < 1.0f; })));
+}
+
+void TestSparseCodec()
+{
+  // Random images of different densities, random spans, with and without an
+  // exact rectangle: decode(encode(x)) must equal x, and merge must equal MergeKeys.
+  std::mt19937 g(11);
+  std::vector<PixelKey> enc;
+  std::vector<std::uint32_t> runs;
+  const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 37, 23 }, { 128, 64 } };
+  for (const auto& wh : sizes)
+  {
+    const int w = wh[0], h = wh[1];
+    const std::size_t n = static_cast<std::size_t>(w) * h;
+    for (int density = 0; density <= 4; ++density)
+    {
+      std::vector<PixelKey> keys(n, BackgroundKey), other(n);
+      // A blob in a corner region plus random speckle.
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
+        const bool inBlob = x > w / 4 && x < w / 2 + 1 && y > h / 5 && y < h / 2 + 1;
+        if ((inBlob && density > 0) || (density == 4 && g() % 2) || (density == 1 && g() % 97 == 0))
+        {
+          keys[i] = (static_cast<PixelKey>(0x80000000u + (g() % 0x3f000000u)) << 32) | g();
+        }
+        other[i] = (g() % 3 == 0) ? BackgroundKey : ((static_cast<PixelKey>(0x80000000u + (g() % 0x3f000000u)) << 32) | g());
+      }
+      const PixelRect exact = ActiveRect(keys.data(), w, h);
+      const PixelRect full{ 0, 0, w, h };
+      for (int trial = 0; trial < 6; ++trial)
+      {
+        std::size_t b = n ? g() % (n + 1) : 0, e = n ? g() % (n + 1) : 0;
+        if (trial == 0)
+        {
+          b = 0;
+          e = n;
+        }
+        if (b > e)
+        {
+          std::swap(b, e);
+        }
+        const PixelRect& rect = (trial % 2) ? full : exact;
+        const std::size_t bytes = EncodeSparse(keys.data(), w, b, e, rect, enc, runs);
+        SL_CHECK(bytes <= SparseBound(e - b));
+        std::vector<PixelKey> dec(e - b, 7);
+        PixelRect got;
+        SL_CHECK(CopySparse(enc.data(), bytes, dec.data(), e - b, &got));
+        SL_CHECK(std::equal(dec.begin(), dec.end(), keys.begin() + static_cast<std::ptrdiff_t>(b)));
+        SL_CHECK(got.X0 == rect.X0 && got.Y1 == rect.Y1);
+        std::vector<PixelKey> m1(other.begin() + static_cast<std::ptrdiff_t>(b), other.begin() + static_cast<std::ptrdiff_t>(e));
+        std::vector<PixelKey> m2 = m1;
+        SL_CHECK(MergeSparse(enc.data(), bytes, m1.data(), e - b));
+        MergeKeys(m2.data(), keys.data() + b, e - b);
+        SL_CHECK(m1 == m2);
+        // Malformed input is refused, not read past.
+        SL_CHECK(!MergeSparse(enc.data(), bytes - 8, m1.data(), e - b));
+        SL_CHECK(!MergeSparse(enc.data(), bytes, m1.data(), e - b + 1));
+      }
+      if (density == 0)
+      {
+        const std::size_t bytes = EncodeSparse(keys.data(), w, 0, n, exact, enc, runs);
+        SL_CHECK(bytes <= sizeof(SparseHeader) + 8); // empty: one run at most
+      }
+    }
+  }
+  // Corrupt run counts.
+  std::vector<PixelKey> keys(100, BackgroundKey);
+  keys[50] = 5;
+  const std::size_t bytes = EncodeSparse(keys.data(), 10, 0, 100, PixelRect{ 0, 0, 10, 10 }, enc, runs);
+  std::vector<PixelKey> bad(enc.begin(), enc.end());
+  std::uint32_t huge[2] = { 0xffffffffu, 0xffffffffu };
+  std::memcpy(reinterpret_cast<unsigned char*>(bad.data()) + bytes - 8, huge, 8);
+  std::vector<PixelKey> dst(100, BackgroundKey);
+  SL_CHECK(!MergeSparse(bad.data(), bytes, dst.data(), 100));
+}
+
+void TestSizes()
+{
+  const std::uint8_t bg[4] = { 10, 20, 30, 0 };
+  const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 509, 503 }, { 64, 48 }, { 3, 2 } };
+  std::mt19937 g(3);
+  for (int P = 1; P <= 8; ++P)
+  {
+    for (const auto& wh : sizes)
+    {
+      if (wh[0] == 509 && P % 2 == 0 && P != 8)
+      {
+        continue; // keep the quick test quick: 509x503 at P = 1, 3, 5, 7, 8
+      }
+      test::SceneParams p;
+      p.Width = wh[0];
+      p.Height = wh[1];
+      p.Ranks = P;
+      p.Seed = static_cast<unsigned>(100 * P + wh[0]);
+      p.Spheres = (wh[0] * wh[1] > 1000) ? 60 : 6;
+      p.RadiusFraction = (wh[0] * wh[1] > 1000) ? 0.06 : 0.5;
+      if (wh[1] == 1 || wh[0] == 1)
+      {
+        p.RadiusFraction = 3.0; // thin images: spheres wide enough to cross them
+      }
+      char what[64];
+      std::snprintf(what, sizeof(what), "%dx%d", wh[0], wh[1]);
+      CheckAll(MakeCase(p, bg), what, bg);
+
+      // RenderEmpty: random ranks draw nothing.
+      p.Empty.assign(static_cast<std::size_t>(P), 0);
+      for (int r = 0; r < P; ++r)
+      {
+        p.Empty[static_cast<std::size_t>(r)] = g() % 2;
+      }
+      std::snprintf(what, sizeof(what), "%dx%d random-empty", wh[0], wh[1]);
+      CheckAll(MakeCase(p, bg), what, bg);
+
+      // DisplayNoDraw: the root draws nothing.
+      p.Empty.assign(static_cast<std::size_t>(P), 0);
+      p.Empty[0] = 1;
+      std::snprintf(what, sizeof(what), "%dx%d root-empty", wh[0], wh[1]);
+      CheckAll(MakeCase(p, bg), what, bg);
+
+      // All empty: the background only.
+      p.Empty.assign(static_cast<std::size_t>(P), 1);
+      std::snprintf(what, sizeof(what), "%dx%d all-empty", wh[0], wh[1]);
+      Case c = MakeCase(p, bg);
+      SL_CHECK(c.Reference.CountActivePixels() == 0);
+      CheckAll(c, what, bg);
+    }
+  }
+  // 0 x 0 images are allowed and agree.
+  for (int P : { 1, 3 })
+  {
+    std::vector<ImageRGBAZ> in(static_cast<std::size_t>(P));
+    for (CompositeAlgorithm a : Algorithms)
+    {
+      auto comps = MakeCompositors(a, P);
+      Frame f = RunFrame(in, comps, CompositeOptions());
+      SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
+      SL_CHECK(f.Pending == 0);
+    }
+  }
+}
+
+void TestReuseAndSwitch()
+{
+  // One compositor object per rank over 6 frames with changing scenes,
+  // alternating full and sparse: buffers reused, results still exact.
+  const std::uint8_t bg[4] = { 0, 0, 0, 0 };
+  for (CompositeAlgorithm a : Algorithms)
+  {
+    const int P = 5;
+    auto comps = MakeCompositors(a, P);
+    for (int frame = 0; frame < 6; ++frame)
+    {
+      test::SceneParams p;
+      p.Width = 90 + 7 * frame;
+      p.Height = 61 - 3 * frame;
+      p.Ranks = P;
+      p.Seed = static_cast<unsigned>(frame + 1);
+      Case c = MakeCase(p, bg);
+      CompositeOptions o;
+      o.Sparse = frame % 2 == 1;
+      Frame f = RunFrame(c.Inputs, comps, o);
+      SL_CHECK(test::SameBytes(f.Result, c.Reference));
+      SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
+    }
+  }
+}
+
+void TestMismatch()
+{
+  // Sizes disagreeing, or a malformed image on one rank: every rank returns
+  // false, nobody hangs, nothing is left in the mailboxes, rank 0's image
+  // is unchanged.
+  std::mt19937 g(17);
+  for (int P = 1; P <= 8; ++P)
+  {
+    for (int bad = 0; bad < P; ++bad)
+    {
+      if (P > 4 && bad != 0 && bad != P - 1 && bad != P / 2)
+      {
+        continue;
+      }
+      for (int kind = (P == 1 ? 2 : 0); kind < 3; ++kind) // one rank's size always agrees
+      {
+        std::vector<ImageRGBAZ> in(static_cast<std::size_t>(P));
+        for (int r = 0; r < P; ++r)
+        {
+          in[static_cast<std::size_t>(r)].Resize(20, 10);
+          const std::uint8_t c[4] = { static_cast<std::uint8_t>(r), 1, 2, 3 };
+          in[static_cast<std::size_t>(r)].Clear(c, 0.5f);
+        }
+        ImageRGBAZ& b = in[static_cast<std::size_t>(bad)];
+        if (kind == 0)
+        {
+          b.Resize(21, 10); // wider
+        }
+        else if (kind == 1)
+        {
+          b.Resize(20, 11); // taller
+        }
+        else
+        {
+          b.Depth.pop_back(); // inconsistent buffers
+        }
+        const ImageRGBAZ root0 = in[0];
+        for (CompositeAlgorithm a : Algorithms)
+        {
+          for (int sparse = 0; sparse < 2; ++sparse)
+          {
+            auto comps = MakeCompositors(a, P);
+            CompositeOptions o;
+            o.Sparse = sparse != 0;
+            std::vector<int> delay(static_cast<std::size_t>(P));
+            for (auto& d : delay)
+            {
+              d = static_cast<int>(g() % 3);
+            }
+            Frame f = RunFrame(in, comps, o, delay);
+            const bool allFalse =
+              std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 0; });
+            SL_CHECK(allFalse);
+            SL_CHECK(f.Pending == 0);
+            SL_CHECK(test::SameBytes(f.Result, root0));
+            if (!allFalse && failuresReported++ < 20)
+            {
+              std::printf("  mismatch P=%d bad=%d kind=%d %s\n", P, bad, kind, CompositeAlgorithmName(a));
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+void TestArrivalOrder()
+{
+  // Dynamic pairing with shuffled, staggered arrivals: identical bytes every
+  // time, whatever the pairing. Also the other algorithms under the same delays.
+  const std::uint8_t bg[4] = { 0, 0, 0, 255 };
+  std::mt19937 g(23);
+  int distinctPairings = 0;
+  for (int P : { 3, 6, 8 })
+  {
+    test::SceneParams p;
+    p.Width = 160;
+    p.Height = 120;
+    p.Ranks = P;
+    p.Seed = static_cast<unsigned>(P);
+    Case c = MakeCase(p, bg);
+    std::vector<std::vector<std::pair<int, int>>> seen;
+    for (int trial = 0; trial < 6; ++trial)
+    {
+      std::vector<int> order(static_cast<std::size_t>(P));
+      std::iota(order.begin(), order.end(), 0);
+      std::shuffle(order.begin(), order.end(), g);
+      std::vector<int> delay(static_cast<std::size_t>(P));
+      for (int k = 0; k < P; ++k)
+      {
+        delay[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])] = 6 * k + static_cast<int>(g() % 4);
+      }
+      for (CompositeAlgorithm a : Algorithms)
+      {
+        auto comps = MakeCompositors(a, P);
+        CompositeOptions o;
+        o.Sparse = trial % 2 == 1;
+        std::memcpy(o.Background, bg, 4);
+        Frame f = RunFrame(c.Inputs, comps, o, delay);
+        SL_CHECK(test::SameBytes(f.Result, c.Reference));
+        SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
+        SL_CHECK(f.Pending == 0);
+        if (a == CompositeAlgorithm::DynamicPairing)
+        {
+          const auto& pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
+          SL_CHECK(static_cast<int>(pairs.size()) == P - 1); // P-1 merges in all
+          if (std::find(seen.begin(), seen.end(), pairs) == seen.end())
+          {
+            seen.push_back(pairs);
+          }
+        }
+      }
+    }
+    distinctPairings += static_cast<int>(seen.size());
+    std::printf("dynamic pairing P=%d: %zu distinct pairings over 6 arrival orders\n", P, seen.size());
+  }
+  (void)distinctPairings;
+}
+
+void TestStats()
+{
+  // Byte counts against the cost formulas (full mode, P = 4, 64 x 48).
+  const int P = 4;
+  test::SceneParams p;
+  p.Ranks = P;
+  const std::uint8_t bg[4] = { 0, 0, 0, 0 };
+  Case c = MakeCase(p, bg);
+  const std::int64_t S = 8LL * 64 * 48;
+  {
+    auto comps = MakeCompositors(CompositeAlgorithm::PairwiseTree, P);
+    Frame f = RunFrame(c.Inputs, comps, CompositeOptions());
+    // size check: 16 bytes up + 16 down per non-root edge
+    SL_CHECK(f.Stats[1].BytesSent == S + 16);
+    SL_CHECK(f.Stats[0].BytesReceived == 2 * S + 2 * 16);
+    SL_CHECK(f.Stats[0].MessagesReceived == 4);
+    std::int64_t sent = 0, recv = 0;
+    for (const auto& s : f.Stats)
+    {
+      sent += s.BytesSent;
+      recv += s.BytesReceived;
+    }
+    SL_CHECK(sent == recv);
+  }
+  {
+    auto comps = MakeCompositors(CompositeAlgorithm::BinarySwap, P);
+    Frame f = RunFrame(c.Inputs, comps, CompositeOptions());
+    // rank 3: S/2 + S/4 in the swap, S/4 in the gather, 16 in the size check
+    SL_CHECK(f.Stats[3].BytesSent == S / 2 + S / 4 + S / 4 + 16);
+    SL_CHECK(f.Stats[0].BytesSent == S / 2 + S / 4 + 2 * 16);
+  }
+  {
+    // Sparse on a mostly empty image moves far fewer bytes.
+    test::SceneParams q = p;
+    q.Spheres = 3;
+    q.Ties = false;
+    Case d = MakeCase(q, bg);
+    auto comps = MakeCompositors(CompositeAlgorithm::BinarySwap, P);
+    CompositeOptions o;
+    Frame full = RunFrame(d.Inputs, comps, o);
+    o.Sparse = true;
+    Frame sparse = RunFrame(d.Inputs, comps, o);
+    SL_CHECK(sparse.Stats[1].BytesSent * 3 < full.Stats[1].BytesSent);
+    SL_CHECK(test::SameBytes(full.Result, sparse.Result));
+  }
+}
+
+void TestLarge()
+{
+  // 8192 x 8192 at P = 2: pairwise tree full, binary swap sparse.
+  const std::uint8_t bg[4] = { 0, 0, 0, 0 };
+  test::SceneParams p;
+  p.Width = 8192;
+  p.Height = 8192;
+  p.Ranks = 2;
+  p.Spheres = 30;
+  p.RadiusFraction = 0.02;
+  p.GarbageBackground = false;
+  Case c = MakeCase(p, bg);
+  {
+    auto comps = MakeCompositors(CompositeAlgorithm::PairwiseTree, 2);
+    Frame f = RunFrame(c.Inputs, comps, CompositeOptions());
+    SL_CHECK(test::SameBytes(f.Result, c.Reference));
+  }
+  {
+    auto comps = MakeCompositors(CompositeAlgorithm::BinarySwap, 2);
+    CompositeOptions o;
+    o.Sparse = true;
+    Frame f = RunFrame(c.Inputs, comps, o);
+    SL_CHECK(test::SameBytes(f.Result, c.Reference));
+    const std::int64_t active = static_cast<std::int64_t>(c.Reference.CountActivePixels());
+    std::printf("8192^2 sparse: rank 1 sent %lld bytes, %lld active pixels in the composite\n",
+      static_cast<long long>(f.Stats[1].BytesSent), static_cast<long long>(active));
+    SL_CHECK(f.Stats[1].BytesSent < 8 * active + 8LL * 8192 * 8192 / 100);
+  }
+}
+
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  TestKernels();
+  TestSparseCodec();
+  TestSizes();
+  TestReuseAndSwitch();
+  TestMismatch();
+  TestArrivalOrder();
+  TestStats();
+  if (argc > 1 && std::string(argv[1]) == "large")
+  {
+    TestLarge();
+  }
+  return sortlast::test::Result();
+}

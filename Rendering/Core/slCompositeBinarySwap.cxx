@@ -1,0 +1,88 @@
+#include "slCompositeBinarySwap.h"
+
+namespace sortlast
+{
+
+namespace
+{
+int LargestPowerOfTwoAtMost(int p)
+{
+  int p2 = 1;
+  while (2 * p2 <= p)
+  {
+    p2 *= 2;
+  }
+  return p2;
+}
+} // namespace
+
+void CompositeBinarySwap::FinalSpan(
+  int rank, int p2, std::size_t n, std::size_t* begin, std::size_t* end)
+{
+  std::size_t lo = 0, hi = n;
+  for (int bit = p2 / 2; bit >= 1; bit /= 2)
+  {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (rank & bit)
+    {
+      lo = mid;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  *begin = lo;
+  *end = hi;
+}
+
+bool CompositeBinarySwap::Run()
+{
+  const int rank = this->Comm->Rank();
+  const int size = this->Comm->Size();
+  const int p2 = LargestPowerOfTwoAtMost(size);
+  bool ok = true;
+
+  // Fold the remainder onto the first ranks.
+  if (rank >= p2)
+  {
+    return this->SendSpan(rank - p2, TagFold, 0, this->N);
+  }
+  if (rank + p2 < size)
+  {
+    ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N) && ok;
+  }
+
+  // Swap halves.
+  std::size_t lo = 0, hi = this->N;
+  for (int bit = p2 / 2; bit >= 1; bit /= 2)
+  {
+    const int partner = rank ^ bit;
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (rank & bit)
+    {
+      ok = this->ExchangeSpan(partner, TagSwap, lo, mid, mid, hi) && ok;
+      lo = mid;
+    }
+    else
+    {
+      ok = this->ExchangeSpan(partner, TagSwap, mid, hi, lo, mid) && ok;
+      hi = mid;
+    }
+  }
+
+  // Gather to rank 0.
+  if (rank != 0)
+  {
+    return this->SendSpan(0, TagGather, lo, hi) && ok;
+  }
+  for (int r = 1; r < p2; ++r)
+  {
+    std::size_t b, e;
+    FinalSpan(r, p2, this->N, &b, &e);
+    ok = this->ReceiveSpan(r, TagGather, b, e, /*copy=*/true) && ok;
+  }
+  return ok;
+}
+
+} // namespace sortlast

@@ -1,0 +1,45 @@
+// SortLast rendering core: binary swap with a fold for non-powers of two,
+// then a gather to rank 0.
+//
+// Let P2 be the largest power of two <= P. Fold: ranks P2..P-1 send their
+// whole image to rank - P2 (which merges it) and are done. Swap: for each bit
+// b of P2, from the highest, rank r and r^b split the pixel span they still
+// own in two halves [lo, mid) / [mid, hi) (mid = lo + (hi - lo) / 2; the rank
+// without bit b keeps the lower half), send each other the half the other
+// keeps and merge what arrives. After log2 P2 rounds each rank owns about
+// N/P2 pixels of the final image. Gather: ranks 1..P2-1 send their span to
+// rank 0, which places it (no merge needed).
+//
+// Spans are contiguous pixel ranges of the row-major image, not rectangles,
+// so any W x H (1 x 1, 997 x 1, W*H not divisible by P) works; spans may be
+// empty (0-byte messages) when N < P.
+//
+// Cost (full mode, S = image bytes): (1 - 1/P2) S sent per swapping rank in
+// log2 P2 messages, + S/P2 in the gather; the fold adds S for each extra rank.
+//
+// Not here: radix-k, telescoping (the fold is simpler and, per Moreland
+// 2018, about as good for small remainders).
+#ifndef slCompositeBinarySwap_h
+#define slCompositeBinarySwap_h
+
+#include "slCompositor.h"
+
+namespace sortlast
+{
+
+class CompositeBinarySwap : public Compositor
+{
+public:
+  const char* Name() const override { return "binary-swap"; }
+
+  /// The span [*begin, *end) of n pixels that rank `rank` of the P2 swapping
+  /// ranks owns after the swap rounds.
+  static void FinalSpan(int rank, int p2, std::size_t n, std::size_t* begin, std::size_t* end);
+
+protected:
+  bool Run() override;
+};
+
+} // namespace sortlast
+
+#endif

@@ -1,0 +1,54 @@
+// SortLast rendering core: dynamic pairing, ranks merged in the order they
+// become ready, so a slow rank does not stall the others.
+//
+// Root-coordinated: rank 0 is the coordinator and the final receiver.
+//  - Each rank r > 0 sends READY(r, W, H) to rank 0 when it enters
+//    Composite() (i.e. when it finished rasterizing).
+//  - Rank 0 keeps a FIFO of ready ranks; whenever two are queued it pops
+//    a (earlier) and b and orders "a: send your image to b", "b: receive from
+//    a". b merges and reports READY again; a is done with data. When one
+//    holder is left (all others merged into it, nothing in flight) rank 0
+//    orders it to send to rank 0, which merges it into its own image.
+//  - The size check rides on READY: rank 0 pairs only ranks whose size
+//    matches its own. On any mismatch it stops pairing, lets the pairs in
+//    flight finish, and once every rank has reported tells every rank
+//    DONE(false). Otherwise every rank gets DONE(true) after its last order
+//    and once all ranks have arrived. So every rank returns the same verdict
+//    and no rank waits for a message that never comes.
+// Output bytes do not depend on the pairing (slZMerge.h: the merge is min
+// over a total order). Messages: per non-root rank 1 data send, 1 + (number
+// of merges it did) READY, 1 ORDER per action, 1 DONE. Sends are whole
+// images (raw or sparse).
+//
+// Not here: a decentralised tournament. Rank 0 must have entered Composite()
+// before any pairing happens (its own arrival is not waited for otherwise:
+// it merges only the last holder).
+#ifndef slCompositeDynamicPairing_h
+#define slCompositeDynamicPairing_h
+
+#include "slCompositor.h"
+
+namespace sortlast
+{
+
+class CompositeDynamicPairing : public Compositor
+{
+public:
+  const char* Name() const override { return "dynamic-pairing"; }
+
+  /// For tests: the (sender, receiver) pairs rank 0 ordered in the last frame.
+  const std::vector<std::pair<int, int>>& GetLastPairs() const { return this->Pairs; }
+
+protected:
+  bool Run() override;
+  bool ChecksSizesItself() const override { return true; }
+
+private:
+  bool RunRoot();
+  bool RunOther();
+  std::vector<std::pair<int, int>> Pairs;
+};
+
+} // namespace sortlast
+
+#endif

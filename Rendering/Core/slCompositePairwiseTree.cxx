@@ -1,0 +1,25 @@
+#include "slCompositePairwiseTree.h"
+
+namespace sortlast
+{
+
+bool CompositePairwiseTree::Run()
+{
+  const int rank = this->Comm->Rank();
+  const int size = this->Comm->Size();
+  bool ok = true;
+  for (int s = 1; s < size; s <<= 1)
+  {
+    if (rank & s)
+    {
+      return this->SendSpan(rank - s, TagData, 0, this->N) && ok;
+    }
+    if (rank + s < size)
+    {
+      ok = this->ReceiveSpan(rank + s, TagData, 0, this->N) && ok;
+    }
+  }
+  return ok;
+}
+
+} // namespace sortlast

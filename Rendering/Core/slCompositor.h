@@ -1,0 +1,154 @@
+// SortLast rendering core: the interface every z-compositing algorithm
+// implements (one file per algorithm, like IceT's strategies), and the
+// machinery they share.
+//
+// Composite() is COLLECTIVE over a Communicator: every rank calls it every
+// frame with its own RGBA8 + float32 depth image (slImage.h). On return rank 0
+// holds the composite; other ranks' images are left as they were.
+//
+// Result (bit for bit the same for every algorithm, full or sparse, any P,
+// any arrival order): per pixel, the minimum over all ranks of the key of
+// slZMerge.h -- the smaller depth wins, equal depth -> the smaller packed
+// RGBA (little-endian uint32 of the 4 bytes) wins. Pixels no rank drew
+// (depth >= 1) come out as Options.Background with depth exactly 1.0f, even at
+// P = 1, so an image does not change with the rank count.
+//
+// Sizes: every rank must pass an image of the same width x height with
+// Color.size() == 4*W*H and Depth.size() == W*H, at most MaxPixels pixels
+// (0 x 0 is allowed). Otherwise Composite() returns false on EVERY rank
+// (the size check is itself collective and never deadlocks) and rank 0's
+// image is unchanged.
+//
+// Sparse (per frame, Options.Sparse): spans travel as slSparseImage.h
+// encodings (bounding rectangle + runs of active pixels) instead of raw keys.
+// The result is identical; only the bytes moved differ.
+//
+// Statistics (this rank, last frame): bytes and messages sent / received
+// (every message counts, including the small control messages of the size
+// check and of dynamic pairing), and milliseconds per stage.
+//
+// Not here: MPI or VTK (the Communicator abstracts them), colour blending or
+// translucency (this is opaque z-compositing only), multi-tile displays.
+#ifndef slCompositor_h
+#define slCompositor_h
+
+#include "slCommunicator.h"
+#include "slImage.h"
+#include "slSparseImage.h"
+#include "slZMerge.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace sortlast
+{
+
+enum class CompositeAlgorithm : int
+{
+  PairwiseTree = 0,   // slCompositePairwiseTree.h
+  BinarySwap = 1,     // slCompositeBinarySwap.h
+  DynamicPairing = 2, // slCompositeDynamicPairing.h
+};
+
+struct CompositeOptions
+{
+  bool Sparse = false;
+  std::uint8_t Background[4] = { 0, 0, 0, 0 };
+};
+
+struct CompositeStats
+{
+  std::int64_t BytesSent = 0;
+  std::int64_t BytesReceived = 0;
+  int MessagesSent = 0;
+  int MessagesReceived = 0;
+  double TotalMs = 0;       // whole Composite() call
+  double CheckMs = 0;       // the collective size check
+  double LoadMs = 0;        // image -> pixel keys (+ bounding rectangle if sparse)
+  double EncodeMs = 0;      // sparse encoding
+  double CommunicateMs = 0; // inside Send / Receive / SendReceive (includes waiting)
+  double MergeMs = 0;       // z-merge and decoding of received spans
+  double StoreMs = 0;       // pixel keys -> image on rank 0
+};
+
+/// Message tags the compositors use (all below 16).
+enum CompositeTag : int
+{
+  TagCheckUp = 1,
+  TagCheckDown = 2,
+  TagData = 3,
+  TagFold = 4,
+  TagSwap = 5,
+  TagGather = 6,
+  TagReady = 7,
+  TagOrder = 8,
+  NumberOfTags = 16
+};
+
+class Compositor
+{
+public:
+  /// Images of more pixels are refused (messages stay below 2^31 bytes).
+  static constexpr std::size_t MaxPixels = std::size_t(1) << 27;
+
+  virtual ~Compositor() = default;
+  virtual const char* Name() const = 0;
+
+  /// Collective; see the file comment. False on every rank on a size
+  /// mismatch; false on a rank that saw a malformed message.
+  bool Composite(Communicator& comm, ImageRGBAZ& image, const CompositeOptions& options,
+    CompositeStats* stats = nullptr);
+
+  const CompositeStats& GetStats() const { return this->Stats; }
+
+protected:
+  /// The algorithm: Keys / Rect are loaded (if ImageValid); on return rank 0's
+  /// Keys must hold the composite.
+  virtual bool Run() = 0;
+  /// True when Run() makes the size check itself (dynamic pairing does, so
+  /// that ranks start pairing before the last one arrives). Run() is then
+  /// called even when ImageValid is false.
+  virtual bool ChecksSizesItself() const { return false; }
+
+  // ---- shared helpers for Run() ----
+  /// Collective over all ranks: true iff every rank has a valid image of the
+  /// same size. Binomial reduce to rank 0 then binomial broadcast.
+  bool AgreeOnSize();
+  /// Sends Keys[begin, end) (raw or sparse-encoded) to dest.
+  bool SendSpan(int dest, int tag, std::size_t begin, std::size_t end);
+  /// Receives a span from source and merges it into Keys[begin, end)
+  /// (copy = overwrite instead of merge).
+  bool ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, bool copy = false);
+  /// Sends Keys[sendBegin, sendEnd) to partner while receiving its
+  /// Keys[keepBegin, keepEnd) and merges that in.
+  bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
+    std::size_t keepBegin, std::size_t keepEnd);
+  bool SendSmall(const std::int32_t msg[4], int dest, int tag);
+  bool ReceiveSmall(std::int32_t msg[4], int source, int tag, int* from = nullptr);
+
+  Communicator* Comm = nullptr;
+  const CompositeOptions* Options = nullptr;
+  CompositeStats Stats;
+  bool ImageValid = false;
+  int Width = 0;
+  int Height = 0;
+  std::size_t N = 0;
+  std::vector<PixelKey> Keys;
+  PixelRect Rect; // conservative bounds of the active pixels in Keys
+  std::vector<PixelKey> SendBuffer;
+  std::vector<PixelKey> ReceiveBuffer;
+  std::vector<std::uint32_t> RunsScratch;
+
+private:
+  bool Decode(std::size_t bytes, std::size_t begin, std::size_t end, bool copy);
+  void EnsureReceiveCapacity(std::size_t bytes);
+};
+
+std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm);
+const char* CompositeAlgorithmName(CompositeAlgorithm algorithm);
+
+} // namespace sortlast
+
+#endif

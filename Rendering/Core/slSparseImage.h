@@ -1,0 +1,87 @@
+// SortLast rendering core: the sort-last-sparse encoding of a span of pixels.
+//
+// The compositors work on an image as W*H pixel keys (slZMerge.h) in row-major
+// order and exchange contiguous spans [begin, end) of it. A sparse span is
+//
+//   SparseHeader (32 bytes)
+//   Active keys   : uint64 x header.Active   (the active pixels, in order)
+//   Runs          : uint32 pairs x header.Runs: (inactive count, active count)
+//
+// (IceT-like runs of inactive/active pixels; the keys come first so that they
+// stay 8-byte aligned.) The runs cover exactly header.Pixels pixels. The
+// header also carries a conservative bounding rectangle of the active pixels
+// of the whole image (pixels outside it are known to be background): the
+// encoder scans only inside it and emits the outside as inactive runs without
+// reading it, and receivers keep the union of rectangles.
+//
+// If the sparse form would be larger than the full span (very fragmented
+// images) the encoder writes Format Raw instead: header + all keys, so an
+// encoded span is never larger than SparseBound(pixels).
+//
+// Decoding validates every count against the buffer and the span, so a
+// malformed or mismatched message is reported (false), never read past.
+//
+// Not here: messages, ranks.
+#ifndef slSparseImage_h
+#define slSparseImage_h
+
+#include "slZMerge.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sortlast
+{
+
+/// Half-open pixel rectangle [X0, X1) x [Y0, Y1); empty when X0 >= X1 or Y0 >= Y1.
+struct PixelRect
+{
+  int X0 = 0, Y0 = 0, X1 = 0, Y1 = 0;
+  bool Empty() const { return this->X0 >= this->X1 || this->Y0 >= this->Y1; }
+};
+
+PixelRect UnionRect(const PixelRect& a, const PixelRect& b);
+
+/// Exact bounding rectangle of the non-background keys of a w x h image.
+PixelRect ActiveRect(const PixelKey* keys, int w, int h);
+
+struct SparseHeader
+{
+  enum : std::uint32_t
+  {
+    Sparse = 0x53504c31u, // "1LPS"
+    Raw = 0x52504c31u
+  };
+  std::uint32_t Format;
+  std::uint32_t Pixels;
+  std::uint32_t Runs;
+  std::uint32_t Active;
+  std::int32_t X0, Y0, X1, Y1;
+};
+static_assert(sizeof(SparseHeader) == 32, "SparseHeader layout");
+
+/// Largest encoding of a span of `pixels` pixels, in bytes.
+inline std::size_t SparseBound(std::size_t pixels)
+{
+  return sizeof(SparseHeader) + 8 * pixels;
+}
+
+/// Encodes keys[begin, end) of an image `width` pixels wide whose active
+/// pixels all lie in `rect` into `out` (resized to hold at least
+/// SparseBound(end - begin) bytes). Returns the encoded size in bytes.
+std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std::size_t end,
+  const PixelRect& rect, std::vector<PixelKey>& out, std::vector<std::uint32_t>& scratchRuns);
+
+/// Merges an encoded span into dst[0, pixels) (dst = min(dst, span)); on
+/// success *rect (if given) is the rectangle the sender declared.
+bool MergeSparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels,
+  PixelRect* rect = nullptr);
+
+/// Like MergeSparse but overwrites dst: inactive runs become BackgroundKey.
+bool CopySparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels,
+  PixelRect* rect = nullptr);
+
+} // namespace sortlast
+
+#endif

@@ -1,0 +1,83 @@
+// SortLast rendering core: the per-pixel z-merge every compositor uses.
+//
+// THE TIE RULE (a total order, so the composite is the same bytes for any
+// number of ranks and any merge order): each pixel becomes one 64-bit key
+//
+//     key = (OrderedDepthBits(depth) << 32) | PackedRGBA
+//
+// where OrderedDepthBits maps the float's bits to an unsigned integer that
+// sorts like the float (IEEE total order: -NaN < -inf < ... < -0 < +0 < ...
+// < 1 < ... < +inf < +NaN), and PackedRGBA is the 4 colour bytes read as a
+// little-endian uint32 (R | G<<8 | B<<16 | A<<24). The merge keeps the
+// SMALLER key: the smaller depth wins; at equal depth bits the smaller packed
+// colour wins (compare A, then B, then G, then R). min() over a total order is
+// associative and commutative, hence order independence.
+//
+// Background: a pixel is ACTIVE when its depth sorts below 1.0f in that order
+// (for ordinary values: depth < 1; also -0, negative values and -NaN).
+// Inactive pixels (depth >= 1, +NaN) lose to every active pixel whatever
+// their colour: on input they all become BackgroundKey, and on output they
+// are written as the caller's background colour with depth exactly 1.0f.
+//
+// Kernels are streaming loops over raw arrays, compiled for AVX2 with a
+// generic fallback chosen at run time.
+//
+// Not here: images, ranks, messages.
+#ifndef slZMerge_h
+#define slZMerge_h
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace sortlast
+{
+
+using PixelKey = std::uint64_t;
+
+/// Every inactive pixel's key (sorts after every active key).
+constexpr PixelKey BackgroundKey = ~PixelKey(0);
+
+inline std::uint32_t OrderedDepthBits(float depth)
+{
+  std::uint32_t u;
+  std::memcpy(&u, &depth, 4);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+
+inline float DepthFromOrderedBits(std::uint32_t m)
+{
+  const std::uint32_t u = (m & 0x80000000u) ? (m & 0x7fffffffu) : ~m;
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+/// Keys below this are active (depth sorts below 1.0f).
+constexpr PixelKey ActiveKeyLimit = static_cast<PixelKey>(0x3f800000u | 0x80000000u) << 32;
+
+inline PixelKey MakeKey(float depth, const std::uint8_t rgba[4])
+{
+  std::uint32_t c;
+  std::memcpy(&c, rgba, 4);
+  const PixelKey k = (static_cast<PixelKey>(OrderedDepthBits(depth)) << 32) | c;
+  return k < ActiveKeyLimit ? k : BackgroundKey;
+}
+
+/// keys[i] = MakeKey(depth[i], rgba + 4i) for n pixels.
+void KeysFromImage(const std::uint8_t* rgba, const float* depth, std::size_t n, PixelKey* keys);
+
+/// Inverse of KeysFromImage for active keys; BackgroundKey becomes
+/// (background colour, depth 1.0f).
+void ImageFromKeys(
+  const PixelKey* keys, std::size_t n, const std::uint8_t background[4], std::uint8_t* rgba, float* depth);
+
+/// dst[i] = min(dst[i], src[i]) for n keys: the z-merge.
+void MergeKeys(PixelKey* dst, const PixelKey* src, std::size_t n);
+
+/// Number of keys that are not BackgroundKey.
+std::size_t CountActiveKeys(const PixelKey* keys, std::size_t n);
+
+} // namespace sortlast
+
+#endif
