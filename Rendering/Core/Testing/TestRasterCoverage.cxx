@@ -1,0 +1,374 @@
+// Coverage of the rasterizer core against an exact integer reference:
+//  - random triangles (vertices on the 1/256 grid, so snapping is exact)
+//    vs rtest::ReferenceCovers, one triangle at a time and in batches;
+//  - fill-rule quads: pixel centres exactly on the edges, both diagonals,
+//    neighbours tiling without gaps or double hits;
+//  - watertightness: a jittered grid covering the viewport (every pixel hit
+//    exactly once), a fan around a point, and a closed icosphere in
+//    perspective (every pixel hit 0 or 2 times);
+//  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images.
+#include "TestRasterCommon.h"
+#include "slCheck.h"
+
+#include <cstdio>
+#include <random>
+
+using namespace sortlast;
+
+namespace
+{
+struct Counted
+{
+  std::vector<std::uint32_t> Count;
+  ImageRGBAZ Image;
+  RasterStats Stats;
+};
+
+Counted RenderCounted(const RasterScene& scene, int threads = 2,
+  RasterShading shading = RasterShading::Flat)
+{
+  Counted c;
+  c.Count.assign(static_cast<std::size_t>(scene.Width) * scene.Height, 0);
+  RasterOptions o;
+  o.NumberOfThreads = threads;
+  o.Shading = shading;
+  o.BandHeight = 8;
+  o.CoverageCounter = c.Count.data();
+  Rasterizer r;
+  std::string err;
+  const bool ok = r.Render(scene, o, c.Image, &c.Stats, &err);
+  SL_CHECK(ok);
+  return c;
+}
+
+RasterScene ScreenScene(int w, int h, const std::vector<double>& pts, const std::vector<std::uint32_t>& tri)
+{
+  RasterScene s;
+  rtest::PixelCamera(s, w, h);
+  RasterMesh m;
+  m.PointsDouble = pts.data();
+  m.NumberOfPoints = pts.size() / 3;
+  m.Triangles = tri.data();
+  m.NumberOfTriangles = tri.size() / 3;
+  s.Meshes.push_back(m);
+  return s;
+}
+
+void TestRandomTriangles()
+{
+  const int W = 64, H = 64;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> coord(-8 * 256, 72 * 256);
+  std::uniform_int_distribution<int> small(-4 * 256, 4 * 256);
+  int mismatches = 0, covered = 0;
+  std::vector<std::uint32_t> batchRef(W * H, 0);
+  std::vector<double> batchPts;
+  std::vector<std::uint32_t> batchTri;
+  for (int it = 0; it < 600; ++it)
+  {
+    std::int64_t x[3], y[3];
+    const int kind = it % 3;
+    for (int k = 0; k < 3; ++k)
+    {
+      if (kind == 0)
+      {
+        x[k] = coord(rng);
+        y[k] = coord(rng);
+      }
+      else
+      {
+        // small triangles near a random point; kind 2 snaps to whole/half pixels
+        // so that centres fall on edges and vertices often
+        const int cx = coord(rng) / 2 + 16 * 256, cy = coord(rng) / 2 + 16 * 256;
+        x[k] = cx + small(rng);
+        y[k] = cy + small(rng);
+        if (kind == 2)
+        {
+          x[k] = (x[k] / 128) * 128;
+          y[k] = (y[k] / 128) * 128;
+        }
+      }
+    }
+    std::vector<double> pts;
+    for (int k = 0; k < 3; ++k)
+    {
+      pts.insert(pts.end(), { x[k] / 256.0, y[k] / 256.0, 0.0 });
+      batchPts.insert(batchPts.end(), { x[k] / 256.0, y[k] / 256.0, 0.0 });
+    }
+    const std::uint32_t b = static_cast<std::uint32_t>(batchTri.size());
+    batchTri.insert(batchTri.end(), { b, b + 1, b + 2 });
+    const std::vector<std::uint32_t> tri = { 0, 1, 2 };
+    const Counted c = RenderCounted(ScreenScene(W, H, pts, tri), 1 + it % 2);
+    for (int py = 0; py < H; ++py)
+    {
+      for (int px = 0; px < W; ++px)
+      {
+        const bool ref = rtest::ReferenceCovers(x, y, px, py);
+        batchRef[py * W + px] += ref ? 1 : 0;
+        covered += ref ? 1 : 0;
+        if ((c.Count[py * W + px] != 0) != ref || c.Count[py * W + px] > 1)
+        {
+          ++mismatches;
+        }
+      }
+    }
+  }
+  std::printf("random triangles: %d covered pixels in the reference, %d mismatches\n", covered, mismatches);
+  SL_CHECK(covered > 10000);
+  SL_CHECK(mismatches == 0);
+  // All at once, two threads: same per-pixel counts.
+  const Counted all = RenderCounted(ScreenScene(W, H, batchPts, batchTri), 2);
+  SL_CHECK(all.Count == batchRef);
+  SL_CHECK(all.Stats.TrianglesSubmitted == 600);
+}
+
+void TestFillRuleQuads()
+{
+  const int W = 32, H = 32;
+  // Quads whose edges pass exactly through pixel centres (x.5) and through
+  // pixel corners (integers); each split along one diagonal or the other.
+  int bad = 0;
+  for (int variant = 0; variant < 4; ++variant)
+  {
+    const double off = (variant & 1) ? 0.5 : 0.0;
+    const bool otherDiagonal = (variant & 2) != 0;
+    std::vector<double> pts;
+    std::vector<std::uint32_t> tri;
+    // a 4 x 4 grid of adjacent quads of 6 x 5 pixels starting at (2 + off, 3 + off)
+    for (int j = 0; j < 4; ++j)
+    {
+      for (int i = 0; i < 4; ++i)
+      {
+        const double x0 = 2 + off + 6 * i, x1 = x0 + 6, y0 = 3 + off + 5 * j, y1 = y0 + 5;
+        const std::uint32_t b = static_cast<std::uint32_t>(pts.size() / 3);
+        pts.insert(pts.end(), { x0, y0, 0, x1, y0, 0, x1, y1, 0, x0, y1, 0 });
+        if (otherDiagonal)
+        {
+          tri.insert(tri.end(), { b, b + 1, b + 3, b + 1, b + 2, b + 3 });
+        }
+        else
+        {
+          tri.insert(tri.end(), { b, b + 1, b + 2, b, b + 2, b + 3 });
+        }
+      }
+    }
+    const Counted c = RenderCounted(ScreenScene(W, H, pts, tri), 2);
+    // Expected: centre (px + .5) in [x0, x1) (left included), (py + .5) in
+    // (y0, y1] (top included, y up) of the union [2+off, 26+off) x (3+off, 23+off].
+    for (int py = 0; py < H; ++py)
+    {
+      for (int px = 0; px < W; ++px)
+      {
+        const double cx = px + 0.5, cy = py + 0.5;
+        const bool in = cx >= 2 + off && cx < 26 + off && cy > 3 + off && cy <= 23 + off;
+        if (c.Count[py * W + px] != (in ? 1u : 0u))
+        {
+          ++bad;
+        }
+      }
+    }
+  }
+  std::printf("fill-rule quads: %d bad pixels\n", bad);
+  SL_CHECK(bad == 0);
+}
+
+void TestJitteredGrid()
+{
+  // A grid of (n+1)^2 vertices spanning beyond the viewport, interior vertices
+  // jittered off the grid by < 0.25 cell (no fold-overs; off the 1/256 lattice),
+  // random diagonals: every pixel must be hit exactly once.
+  const int W = 97, H = 61, n = 23;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jit(-0.2, 0.2);
+  std::vector<double> pts;
+  const double x0 = -3.3, x1 = W + 2.7, y0 = -2.1, y1 = H + 4.2;
+  for (int j = 0; j <= n; ++j)
+  {
+    for (int i = 0; i <= n; ++i)
+    {
+      double x = x0 + (x1 - x0) * i / n, y = y0 + (y1 - y0) * j / n;
+      if (i > 0 && i < n && j > 0 && j < n)
+      {
+        x += jit(rng) * (x1 - x0) / n;
+        y += jit(rng) * (y1 - y0) / n;
+      }
+      pts.insert(pts.end(), { x, y, 0.25 * std::sin(x * 0.1) });
+    }
+  }
+  std::vector<std::uint32_t> tri;
+  for (int j = 0; j < n; ++j)
+  {
+    for (int i = 0; i < n; ++i)
+    {
+      const std::uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      if (rng() & 1)
+      {
+        tri.insert(tri.end(), { a, b, d, a, d, c });
+      }
+      else
+      {
+        tri.insert(tri.end(), { a, b, c, b, d, c });
+      }
+    }
+  }
+  int zero = 0, twice = 0;
+  for (int threads = 1; threads <= 3; ++threads)
+  {
+    const Counted c = RenderCounted(ScreenScene(W, H, pts, tri), threads, RasterShading::Gouraud);
+    for (std::uint32_t v : c.Count)
+    {
+      zero += v == 0;
+      twice += v > 1;
+    }
+  }
+  std::printf("jittered grid: %d pixels missed, %d hit twice\n", zero, twice);
+  SL_CHECK(zero == 0 && twice == 0);
+}
+
+void TestFan()
+{
+  // 200 thin triangles around one centre, all sharing edges: the union is a
+  // polygon, every pixel inside hit once, outside never (vs the reference).
+  const int W = 80, H = 80;
+  std::vector<double> pts = { 40.3, 39.7, 0 };
+  const int n = 200;
+  for (int i = 0; i < n; ++i)
+  {
+    const double a = 2 * M_PI * i / n;
+    pts.insert(pts.end(), { 40.3 + 35 * std::cos(a), 39.7 + 33 * std::sin(a), 0 });
+  }
+  std::vector<std::uint32_t> tri;
+  for (int i = 0; i < n; ++i)
+  {
+    tri.insert(tri.end(), { 0u, static_cast<std::uint32_t>(1 + i), static_cast<std::uint32_t>(1 + (i + 1) % n) });
+  }
+  const Counted c = RenderCounted(ScreenScene(W, H, pts, tri), 2);
+  int twice = 0, wrong = 0;
+  for (int py = 0; py < H; ++py)
+  {
+    for (int px = 0; px < W; ++px)
+    {
+      int ref = 0;
+      for (int i = 0; i < n; ++i)
+      {
+        std::int64_t x[3], y[3];
+        for (int k = 0; k < 3; ++k)
+        {
+          const std::uint32_t v = tri[3 * i + k];
+          x[k] = static_cast<std::int64_t>(std::nearbyint(pts[3 * v] * 256));
+          y[k] = static_cast<std::int64_t>(std::nearbyint(pts[3 * v + 1] * 256));
+        }
+        ref += rtest::ReferenceCovers(x, y, px, py) ? 1 : 0;
+      }
+      twice += c.Count[py * W + px] > 1;
+      wrong += static_cast<int>(c.Count[py * W + px]) != ref;
+    }
+  }
+  std::printf("fan: %d hit twice, %d differ from the reference\n", twice, wrong);
+  SL_CHECK(twice == 0 && wrong == 0);
+}
+
+void TestClosedSphere()
+{
+  // A closed icosphere in perspective: a ray through a pixel centre enters
+  // and leaves once, so every pixel is hit 0 or 2 times; its centre twice.
+  rtest::Mesh m = rtest::Icosphere(4);
+  RasterScene s;
+  s.Width = 151;
+  s.Height = 127;
+  const double eye[3] = { 0.3, 0.2, 3.5 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+  rtest::LookAt(eye, at, up, s.Camera.View);
+  rtest::Perspective(40, 151.0 / 127.0, 0.5, 10, s.Camera.Projection);
+  std::copy(eye, eye + 3, s.Camera.Position);
+  s.Meshes.push_back(rtest::MakeMesh(m));
+  int odd = 0, two = 0, more = 0;
+  for (int threads = 1; threads <= 2; ++threads)
+  {
+    const Counted c = RenderCounted(s, threads, RasterShading::Gouraud);
+    for (std::uint32_t v : c.Count)
+    {
+      odd += (v & 1);
+      two += v == 2;
+      more += v > 2;
+    }
+    SL_CHECK(c.Count[63 * 151 + 75] == 2);
+  }
+  std::printf("closed sphere: %d pixels hit twice, %d odd, %d more than twice\n", two, odd, more);
+  SL_CHECK(odd == 0 && more == 0 && two > 2000);
+}
+
+void TestThreadsAndSizes()
+{
+  rtest::Mesh m = rtest::Icosphere(3);
+  RasterScene s;
+  s.Width = 200;
+  s.Height = 150;
+  const double eye[3] = { 0, 0, 3 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+  rtest::LookAt(eye, at, up, s.Camera.View);
+  rtest::Perspective(30, 200.0 / 150.0, 0.5, 10, s.Camera.Projection);
+  std::copy(eye, eye + 3, s.Camera.Position);
+  s.Meshes.push_back(rtest::MakeMesh(m));
+  s.Meshes.back().Material.Specular = 0.5;
+  s.Meshes.back().Material.SpecularPower = 20;
+  s.Lights.push_back(RasterLight());
+  for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+  {
+    ImageRGBAZ ref;
+    for (int threads = 1; threads <= 3; ++threads)
+    {
+      RasterOptions o;
+      o.NumberOfThreads = threads;
+      o.Shading = sh;
+      o.BandHeight = threads == 3 ? 7 : 32;
+      Rasterizer r;
+      ImageRGBAZ im;
+      SL_CHECK(r.Render(s, o, im));
+      if (threads == 1)
+      {
+        ref = im;
+        SL_CHECK(im.CountActivePixels() > 3000);
+      }
+      else
+      {
+        SL_CHECK(im.Color == ref.Color && im.Depth == ref.Depth);
+      }
+    }
+  }
+  // 1x1 and 0x0
+  Rasterizer r;
+  ImageRGBAZ im;
+  RasterOptions o;
+  s.Width = s.Height = 1;
+  SL_CHECK(r.Render(s, o, im));
+  SL_CHECK(im.Width == 1 && im.Height == 1 && im.Depth[0] < 1.0f && im.Color[3] == 255);
+  s.Width = s.Height = 0;
+  SL_CHECK(r.Render(s, o, im));
+  SL_CHECK(im.NumberOfPixels() == 0);
+  s.Width = 20000;
+  s.Height = 10;
+  std::string err;
+  SL_CHECK(!r.Render(s, o, im, nullptr, &err) && !err.empty());
+  // empty scene: background everywhere
+  RasterScene e;
+  e.Width = 5;
+  e.Height = 3;
+  SL_CHECK(r.Render(e, o, im));
+  bool clear = true;
+  for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
+  {
+    clear = clear && im.Depth[i] == 1.0f && im.Color[4 * i] == 0 && im.Color[4 * i + 3] == 0;
+  }
+  SL_CHECK(clear);
+}
+} // namespace
+
+int main()
+{
+  TestRandomTriangles();
+  TestFillRuleQuads();
+  TestJitteredGrid();
+  TestFan();
+  TestClosedSphere();
+  TestThreadsAndSizes();
+  return sortlast::test::Result();
+}

@@ -1,0 +1,122 @@
+// SortLast rasterizer core, stage 0: the input.
+//
+// A RasterScene is everything the software rasterizer reads, as plain arrays
+// the caller owns (the VTK adapter points them into vtkPolyData / its own
+// converted copies; tests fill them by hand):
+//   - meshes: triangles as 3 point indices each, points as float or double
+//     xyz, optional per-point normals (float xyz), optional per-point RGBA8
+//     colours (else one colour), a 4x4 double modeling matrix and a material
+//     (VTK's vtkProperty model: ambient, diffuse, specular, specular power,
+//     ambient/diffuse/specular colours, opacity);
+//   - the camera: view and projection matrices as VTK/OpenGL give them
+//     (row-major, column vectors: clip = Projection * View * Model * p, clip z
+//     in [-w, w], i.e. vtkCamera::GetCompositeProjectionTransformMatrix's
+//     convention), the camera position in world coordinates, the image size;
+//   - lights: directional lights in VTK's model: a headlight, camera lights
+//     (position / focal point given in camera-light coordinates) and scene
+//     lights (world coordinates), each with a colour and an intensity, as a
+//     vtkLightKit produces them.
+//
+// Does not: own data, hold textures, translucency, lines/points, positional
+// (spot) light attenuation or cones (a positional light is taken as a
+// directional light from its position towards its focal point).
+#ifndef slRasterScene_h
+#define slRasterScene_h
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sortlast
+{
+
+enum class RasterShading : int
+{
+  Flat = 0,    // one lighting evaluation per triangle with its face normal
+  Gouraud = 1, // lighting per vertex, colours interpolated (the default)
+  Phong = 2    // normals and positions interpolated, lighting per pixel
+};
+
+/// vtkProperty's lighting model. Colours are linear RGB in [0, 1]; when a
+/// mesh has per-point colours they replace AmbientColor and DiffuseColor
+/// (VTK's default scalar material mode), their alpha multiplies Opacity.
+struct RasterMaterial
+{
+  double Ambient = 0.0;
+  double Diffuse = 1.0;
+  double Specular = 0.0;
+  double SpecularPower = 1.0;
+  double AmbientColor[3] = { 1, 1, 1 };
+  double DiffuseColor[3] = { 1, 1, 1 };
+  double SpecularColor[3] = { 1, 1, 1 };
+  double Opacity = 1.0;
+};
+
+struct RasterMesh
+{
+  // Points: exactly one of PointsFloat / PointsDouble, 3 values per point.
+  const float* PointsFloat = nullptr;
+  const double* PointsDouble = nullptr;
+  std::size_t NumberOfPoints = 0;
+  // Triangles: 3 indices per triangle into the points. Indices out of range
+  // make the triangle count as culled, never a crash.
+  const std::uint32_t* Triangles = nullptr;
+  std::size_t NumberOfTriangles = 0;
+  // Optional per-point normals (3 floats per point, any length; normalized
+  // after transformation). Without them Gouraud and Phong use face normals.
+  const float* Normals = nullptr;
+  // Optional per-point colours, RGBA8 (4 bytes per point); else Color.
+  const std::uint8_t* Colors = nullptr;
+  std::uint8_t Color[4] = { 255, 255, 255, 255 };
+  // Modeling matrix, row-major (vtkMatrix4x4::Element order), p' = M p.
+  double Matrix[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+  RasterMaterial Material;
+  // Optional bounds of the points in model coordinates (xmin, xmax, ymin,
+  // ymax, zmin, zmax) for the trivial frustum reject; HasBounds false = none.
+  bool HasBounds = false;
+  double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
+  bool BackfaceCulling = false;
+  bool FrontfaceCulling = false;
+};
+
+struct RasterCamera
+{
+  double View[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+  double Projection[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+  // Eye position in world coordinates (used to keep the transform relative
+  // to the camera; View must agree with it).
+  double Position[3] = { 0, 0, 0 };
+  // True for a parallel projection (view direction is then constant).
+  bool Parallel = false;
+};
+
+enum class RasterLightType : int
+{
+  Headlight = 0,   // at the camera, pointing where it looks
+  CameraLight = 1, // Position / FocalPoint in camera-light coordinates (VTK)
+  SceneLight = 2   // Position / FocalPoint in world coordinates
+};
+
+struct RasterLight
+{
+  RasterLightType Type = RasterLightType::Headlight;
+  double Position[3] = { 0, 0, 1 };
+  double FocalPoint[3] = { 0, 0, 0 };
+  double Color[3] = { 1, 1, 1 }; // vtkLight::DiffuseColor
+  double Intensity = 1.0;
+};
+
+struct RasterScene
+{
+  std::vector<RasterMesh> Meshes;
+  RasterCamera Camera;
+  // Switched-on lights. None: unlit (ambient + diffuse colour), as VTK does
+  // with every light switched off.
+  std::vector<RasterLight> Lights;
+  int Width = 0;
+  int Height = 0;
+};
+
+} // namespace sortlast
+
+#endif

@@ -1,0 +1,106 @@
+// SortLast rasterizer core, stage 1: modeling + viewing + projection of the
+// vertices, and the trivial frustum reject.
+//
+// Per mesh (PrepareMesh): the model-view matrix is composed in double
+// *relative to the camera*: its translation is R (t - eye) (R the view
+// rotation, t the model translation, eye the camera position), so scenes
+// placed 1e7 from the origin lose nothing to cancellation; the projection is
+// applied in double too. The mesh's bounding box (given, or computed here) is
+// transformed to clip space: a mesh whose 8 corners all lie outside one
+// frustum plane is rejected whole.
+//
+// Per vertex (TransformVertices): clip coordinates (double, not stored), an outcode
+// (which frustum / near / far / guard-band planes it lies outside, NaN), and
+// for vertices inside the guard band and between near and far: window x, y
+// snapped to fixed point (slRasterSetup.h: 8 fractional bits), window depth
+// z in [0, 1] (OpenGL's glDepthRange(0, 1)), 1/w. Also eye-space position and
+// unit normal (for lighting) and the base RGBA8 colour.
+//
+// Does not: clip (slRasterClip), light (slRasterShade), cull or assemble
+// triangles (slRasterSetup).
+#ifndef slRasterTransform_h
+#define slRasterTransform_h
+
+#include "slRasterScene.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sortlast
+{
+
+// Outcode bits of a clip-space vertex.
+enum RasterOutcode : std::uint16_t
+{
+  OutLeft = 1 << 0, // x < -w   (view frustum, for the trivial reject only)
+  OutRight = 1 << 1,
+  OutBottom = 1 << 2,
+  OutTop = 1 << 3,
+  OutNear = 1 << 4, // z < -w   (clipped)
+  OutFar = 1 << 5,  // z > w    (clipped)
+  OutGuardLeft = 1 << 6, // x < -gx w (guard band, clipped)
+  OutGuardRight = 1 << 7,
+  OutGuardBottom = 1 << 8,
+  OutGuardTop = 1 << 9,
+  OutW = 1 << 10,   // w < tiny positive (clipped: never divide by w <= 0)
+  OutNaN = 1 << 11, // a coordinate is NaN or infinite (triangle dropped)
+  OutRejectMask = 0x3f | OutW,
+  OutClipMask = OutNear | OutFar | OutGuardLeft | OutGuardRight | OutGuardBottom | OutGuardTop | OutW
+};
+
+/// Smallest w a vertex may keep (clip plane w >= RasterMinW).
+constexpr float RasterMinW = 1e-20f;
+
+/// Half-extent of the guard band in pixels: window x, y of any vertex that
+/// reaches the rasterizer lie in [-2^20, 2^20] (see slRasterSetup.h).
+constexpr double RasterGuardBandPixels = 1048576.0;
+
+/// Per-frame constants of one mesh.
+struct RasterMeshFrame
+{
+  double ModelView[16];  // row-major, relative to the camera
+  double Projection[16]; // the camera's
+  float NormalMatrix[9]; // inverse transpose of ModelView's 3x3
+  std::size_t VertexBase = 0;
+  std::size_t TriangleBase = 0;
+  bool Rejected = false; // whole mesh outside the frustum
+};
+
+/// Per-frame vertex arrays of all meshes (mesh m's vertex i is VertexBase+i).
+struct RasterVertices
+{
+  std::vector<std::int32_t> Fixed;      // 2 per vertex (window x, y, 8 fraction bits)
+  std::vector<float> WindowZ;           // window depth
+  std::vector<float> InvW;              // 1 / w
+  std::vector<std::uint16_t> Outcode;   // RasterOutcode bits
+  std::vector<float> EyePosition;       // 3 per vertex
+  std::vector<float> EyeNormal;         // 3 per vertex (unit; 0 if the mesh has none)
+  std::vector<std::uint32_t> Rgba;      // base colour, RGBA8 packed little-endian
+  std::vector<std::uint32_t> Lit;       // lit colour (Gouraud), written by slRasterShade
+  void Resize(std::size_t n);
+};
+
+/// Composes the matrices and does the whole-mesh trivial reject.
+void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame);
+
+/// Transforms vertices [begin, end) of one mesh (indices local to the mesh)
+/// for a width x height viewport.
+void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
+  std::size_t begin, std::size_t end, RasterVertices& out);
+
+/// Clip coordinates of mesh point i in double (the clipper recomputes them
+/// rather than storing them per vertex).
+void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::size_t i, double clip[4]);
+
+/// Window mapping and snapping shared by the transform and the clipper, so a
+/// vertex snaps to the same fixed-point position on every path.
+void ClipToWindow(double x, double y, double z, double w, int width, int height,
+  std::int32_t& fx, std::int32_t& fy, float& wz, float& invW);
+
+/// Outcode of a clip-space point for a width x height viewport.
+std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height);
+
+} // namespace sortlast
+
+#endif

@@ -1,0 +1,769 @@
+#include "slRasterizer.h"
+
+#include "slRasterClip.h"
+#include "slRasterSetup.h"
+#include "slRasterShade.h"
+#include "slRasterTransform.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+namespace sortlast
+{
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b)
+{
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+template <class F>
+void RunThreads(int n, F&& f)
+{
+  if (n <= 1)
+  {
+    f(0);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(n - 1);
+  for (int t = 1; t < n; ++t)
+  {
+    pool.emplace_back([&f, t]() { f(t); });
+  }
+  f(0);
+  for (auto& th : pool)
+  {
+    th.join();
+  }
+}
+
+struct PhongRecord
+{
+  float N[3][3];
+  float P[3][3];
+  std::uint32_t Mesh;
+};
+
+struct VertexChunk
+{
+  std::size_t Mesh, Begin, End;
+};
+
+constexpr int MaxThreads = 63;
+constexpr int LocalBits = 26;
+constexpr std::uint32_t LocalMask = (1u << LocalBits) - 1;
+constexpr std::uint32_t PhongFlag = 1u << 30;
+constexpr std::uint32_t BackFlag = 1u << 31;
+
+inline void Unpack(std::uint32_t c, float out[4])
+{
+  out[0] = static_cast<float>(c & 0xff);
+  out[1] = static_cast<float>((c >> 8) & 0xff);
+  out[2] = static_cast<float>((c >> 16) & 0xff);
+  out[3] = static_cast<float>(c >> 24);
+}
+
+inline void FaceNormal(const float* p0, const float* p1, const float* p2, float n[3])
+{
+  const float a[3] = { p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2] };
+  const float b[3] = { p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2] };
+  n[0] = a[1] * b[2] - a[2] * b[1];
+  n[1] = a[2] * b[0] - a[0] * b[2];
+  n[2] = a[0] * b[1] - a[1] * b[0];
+  const float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  const float il = l2 > 0 ? 1.0f / std::sqrt(l2) : 0.0f;
+  n[0] *= il;
+  n[1] *= il;
+  n[2] *= il;
+}
+} // namespace
+
+struct Rasterizer::Internals
+{
+  RasterVertices V;
+  std::vector<RasterMeshFrame> Frames;
+  std::vector<RasterShadeMaterial> Materials;
+  std::vector<char> UseFlat; // per mesh: lit per triangle
+  RasterLighting Lighting;
+
+  struct ThreadData
+  {
+    std::vector<SetupTriangle> Tris;
+    std::vector<PhongRecord> Phong;
+    std::vector<std::vector<std::uint32_t>> Bins;
+    std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
+  };
+  std::vector<ThreadData> Threads;
+  std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
+  std::vector<float> Bary;               // Phong: 2 per pixel
+
+  // frame state
+  const RasterScene* Scene = nullptr;
+  RasterShading Shading = RasterShading::Gouraud;
+  int Width = 0, Height = 0, BandHeight = 32, NumBands = 0;
+  std::uint32_t* Counter = nullptr;
+  ImageRGBAZ* Image = nullptr;
+
+  void SetupRange(int t, std::size_t gbegin, std::size_t gend);
+  void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
+    const float z[3], const float iw[3], const std::uint32_t rgba[3], const float (*n)[3],
+    const float (*p)[3]);
+  void RasterBand(int band);
+  void ShadeBand(int band);
+  template <int Mode, bool Count>
+  void RasterTriangle(int t, const SetupTriangle& tri, int y0, int y1);
+};
+
+Rasterizer::Rasterizer()
+  : Impl(new Internals)
+{
+}
+
+Rasterizer::~Rasterizer() = default;
+
+void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3],
+  const std::int32_t fy[3], const float z[3], const float iw[3], const std::uint32_t rgba[3],
+  const float (*n)[3], const float (*p)[3])
+{
+  ThreadData& td = this->Threads[t];
+  const RasterMesh& m = this->Scene->Meshes[mesh];
+  SetupTriangle tri;
+  int order[3];
+  bool back = false;
+  const SetupResult r =
+    SetupFixed(fx, fy, this->Width, this->Height, m.BackfaceCulling, m.FrontfaceCulling, tri, order, back);
+  if (r != SetupResult::Ok)
+  {
+    if (r == SetupResult::Empty)
+    {
+      ++td.Empty;
+    }
+    else
+    {
+      ++td.Culled;
+    }
+    return;
+  }
+  for (int k = 0; k < 3; ++k)
+  {
+    tri.Z[k] = z[order[k]];
+    tri.InvW[k] = iw[order[k]];
+  }
+  const bool flat = this->UseFlat[mesh] != 0;
+  if (flat)
+  {
+    float fn[3];
+    FaceNormal(p[0], p[1], p[2], fn);
+    if (fn[2] < 0) // towards the viewer, as VTK's derivative normals
+    {
+      fn[0] = -fn[0];
+      fn[1] = -fn[1];
+      fn[2] = -fn[2];
+    }
+    const float c[3] = { (p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3,
+      (p[0][2] + p[1][2] + p[2][2]) / 3 };
+    float a[4] = { 0, 0, 0, 0 };
+    for (int k = 0; k < 3; ++k)
+    {
+      float u[4];
+      Unpack(rgba[k], u);
+      for (int j = 0; j < 4; ++j)
+      {
+        a[j] += u[j];
+      }
+    }
+    const std::uint32_t base = static_cast<std::uint32_t>(a[0] / 3 + 0.5f) |
+      (static_cast<std::uint32_t>(a[1] / 3 + 0.5f) << 8) |
+      (static_cast<std::uint32_t>(a[2] / 3 + 0.5f) << 16) |
+      (static_cast<std::uint32_t>(a[3] / 3 + 0.5f) << 24);
+    const std::uint32_t lit = ShadePoint(this->Lighting, this->Materials[mesh], fn, c, base);
+    tri.Rgba[0] = tri.Rgba[1] = tri.Rgba[2] = lit;
+    tri.Extra = 0;
+  }
+  else
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      tri.Rgba[k] = rgba[order[k]];
+    }
+    tri.Extra = back ? BackFlag : 0u;
+    if (this->Shading == RasterShading::Phong)
+    {
+      PhongRecord rec;
+      for (int k = 0; k < 3; ++k)
+      {
+        for (int j = 0; j < 3; ++j)
+        {
+          rec.N[k][j] = n[order[k]][j];
+          rec.P[k][j] = p[order[k]][j];
+        }
+      }
+      rec.Mesh = static_cast<std::uint32_t>(mesh) | (back ? BackFlag : 0u);
+      tri.Extra |= PhongFlag | (static_cast<std::uint32_t>(td.Phong.size()) & LocalMask);
+      td.Phong.push_back(rec);
+    }
+  }
+  const std::uint32_t idx = static_cast<std::uint32_t>(td.Tris.size());
+  td.Tris.push_back(tri);
+  const int b0 = tri.MinY / this->BandHeight;
+  const int b1 = tri.MaxY / this->BandHeight;
+  for (int b = b0; b <= b1; ++b)
+  {
+    td.Bins[b].push_back(idx);
+  }
+}
+
+void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t gend)
+{
+  ThreadData& td = this->Threads[t];
+  const RasterVertices& V = this->V;
+  const RasterScene& scene = *this->Scene;
+  const bool gouraud = this->Shading == RasterShading::Gouraud;
+  for (std::size_t mi = 0; mi < scene.Meshes.size(); ++mi)
+  {
+    const RasterMesh& mesh = scene.Meshes[mi];
+    const RasterMeshFrame& fr = this->Frames[mi];
+    const std::size_t mb = fr.TriangleBase;
+    const std::size_t me = mb + mesh.NumberOfTriangles;
+    const std::size_t b = std::max(gbegin, mb);
+    const std::size_t e = std::min(gend, me);
+    if (b >= e)
+    {
+      continue;
+    }
+    if (fr.Rejected)
+    {
+      td.Rejected += e - b;
+      continue;
+    }
+    const bool flat = this->UseFlat[mi] != 0;
+    const bool useLit = gouraud && !flat;
+    const std::uint32_t np = static_cast<std::uint32_t>(
+      std::min<std::size_t>(mesh.NumberOfPoints, 0xffffffffu));
+    const std::size_t vb = fr.VertexBase;
+    for (std::size_t ti = b - mb; ti < e - mb; ++ti)
+    {
+      const std::uint32_t* ix = mesh.Triangles + 3 * ti;
+      if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
+      {
+        ++td.Culled;
+        continue;
+      }
+      const std::size_t v[3] = { vb + ix[0], vb + ix[1], vb + ix[2] };
+      const std::uint16_t o0 = V.Outcode[v[0]], o1 = V.Outcode[v[1]], o2 = V.Outcode[v[2]];
+      const std::uint16_t oor = o0 | o1 | o2;
+      if (oor & OutNaN)
+      {
+        ++td.Culled;
+        continue;
+      }
+      if (o0 & o1 & o2 & OutRejectMask)
+      {
+        ++td.Rejected;
+        continue;
+      }
+      std::uint32_t rgba[3];
+      const float* n[3];
+      const float* p[3];
+      for (int k = 0; k < 3; ++k)
+      {
+        rgba[k] = useLit ? V.Lit[v[k]] : V.Rgba[v[k]];
+        n[k] = &V.EyeNormal[3 * v[k]];
+        p[k] = &V.EyePosition[3 * v[k]];
+      }
+      if ((oor & OutClipMask) == 0)
+      {
+        const std::int32_t fx[3] = { V.Fixed[2 * v[0]], V.Fixed[2 * v[1]], V.Fixed[2 * v[2]] };
+        const std::int32_t fy[3] = { V.Fixed[2 * v[0] + 1], V.Fixed[2 * v[1] + 1],
+          V.Fixed[2 * v[2] + 1] };
+        const float z[3] = { V.WindowZ[v[0]], V.WindowZ[v[1]], V.WindowZ[v[2]] };
+        const float iw[3] = { V.InvW[v[0]], V.InvW[v[1]], V.InvW[v[2]] };
+        const float nn[3][3] = { { n[0][0], n[0][1], n[0][2] }, { n[1][0], n[1][1], n[1][2] },
+          { n[2][0], n[2][1], n[2][2] } };
+        const float pp[3][3] = { { p[0][0], p[0][1], p[0][2] }, { p[1][0], p[1][1], p[1][2] },
+          { p[2][0], p[2][1], p[2][2] } };
+        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, nn, pp);
+        continue;
+      }
+      // Slow path: clip against near / far / w / guard band.
+      ++td.Clipped;
+      ClipVertex poly[RasterMaxClipVertices];
+      double cc0[4], cc1[4], cc2[4];
+      TransformPoint(mesh, fr, ix[0], cc0);
+      TransformPoint(mesh, fr, ix[1], cc1);
+      TransformPoint(mesh, fr, ix[2], cc2);
+      const int cn = ClipTriangle(cc0, cc1, cc2, oor & OutClipMask, this->Width, this->Height, poly);
+      if (cn < 3)
+      {
+        ++td.Rejected;
+        continue;
+      }
+      std::int32_t px[RasterMaxClipVertices], py[RasterMaxClipVertices];
+      float pz[RasterMaxClipVertices], piw[RasterMaxClipVertices];
+      std::uint32_t pc[RasterMaxClipVertices];
+      float pn[RasterMaxClipVertices][3], pe[RasterMaxClipVertices][3];
+      float cf[3][4];
+      for (int k = 0; k < 3; ++k)
+      {
+        Unpack(rgba[k], cf[k]);
+      }
+      for (int i = 0; i < cn; ++i)
+      {
+        const ClipVertex& cv = poly[i];
+        if (cv.Original >= 0 && (V.Outcode[v[cv.Original]] & OutClipMask) == 0)
+        {
+          const std::size_t o = v[cv.Original];
+          px[i] = V.Fixed[2 * o];
+          py[i] = V.Fixed[2 * o + 1];
+          pz[i] = V.WindowZ[o];
+          piw[i] = V.InvW[o];
+        }
+        else
+        {
+          ClipToWindow(cv.C[0], cv.C[1], cv.C[2], cv.C[3], this->Width, this->Height, px[i], py[i],
+            pz[i], piw[i]);
+        }
+        float c[4];
+        for (int j = 0; j < 4; ++j)
+        {
+          c[j] = static_cast<float>(cv.B[0] * cf[0][j] + cv.B[1] * cf[1][j] + cv.B[2] * cf[2][j]);
+          c[j] = c[j] < 0 ? 0 : (c[j] > 255 ? 255 : c[j]);
+        }
+        pc[i] = static_cast<std::uint32_t>(c[0] + 0.5f) | (static_cast<std::uint32_t>(c[1] + 0.5f) << 8) |
+          (static_cast<std::uint32_t>(c[2] + 0.5f) << 16) |
+          (static_cast<std::uint32_t>(c[3] + 0.5f) << 24);
+        for (int j = 0; j < 3; ++j)
+        {
+          pn[i][j] = static_cast<float>(cv.B[0] * n[0][j] + cv.B[1] * n[1][j] + cv.B[2] * n[2][j]);
+          pe[i][j] = static_cast<float>(cv.B[0] * p[0][j] + cv.B[1] * p[1][j] + cv.B[2] * p[2][j]);
+        }
+      }
+      for (int i = 1; i + 1 < cn; ++i)
+      {
+        const int s[3] = { 0, i, i + 1 };
+        std::int32_t fx[3], fy[3];
+        float z[3], iw[3], nn[3][3], pp[3][3];
+        std::uint32_t cc[3];
+        for (int k = 0; k < 3; ++k)
+        {
+          fx[k] = px[s[k]];
+          fy[k] = py[s[k]];
+          z[k] = pz[s[k]];
+          iw[k] = piw[s[k]];
+          cc[k] = pc[s[k]];
+          for (int j = 0; j < 3; ++j)
+          {
+            nn[k][j] = pn[s[k]][j];
+            // Flat shading uses the original face (centroid and normal).
+            pp[k][j] = flat ? p[k][j] : pe[s[k]][j];
+          }
+        }
+        this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp);
+      }
+    }
+  }
+}
+
+template <int Mode, bool Count>
+void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int y0, int y1)
+{
+  // Mode 0: flat colour, 1: interpolated colour, 2: Phong visibility buffer.
+  const int x0 = tri.MinX, x1 = tri.MaxX;
+  std::int64_t e[3], sx[3], sy[3];
+  const std::int64_t cx = static_cast<std::int64_t>(x0) * RasterSubpixelScale + RasterSubpixelScale / 2;
+  const std::int64_t cy = static_cast<std::int64_t>(y0) * RasterSubpixelScale + RasterSubpixelScale / 2;
+  std::int64_t bias[3];
+  for (int k = 0; k < 3; ++k)
+  {
+    const int a = (k + 1) % 3, b = (k + 2) % 3;
+    const std::int64_t dx = static_cast<std::int64_t>(tri.X[b]) - tri.X[a];
+    const std::int64_t dy = static_cast<std::int64_t>(tri.Y[b]) - tri.Y[a];
+    const bool topLeft = dy < 0 || (dy == 0 && dx < 0);
+    bias[k] = topLeft ? 0 : -1;
+    e[k] = dx * (cy - tri.Y[a]) - dy * (cx - tri.X[a]) + bias[k];
+    sx[k] = -dy * RasterSubpixelScale;
+    sy[k] = dx * RasterSubpixelScale;
+  }
+  const std::int64_t area = static_cast<std::int64_t>(tri.X[1] - tri.X[0]) * (tri.Y[2] - tri.Y[0]) -
+    static_cast<std::int64_t>(tri.X[2] - tri.X[0]) * (tri.Y[1] - tri.Y[0]);
+  const float invA = 1.0f / static_cast<float>(area);
+  // Depth in double: huge clipped triangles cancel large barycentric terms.
+  const double z0 = tri.Z[0];
+  const double dz1 = (static_cast<double>(tri.Z[1]) - tri.Z[0]) / static_cast<double>(area);
+  const double dz2 = (static_cast<double>(tri.Z[2]) - tri.Z[0]) / static_cast<double>(area);
+  float c0[4], d1[4], d2[4];
+  if (Mode != 0)
+  {
+    float c1[4], c2[4];
+    Unpack(tri.Rgba[0], c0);
+    Unpack(tri.Rgba[1], c1);
+    Unpack(tri.Rgba[2], c2);
+    for (int j = 0; j < 4; ++j)
+    {
+      d1[j] = c1[j] - c0[j];
+      d2[j] = c2[j] - c0[j];
+      c0[j] += 0.5f;
+    }
+  }
+  const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
+  const std::uint32_t vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
+  const int W = this->Width;
+  std::uint8_t* color = this->Image->Color.data();
+  float* depth = this->Image->Depth.data();
+  for (int y = y0; y <= y1; ++y)
+  {
+    std::int64_t e0 = e[0], e1 = e[1], e2 = e[2];
+    const std::size_t row = static_cast<std::size_t>(y) * W;
+    for (int x = x0; x <= x1; ++x)
+    {
+      if ((e0 | e1 | e2) >= 0)
+      {
+        const std::size_t i = row + x;
+        if (Count)
+        {
+          ++this->Counter[i];
+        }
+        const float w1 = static_cast<float>(e1 - bias[1]) * invA;
+        const float w2 = static_cast<float>(e2 - bias[2]) * invA;
+        const double zd = z0 + static_cast<double>(e1 - bias[1]) * dz1 +
+          static_cast<double>(e2 - bias[2]) * dz2;
+        float z = static_cast<float>(zd);
+        z = z < 0 ? 0 : (z > 1 ? 1 : z);
+        if (z <= depth[i])
+        {
+          depth[i] = z;
+          if (Mode == 0)
+          {
+            std::memcpy(color + 4 * i, &tri.Rgba[0], 4);
+          }
+          else
+          {
+            const float w0 = 1.0f - w1 - w2;
+            const float q0 = w0 * iw0, q1 = w1 * iw1, q2 = w2 * iw2;
+            const float s = 1.0f / (q0 + q1 + q2);
+            const float b1 = q1 * s, b2 = q2 * s;
+            std::uint8_t* px = color + 4 * i;
+            for (int j = 0; j < 4; ++j)
+            {
+              float v = c0[j] + b1 * d1[j] + b2 * d2[j];
+              v = v < 0 ? 0 : (v > 255.0f ? 255.0f : v);
+              px[j] = static_cast<std::uint8_t>(v);
+            }
+            if (Mode == 2)
+            {
+              this->Visibility[i] = vis;
+              this->Bary[2 * i] = b1;
+              this->Bary[2 * i + 1] = b2;
+            }
+          }
+        }
+      }
+      e0 += sx[0];
+      e1 += sx[1];
+      e2 += sx[2];
+    }
+    e[0] += sy[0];
+    e[1] += sy[1];
+    e[2] += sy[2];
+  }
+}
+
+void Rasterizer::Internals::RasterBand(int band)
+{
+  const int y0 = band * this->BandHeight;
+  const int y1 = std::min(this->Height, y0 + this->BandHeight) - 1;
+  const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
+  const std::size_t p1 = static_cast<std::size_t>(y1 + 1) * this->Width;
+  std::memset(this->Image->Color.data() + 4 * p0, 0, 4 * (p1 - p0));
+  std::fill(this->Image->Depth.begin() + p0, this->Image->Depth.begin() + p1, 1.0f);
+  const bool phong = this->Shading == RasterShading::Phong;
+  if (phong)
+  {
+    std::fill(this->Visibility.begin() + p0, this->Visibility.begin() + p1, 0u);
+  }
+  for (std::size_t t = 0; t < this->Threads.size(); ++t)
+  {
+    const ThreadData& td = this->Threads[t];
+    for (std::uint32_t idx : td.Bins[band])
+    {
+      const SetupTriangle& tri = td.Tris[idx];
+      const int ya = std::max(y0, static_cast<int>(tri.MinY));
+      const int yb = std::min(y1, static_cast<int>(tri.MaxY));
+      const bool flatTri = tri.Rgba[0] == tri.Rgba[1] && tri.Rgba[1] == tri.Rgba[2];
+      const int mode = (phong && (tri.Extra & PhongFlag)) ? 2 : (flatTri ? 0 : 1);
+      if (this->Counter)
+      {
+        if (mode == 0)
+          this->RasterTriangle<0, true>(static_cast<int>(t), tri, ya, yb);
+        else if (mode == 1)
+          this->RasterTriangle<1, true>(static_cast<int>(t), tri, ya, yb);
+        else
+          this->RasterTriangle<2, true>(static_cast<int>(t), tri, ya, yb);
+      }
+      else
+      {
+        if (mode == 0)
+          this->RasterTriangle<0, false>(static_cast<int>(t), tri, ya, yb);
+        else if (mode == 1)
+          this->RasterTriangle<1, false>(static_cast<int>(t), tri, ya, yb);
+        else
+          this->RasterTriangle<2, false>(static_cast<int>(t), tri, ya, yb);
+      }
+    }
+  }
+}
+
+
+void Rasterizer::Internals::ShadeBand(int band)
+{
+  const int y0 = band * this->BandHeight;
+  const int y1 = std::min(this->Height, y0 + this->BandHeight);
+  const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
+  const std::size_t p1 = static_cast<std::size_t>(y1) * this->Width;
+  std::uint8_t* color = this->Image->Color.data();
+  for (std::size_t i = p0; i < p1; ++i)
+  {
+    const std::uint32_t vis = this->Visibility[i];
+    if (vis == 0)
+    {
+      continue;
+    }
+    const ThreadData& td = this->Threads[(vis >> LocalBits) - 1];
+    const std::uint32_t local = vis & LocalMask;
+    const PhongRecord& rec = td.Phong[local];
+    const float b1 = this->Bary[2 * i], b2 = this->Bary[2 * i + 1];
+    const float b0 = 1.0f - b1 - b2;
+    float n[3], p[3];
+    for (int j = 0; j < 3; ++j)
+    {
+      n[j] = b0 * rec.N[0][j] + b1 * rec.N[1][j] + b2 * rec.N[2][j];
+      p[j] = b0 * rec.P[0][j] + b1 * rec.P[1][j] + b2 * rec.P[2][j];
+    }
+    const float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    float il = l2 > 0 ? 1.0f / std::sqrt(l2) : 0.0f;
+    // The raster pass left the interpolated base colour in the pixel.
+    std::uint32_t base;
+    std::memcpy(&base, color + 4 * i, 4);
+    // Two-sided lighting: a back face (clockwise in the window) gets -n.
+    if (rec.Mesh & BackFlag)
+    {
+      il = -il;
+    }
+    n[0] *= il;
+    n[1] *= il;
+    n[2] *= il;
+    const std::uint32_t c =
+      ShadePoint(this->Lighting, this->Materials[rec.Mesh & ~BackFlag], n, p, base);
+    std::memcpy(color + 4 * i, &c, 4);
+  }
+}
+
+bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, ImageRGBAZ& image,
+  RasterStats* stats, std::string* error)
+{
+  const auto tStart = Clock::now();
+  RasterStats st;
+  Internals& I = *this->Impl;
+  auto fail = [&](const char* msg) {
+    if (error)
+    {
+      *error = msg;
+    }
+    return false;
+  };
+  if (scene.Width < 0 || scene.Height < 0)
+  {
+    return fail("negative image size");
+  }
+  if (scene.Width > RasterMaxViewport || scene.Height > RasterMaxViewport)
+  {
+    return fail("image larger than 16384 pixels on a side (fixed-point range)");
+  }
+  for (const RasterMesh& m : scene.Meshes)
+  {
+    if (m.NumberOfTriangles > 0 && (!m.Triangles || (!m.PointsFloat && !m.PointsDouble)))
+    {
+      return fail("a mesh has triangles but no points or indices");
+    }
+    st.TrianglesSubmitted += m.NumberOfTriangles;
+  }
+  image.Resize(scene.Width, scene.Height);
+  if (scene.Width == 0 || scene.Height == 0)
+  {
+    st.TotalMs = Ms(tStart, Clock::now());
+    if (stats)
+    {
+      *stats = st;
+    }
+    return true;
+  }
+  int nt = options.NumberOfThreads > 0 ? options.NumberOfThreads
+                                       : static_cast<int>(std::thread::hardware_concurrency());
+  nt = std::max(1, std::min(nt, MaxThreads));
+  st.Threads = nt;
+  I.Scene = &scene;
+  I.Shading = options.Shading;
+  I.Width = scene.Width;
+  I.Height = scene.Height;
+  I.BandHeight = std::max(1, options.BandHeight);
+  I.NumBands = (scene.Height + I.BandHeight - 1) / I.BandHeight;
+  I.Counter = options.CoverageCounter;
+  I.Image = &image;
+
+  // ---- transform
+  const auto t0 = Clock::now();
+  const std::size_t nm = scene.Meshes.size();
+  I.Frames.resize(nm);
+  I.Materials.resize(nm);
+  I.UseFlat.resize(nm);
+  std::size_t nv = 0, ntri = 0;
+  std::vector<VertexChunk> chunks;
+  const std::size_t chunk = 16384;
+  for (std::size_t m = 0; m < nm; ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    RasterMeshFrame& fr = I.Frames[m];
+    PrepareMesh(mesh, scene.Camera, fr);
+    fr.VertexBase = nv;
+    fr.TriangleBase = ntri;
+    nv += mesh.NumberOfPoints;
+    ntri += mesh.NumberOfTriangles;
+    PrepareShadeMaterial(mesh, I.Materials[m]);
+    I.UseFlat[m] = (options.Shading == RasterShading::Flat || !mesh.Normals) ? 1 : 0;
+    if (fr.Rejected || mesh.NumberOfTriangles == 0)
+    {
+      continue;
+    }
+    for (std::size_t b = 0; b < mesh.NumberOfPoints; b += chunk)
+    {
+      chunks.push_back({ m, b, std::min(mesh.NumberOfPoints, b + chunk) });
+    }
+  }
+  PrepareLighting(scene, I.Lighting);
+  I.V.Resize(nv);
+  {
+    std::atomic<std::size_t> next(0);
+    RunThreads(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
+      for (std::size_t c; (c = next.fetch_add(1)) < chunks.size();)
+      {
+        const VertexChunk& k = chunks[c];
+        TransformVertices(scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, k.Begin,
+          k.End, I.V);
+      }
+    });
+  }
+  const auto t1 = Clock::now();
+  st.TransformMs = Ms(t0, t1);
+
+  // ---- per-vertex lighting (Gouraud)
+  if (options.Shading == RasterShading::Gouraud)
+  {
+    std::atomic<std::size_t> next(0);
+    const bool parallel = scene.Camera.Parallel;
+    RunThreads(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
+      for (std::size_t c; (c = next.fetch_add(1)) < chunks.size();)
+      {
+        const VertexChunk& k = chunks[c];
+        if (I.UseFlat[k.Mesh])
+        {
+          continue;
+        }
+        const RasterShadeMaterial& mat = I.Materials[k.Mesh];
+        const std::size_t base = I.Frames[k.Mesh].VertexBase;
+        for (std::size_t i = base + k.Begin; i < base + k.End; ++i)
+        {
+          const float* p = &I.V.EyePosition[3 * i];
+          float n[3] = { I.V.EyeNormal[3 * i], I.V.EyeNormal[3 * i + 1], I.V.EyeNormal[3 * i + 2] };
+          // Two-sided lighting per vertex: the normal is turned towards the viewer.
+          const float facing = parallel ? n[2] : -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]);
+          if (facing < 0)
+          {
+            n[0] = -n[0];
+            n[1] = -n[1];
+            n[2] = -n[2];
+          }
+          I.V.Lit[i] = ShadePoint(I.Lighting, mat, n, p, I.V.Rgba[i]);
+        }
+      }
+    });
+  }
+  const auto t2 = Clock::now();
+  st.ShadeMs = Ms(t1, t2);
+
+  // ---- setup + binning: contiguous triangle ranges keep submission order
+  I.Threads.resize(nt);
+  for (auto& td : I.Threads)
+  {
+    td.Tris.clear();
+    td.Phong.clear();
+    td.Bins.resize(I.NumBands);
+    for (auto& b : td.Bins)
+    {
+      b.clear();
+    }
+    td.Rejected = td.Clipped = td.Culled = td.Empty = 0;
+  }
+  RunThreads(nt, [&](int t) {
+    const std::size_t b = ntri * t / nt, e = ntri * (t + 1) / nt;
+    I.SetupRange(t, b, e);
+  });
+  const auto t3 = Clock::now();
+  st.SetupMs = Ms(t2, t3);
+  for (const auto& td : I.Threads)
+  {
+    st.TrianglesRejected += td.Rejected;
+    st.TrianglesClipped += td.Clipped;
+    st.TrianglesCulled += td.Culled;
+    st.TrianglesEmpty += td.Empty;
+    st.TrianglesRasterized += td.Tris.size();
+  }
+
+  // ---- raster
+  if (options.Shading == RasterShading::Phong)
+  {
+    I.Visibility.resize(image.NumberOfPixels());
+    I.Bary.resize(2 * image.NumberOfPixels());
+  }
+  {
+    std::atomic<int> next(0);
+    RunThreads(std::min(nt, I.NumBands), [&](int) {
+      for (int b; (b = next.fetch_add(1)) < I.NumBands;)
+      {
+        I.RasterBand(b);
+      }
+    });
+  }
+  const auto t4 = Clock::now();
+  st.RasterMs = Ms(t3, t4);
+
+  // ---- deferred per-pixel lighting (Phong)
+  if (options.Shading == RasterShading::Phong)
+  {
+    std::atomic<int> next(0);
+    RunThreads(std::min(nt, I.NumBands), [&](int) {
+      for (int b; (b = next.fetch_add(1)) < I.NumBands;)
+      {
+        I.ShadeBand(b);
+      }
+    });
+    st.ShadeMs += Ms(t4, Clock::now());
+  }
+  st.TotalMs = Ms(tStart, Clock::now());
+  I.Scene = nullptr;
+  I.Image = nullptr;
+  if (stats)
+  {
+    *stats = st;
+  }
+  return true;
+}
+
+} // namespace sortlast

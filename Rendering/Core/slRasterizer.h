@@ -1,0 +1,86 @@
+// SortLast rasterizer core: the frame driver and the pixel loop.
+//
+// Rasterizer::Render turns a RasterScene (slRasterScene.h) into an
+// ImageRGBAZ (slImage.h: RGBA8 + float32 window depth, rows bottom first,
+// depth 1 and RGBA 0 where nothing was drawn), running the stages in order:
+//   transform  slRasterTransform: vertices to clip space, outcodes, snapping,
+//              whole-mesh trivial reject                       (parallel over vertex chunks)
+//   shade      slRasterShade: per-vertex lighting (Gouraud)     (parallel over vertex chunks)
+//   setup      slRasterClip + slRasterSetup: per-triangle reject, clip, cull,
+//              setup, binning into horizontal bands of BandHeight rows
+//                                                              (parallel: contiguous triangle ranges)
+//   raster     edge functions in int64 on the 8-bit fixed-point grid, top-left
+//              fill rule, z-buffer (GL_LEQUAL, like VTK), perspective-correct
+//              colour interpolation                            (parallel over bands)
+//   shade      Phong only: a deferred pass lights each covered pixel from the
+//              visibility buffer (triangle id + barycentrics) (parallel over bands)
+// Threads are std::thread, NumberOfThreads (0 = all cores). The output does
+// not depend on the thread count: bands are disjoint and each band draws its
+// triangles in submission order (thread ranges are contiguous in order), so
+// depth ties resolve the same way every time.
+//
+// Flat shading lights each triangle once at its centroid with its face
+// normal; a mesh without normals is drawn that way in every mode (VTK's
+// OpenGL mapper likewise uses face normals when it has none).
+//
+// Does not: translucency or blending (alpha is written, not blended), lines,
+// points, textures, anti-aliasing, the background (uncovered pixels stay
+// RGBA 0, depth 1), viewports larger than 16384 pixels (refused).
+#ifndef slRasterizer_h
+#define slRasterizer_h
+
+#include "slImage.h"
+#include "slRasterScene.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace sortlast
+{
+
+struct RasterOptions
+{
+  RasterShading Shading = RasterShading::Gouraud;
+  int NumberOfThreads = 0; // 0: std::thread::hardware_concurrency()
+  int BandHeight = 32;     // rows per raster bin
+  // Tests: if set (Width * Height entries, bottom row first), every fragment
+  // that passes the coverage test (before the depth test) increments its pixel.
+  std::uint32_t* CoverageCounter = nullptr;
+};
+
+struct RasterStats
+{
+  double TransformMs = 0, SetupMs = 0, RasterMs = 0, ShadeMs = 0, TotalMs = 0;
+  std::size_t TrianglesSubmitted = 0; // triangles of all meshes
+  std::size_t TrianglesRejected = 0;  // outside the frustum (whole meshes or per triangle)
+  std::size_t TrianglesClipped = 0;   // went through the clipper
+  std::size_t TrianglesCulled = 0;    // NaN, bad index, zero area after snapping, facing
+  std::size_t TrianglesEmpty = 0;     // cover no pixel centre (bounding box test)
+  std::size_t TrianglesRasterized = 0; // set up and binned (after clipping: pieces)
+  int Threads = 0;
+};
+
+class Rasterizer
+{
+public:
+  Rasterizer();
+  ~Rasterizer();
+  Rasterizer(const Rasterizer&) = delete;
+  Rasterizer& operator=(const Rasterizer&) = delete;
+
+  /// Renders the scene into image (resized to scene.Width x scene.Height).
+  /// Returns false with a message in error for a bad scene (viewport too
+  /// large, a mesh without points); 0 x 0 gives an empty image and true.
+  bool Render(const RasterScene& scene, const RasterOptions& options, ImageRGBAZ& image,
+    RasterStats* stats = nullptr, std::string* error = nullptr);
+
+private:
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+} // namespace sortlast
+
+#endif
