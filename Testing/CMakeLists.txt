@@ -7,8 +7,5 @@ foreach (np 1 2 3 4)
 endforeach ()
 sortlast_add_client_server_test(NAME DemoScene SCRIPT ${py}/TestDemoScene.py NP 2 LABELS quick)
 
-# Module tests live beside their modules (VTK's layout).
-add_subdirectory(${CMAKE_SOURCE_DIR}/Filters/Testing ${CMAKE_BINARY_DIR}/Filters/Testing)
-if (TARGET SortLast::Rendering)
-  add_subdirectory(${CMAKE_SOURCE_DIR}/Rendering/Testing ${CMAKE_BINARY_DIR}/Rendering/Testing)
-endif ()
+# Module tests (Filters/Testing, Rendering/Testing, Views/Testing) live beside
+# their modules, as in VTK; vtk_module_build adds those directories itself.

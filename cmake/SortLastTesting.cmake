@@ -55,12 +55,13 @@ function(sortlast_add_core_test)
   _sortlast_finish_test(core.${a_NAME} "${a_LABELS}" "${a_TIMEOUT}")
 endfunction()
 
-# sortlast_add_cxx_test(NAME n SOURCES a.cxx ... LIBRARIES l ... [NP p] [LABELS ...] [ARGS ...])
+# sortlast_add_cxx_test(NAME n SOURCES a.cxx ... LIBRARIES l ... [NP p] [SUFFIX s] [LABELS ...] [ARGS ...])
 # A C++ VTK test (e.g. vtkRegressionTestImage). Runs under Xvfb; under mpirun
 # when NP is given. Gets -D <data> -T <temp> -V <baseline dir> like VTK's tests
-# (the test picks its baseline file name itself).
+# (the test picks its baseline file name itself). A second call with the same
+# NAME reuses the executable; give it a SUFFIX to name the test apart.
 function(sortlast_add_cxx_test)
-  cmake_parse_arguments(a "" "NAME;NP;TIMEOUT" "SOURCES;LIBRARIES;LABELS;ARGS" ${ARGN})
+  cmake_parse_arguments(a "" "NAME;NP;TIMEOUT;SUFFIX" "SOURCES;LIBRARIES;LABELS;ARGS" ${ARGN})
   if (NOT TARGET ${a_NAME})
     add_executable(${a_NAME} ${a_SOURCES})
     target_link_libraries(${a_NAME} PRIVATE ${a_LIBRARIES})
@@ -70,6 +71,9 @@ function(sortlast_add_cxx_test)
   if (a_NP)
     set(mpi --mpi ${a_NP})
     set(tname cxx.${a_NAME}.np${a_NP})
+  endif ()
+  if (a_SUFFIX)
+    set(tname ${tname}.${a_SUFFIX})
   endif ()
   if (NOT a_TIMEOUT)
     set(a_TIMEOUT 300)

@@ -2,3 +2,18 @@
 # where parallel) and pvbatch. Plain core tests are in Core/Testing.
 set(py "${CMAKE_CURRENT_SOURCE_DIR}/Python")
 set(cxx "${CMAKE_CURRENT_SOURCE_DIR}/Cxx")
+
+# vtkSortLastRenderPass in plain VTK over MPI: one baseline for every rank count.
+# (Registered once the pass is in the module's class list.)
+if (TARGET SortLast::Rendering AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastCompositor.h"
+    AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastRasterizer.h"
+    AND SORTLAST_RENDER_PASS_ENABLED)
+foreach (np 1 2 3 4 7)
+  sortlast_add_cxx_test(NAME TestSortLastRenderPass SOURCES ${cxx}/TestSortLastRenderPass.cxx
+    LIBRARIES SortLast::Rendering VTK::ParallelMPI VTK::TestingRendering VTK::FiltersSources
+      VTK::RenderingOpenGL2 VTK::mpi
+    NP ${np} LABELS mpi)
+endforeach ()
+sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 4 SUFFIX emptyroot ARGS --empty-root --algorithm 1 --sparse 0
+  LABELS mpi)
+endif ()

@@ -1,0 +1,320 @@
+#include "vtkSortLastRenderPass.h"
+
+#include "vtkImageData.h"
+#include "vtkMultiProcessController.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkOpenGLQuadHelper.h"
+#include "vtkOpenGLRenderWindow.h"
+#include "vtkOpenGLShaderCache.h"
+#include "vtkOpenGLState.h"
+#include "vtkPNGWriter.h"
+#include "vtkPointData.h"
+#include "vtkRenderState.h"
+#include "vtkRenderer.h"
+#include "vtkShaderProgram.h"
+#include "vtkSortLastCompositor.h"
+#include "vtkSortLastRasterizer.h"
+#include "vtkTextureObject.h"
+#include "vtkUnsignedCharArray.h"
+#include "vtk_glew.h"
+
+#include "slImage.h"
+
+#include <chrono>
+#include <cstring>
+#include <sstream>
+#include <vector>
+
+namespace
+{
+// Draws the composite where something was rasterized (depth < 1) and leaves
+// the background the camera pass cleared everywhere else; depth goes to the
+// depth buffer so later depth-tested drawing agrees with the composite.
+const char* PushFS = R"GLSL(//VTK::System::Dec
+in vec2 texCoord;
+uniform sampler2D slColor;
+uniform sampler2D slDepth;
+//VTK::Output::Dec
+void main()
+{
+  float z = texture(slDepth, texCoord).r;
+  if (z >= 1.0)
+  {
+    discard;
+  }
+  gl_FragData[0] = texture(slColor, texCoord);
+  gl_FragDepth = z;
+}
+)GLSL";
+
+double MillisecondsSince(std::chrono::steady_clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void WritePNG(const sortlast::ImageRGBAZ& image, const std::string& path)
+{
+  vtkNew<vtkImageData> data;
+  data->SetDimensions(image.Width, image.Height, 1);
+  data->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
+  auto* scalars = vtkUnsignedCharArray::SafeDownCast(data->GetPointData()->GetScalars());
+  // Both are stored bottom row first.
+  std::memcpy(scalars->GetPointer(0), image.Color.data(), image.Color.size());
+  vtkNew<vtkPNGWriter> writer;
+  writer->SetInputData(data);
+  writer->SetFileName(path.c_str());
+  writer->Write();
+}
+}
+
+struct vtkSortLastRenderPass::vtkInternals
+{
+  vtkNew<vtkSortLastRasterizer> Rasterizer;
+  vtkNew<vtkSortLastCompositor> Compositor;
+  sortlast::ImageRGBAZ Image;
+  vtkTextureObject* ColorTexture = nullptr;
+  vtkTextureObject* DepthTexture = nullptr;
+  vtkOpenGLQuadHelper* Quad = nullptr;
+
+  void Release(vtkWindow* w)
+  {
+    if (this->ColorTexture)
+    {
+      this->ColorTexture->ReleaseGraphicsResources(w);
+      this->ColorTexture->Delete();
+      this->ColorTexture = nullptr;
+    }
+    if (this->DepthTexture)
+    {
+      this->DepthTexture->ReleaseGraphicsResources(w);
+      this->DepthTexture->Delete();
+      this->DepthTexture = nullptr;
+    }
+    delete this->Quad;
+    this->Quad = nullptr;
+  }
+};
+
+vtkStandardNewMacro(vtkSortLastRenderPass);
+vtkCxxSetObjectMacro(vtkSortLastRenderPass, Controller, vtkMultiProcessController);
+
+vtkSortLastRenderPass::vtkSortLastRenderPass()
+  : Internals(new vtkInternals)
+{
+  this->SetController(vtkMultiProcessController::GetGlobalController());
+  this->Internals->Compositor->SetSparse(true);
+}
+
+vtkSortLastRenderPass::~vtkSortLastRenderPass()
+{
+  this->Internals->Release(nullptr);
+  this->SetController(nullptr);
+}
+
+vtkSortLastRasterizer* vtkSortLastRenderPass::GetRasterizer()
+{
+  return this->Internals->Rasterizer;
+}
+
+vtkSortLastCompositor* vtkSortLastRenderPass::GetCompositor()
+{
+  return this->Internals->Compositor;
+}
+
+// Forwarded settings: one place that knows which object owns which knob.
+void vtkSortLastRenderPass::SetCompositingAlgorithm(int a)
+{
+  this->Internals->Compositor->SetAlgorithm(a);
+  this->Modified();
+}
+int vtkSortLastRenderPass::GetCompositingAlgorithm()
+{
+  return this->Internals->Compositor->GetAlgorithm();
+}
+void vtkSortLastRenderPass::SetSparseCompositing(bool s)
+{
+  this->Internals->Compositor->SetSparse(s);
+  this->Modified();
+}
+bool vtkSortLastRenderPass::GetSparseCompositing()
+{
+  return this->Internals->Compositor->GetSparse();
+}
+void vtkSortLastRenderPass::SetShading(int m)
+{
+  this->Internals->Rasterizer->SetShadingMode(m);
+  this->Modified();
+}
+int vtkSortLastRenderPass::GetShading()
+{
+  return this->Internals->Rasterizer->GetShadingMode();
+}
+void vtkSortLastRenderPass::SetNumberOfThreads(int n)
+{
+  this->Internals->Rasterizer->SetNumberOfThreads(n);
+  this->Modified();
+}
+int vtkSortLastRenderPass::GetNumberOfThreads()
+{
+  return this->Internals->Rasterizer->GetNumberOfThreads();
+}
+
+void vtkSortLastRenderPass::Render(const vtkRenderState* s)
+{
+  const auto frameStart = std::chrono::steady_clock::now();
+  vtkInternals& in = *this->Internals;
+  vtkRenderer* ren = s->GetRenderer();
+  this->NumberOfRenderedProps = 0;
+
+  vtkMultiProcessController* controller = this->Controller;
+  const int rank = controller ? controller->GetLocalProcessId() : 0;
+  const int ranks = controller ? controller->GetNumberOfProcesses() : 1;
+
+  int width = 0, height = 0, x0 = 0, y0 = 0;
+  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+
+  // 1. Rasterize this rank's geometry. A failure still leaves an empty image
+  //    of the right size: the compositing below is collective.
+  auto t0 = std::chrono::steady_clock::now();
+  if (!in.Rasterizer->Render(ren, width, height, in.Image))
+  {
+    in.Image.Resize(width, height);
+    const std::uint8_t none[4] = { 0, 0, 0, 0 };
+    in.Image.Clear(none);
+  }
+  const double rasterMs = MillisecondsSince(t0);
+  const double triangles = static_cast<double>(in.Rasterizer->GetNumberOfTriangles());
+  this->NumberOfRenderedProps = s->GetPropArrayCount();
+
+  if (!this->RankImageDirectory.empty())
+  {
+    WritePNG(in.Image, this->RankImageDirectory + "/rank" + std::to_string(rank) + ".png");
+  }
+
+  // 2. Composite (collective on every rank, every frame).
+  in.Compositor->SetController(controller);
+  const bool composited = in.Compositor->Composite(in.Image);
+  if (!composited)
+  {
+    vtkErrorMacro("Compositing failed (ranks disagree on the image size?); frame not drawn.");
+  }
+
+  // 3. Statistics, gathered to rank 0 (also collective).
+  const double mine[6] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
+    static_cast<double>(in.Compositor->GetBytesSent()),
+    static_cast<double>(in.Compositor->GetBytesReceived()),
+    static_cast<double>(in.Compositor->GetMessagesSent()) };
+  std::vector<double> all(6 * ranks, 0.0);
+  if (controller && ranks > 1)
+  {
+    controller->Gather(mine, all.data(), 6, 0);
+  }
+  else
+  {
+    std::copy(mine, mine + 6, all.begin());
+  }
+
+  // 4. The composite into rank 0's framebuffer.
+  if (rank == 0 && composited && width > 0 && height > 0)
+  {
+    if (!this->RankImageDirectory.empty())
+    {
+      WritePNG(in.Image, this->RankImageDirectory + "/composite.png");
+    }
+    auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
+    if (win)
+    {
+      if (!in.Quad)
+      {
+        in.Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
+      }
+      else
+      {
+        win->GetShaderCache()->ReadyShaderProgram(in.Quad->Program);
+      }
+      if (!in.Quad->Program || !in.Quad->Program->GetCompiled())
+      {
+        vtkErrorMacro("Could not build the shader that draws the composite.");
+      }
+      else
+      {
+        if (!in.ColorTexture)
+        {
+          in.ColorTexture = vtkTextureObject::New();
+          in.DepthTexture = vtkTextureObject::New();
+        }
+        in.ColorTexture->SetContext(win);
+        in.DepthTexture->SetContext(win);
+        in.ColorTexture->Create2DFromRaw(width, height, 4, VTK_UNSIGNED_CHAR, in.Image.Color.data());
+        in.DepthTexture->Create2DFromRaw(width, height, 1, VTK_FLOAT, in.Image.Depth.data());
+        in.ColorTexture->Activate();
+        in.DepthTexture->Activate();
+        in.Quad->Program->SetUniformi("slColor", in.ColorTexture->GetTextureUnit());
+        in.Quad->Program->SetUniformi("slDepth", in.DepthTexture->GetTextureUnit());
+
+        vtkOpenGLState* ostate = win->GetState();
+        vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
+        vtkOpenGLState::ScopedglEnableDisable blend(ostate, GL_BLEND);
+        vtkOpenGLState::ScopedglDepthFunc depthFunc(ostate);
+        vtkOpenGLState::ScopedglDepthMask depthMask(ostate);
+        vtkOpenGLState::ScopedglViewport viewport(ostate);
+        vtkOpenGLState::ScopedglScissor scissor(ostate);
+        ostate->vtkglEnable(GL_DEPTH_TEST);
+        ostate->vtkglDepthFunc(GL_ALWAYS);
+        ostate->vtkglDepthMask(GL_TRUE);
+        ostate->vtkglDisable(GL_BLEND);
+        ostate->vtkglViewport(x0, y0, width, height);
+        ostate->vtkglScissor(x0, y0, width, height);
+        in.Quad->Render();
+        in.ColorTexture->Deactivate();
+        in.DepthTexture->Deactivate();
+      }
+    }
+  }
+
+  // 5. FrameStatistics as JSON (lists indexed by rank).
+  std::ostringstream js;
+  const char* names[6] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
+    "bytes_received", "messages" };
+  js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
+     << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
+     << ", \"algorithm_name\": \""
+     << (in.Compositor->GetAlgorithm() == vtkSortLastCompositor::BINARY_SWAP
+            ? "Binary Swap"
+            : in.Compositor->GetAlgorithm() == vtkSortLastCompositor::DYNAMIC_PAIRING
+            ? "Dynamic Pairing"
+            : "Pairwise Tree")
+     << "\", \"sparse\": " << (in.Compositor->GetSparse() ? "true" : "false")
+     << ", \"synchronizer\": \"" << this->Synchronizer << "\""
+     << ", \"shading\": " << in.Rasterizer->GetShadingMode() << ", \"width\": " << width
+     << ", \"height\": " << height << ", \"composited\": " << (composited ? "true" : "false")
+     << ", \"total_ms\": " << MillisecondsSince(frameStart);
+  for (int k = 0; k < 6; ++k)
+  {
+    js << ", \"" << names[k] << "\": [";
+    for (int r = 0; r < ranks; ++r)
+    {
+      js << (r ? ", " : "") << all[6 * r + k];
+    }
+    js << "]";
+  }
+  js << "}";
+  this->FrameStatistics = js.str();
+}
+
+void vtkSortLastRenderPass::ReleaseGraphicsResources(vtkWindow* w)
+{
+  this->Internals->Release(w);
+}
+
+void vtkSortLastRenderPass::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "Controller: " << this->Controller << "\n";
+  os << indent << "CompositingAlgorithm: " << this->Internals->Compositor->GetAlgorithm() << "\n";
+  os << indent << "SparseCompositing: " << this->Internals->Compositor->GetSparse() << "\n";
+  os << indent << "Shading: " << this->Internals->Rasterizer->GetShadingMode() << "\n";
+  os << indent << "RankImageDirectory: " << this->RankImageDirectory << "\n";
+  os << indent << "FrameStatistics: " << this->FrameStatistics << "\n";
+}

@@ -1,0 +1,129 @@
+/**
+ * @class   vtkSortLastRenderPass
+ * @brief   distributed software sort-last rendering as a vtkRenderPass
+ *
+ * Every rank rasterizes its own visible opaque geometry in software
+ * (vtkSortLastRasterizer: transform, trivial reject, clip, scanline z-buffer,
+ * shading) into an RGBA8 + float32 depth image of the renderer's viewport;
+ * vtkSortLastCompositor merges the ranks' images over the controller; rank 0
+ * draws the composite, colour and depth, into the framebuffer currently bound,
+ * where VTK and ParaView display and capture it. No OpenGL draws geometry.
+ *
+ * Use it as the delegate of a vtkCameraPass (the camera pass clears the
+ * framebuffer to the renderer's background, gradient or texture included; the
+ * composite is drawn over it only where something was rasterized).
+ *
+ * Collective: Render() must run on every rank of the controller for every frame,
+ * with the same viewport size on all ranks (the compositor checks and fails on
+ * every rank otherwise, without deadlock). A rank with nothing visible still
+ * takes part and, with sparse compositing, sends almost nothing.
+ *
+ * Not done here: translucent actors, volumes and 2D actors are not rasterized
+ * (translucent ones are counted and reported); 2D overlays drawn by later
+ * renderers/layers (text, orientation axes) appear over the composite as usual.
+ *
+ * FrameStatistics: after each frame, a JSON object on rank 0 (and the local
+ * part on every rank) with ranks, algorithm, sparse, total_ms and per-rank
+ * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
+ * messages).
+ */
+#ifndef vtkSortLastRenderPass_h
+#define vtkSortLastRenderPass_h
+
+#include "SortLastRenderingModule.h"
+#include "vtkRenderPass.h"
+
+#include <memory>
+#include <string>
+
+class vtkMultiProcessController;
+class vtkSortLastCompositor;
+class vtkSortLastRasterizer;
+
+class SORTLASTRENDERING_EXPORT vtkSortLastRenderPass : public vtkRenderPass
+{
+public:
+  static vtkSortLastRenderPass* New();
+  vtkTypeMacro(vtkSortLastRenderPass, vtkRenderPass);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  void Render(const vtkRenderState* s) override;
+  void ReleaseGraphicsResources(vtkWindow* w) override;
+
+  ///@{
+  /// Ranks that composite together; default the global controller. Null or a
+  /// single process: no communication.
+  void SetController(vtkMultiProcessController*);
+  vtkGetObjectMacro(Controller, vtkMultiProcessController);
+  ///@}
+
+  ///@{
+  /// vtkSortLastCompositor::Algorithms (0 pairwise tree, 1 binary swap,
+  /// 2 dynamic pairing). Default 0.
+  void SetCompositingAlgorithm(int);
+  int GetCompositingAlgorithm();
+  ///@}
+
+  ///@{
+  /// Sort-last-sparse (active pixels only) instead of full images. Default on.
+  void SetSparseCompositing(bool);
+  bool GetSparseCompositing();
+  ///@}
+
+  ///@{
+  /// vtkSortLastRasterizer::ShadingModes (0 flat, 1 Gouraud, 2 Phong). Default 1.
+  void SetShading(int);
+  int GetShading();
+  ///@}
+
+  ///@{
+  /// Rasterizer threads per rank, 0 = all cores. Default 0.
+  void SetNumberOfThreads(int);
+  int GetNumberOfThreads();
+  ///@}
+
+  ///@{
+  /// When set, every frame writes each rank's local image to
+  /// <dir>/rank<R>.png and the composite to <dir>/composite.png (rank 0).
+  /// Empty (default): nothing is written.
+  vtkSetStdStringFromCharMacro(RankImageDirectory);
+  vtkGetCharFromStdStringMacro(RankImageDirectory);
+  ///@}
+
+  ///@{
+  /// Free text copied into FrameStatistics as "synchronizer": the view says
+  /// there which synchronizer (never IceT's) runs the frames around the pass.
+  vtkSetStdStringFromCharMacro(Synchronizer);
+  vtkGetCharFromStdStringMacro(Synchronizer);
+  ///@}
+
+  /// JSON statistics of the last frame (complete on rank 0). See class doc.
+  const char* GetFrameStatistics() { return this->FrameStatistics.c_str(); }
+
+  /// Replaces the statistics with those of the ranks that really rendered
+  /// the frame: in client-server mode the client's pass draws nothing and
+  /// the server root's statistics arrive with the image.
+  void SetRemoteFrameStatistics(const std::string& json) { this->FrameStatistics = json; }
+
+  /// The rasterizer and compositor, for settings not forwarded here.
+  vtkSortLastRasterizer* GetRasterizer();
+  vtkSortLastCompositor* GetCompositor();
+
+protected:
+  vtkSortLastRenderPass();
+  ~vtkSortLastRenderPass() override;
+
+  vtkMultiProcessController* Controller = nullptr;
+  std::string RankImageDirectory;
+  std::string FrameStatistics = "{}";
+  std::string Synchronizer;
+
+private:
+  vtkSortLastRenderPass(const vtkSortLastRenderPass&) = delete;
+  void operator=(const vtkSortLastRenderPass&) = delete;
+
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
+};
+
+#endif

@@ -1,0 +1,24 @@
+# SortLastRenderView in pvbatch at every rank count, in client-server mode,
+# and in the Qt client (GUI smoke test).
+set(py "${CMAKE_CURRENT_SOURCE_DIR}/Python")
+
+foreach (np 1 2 3 4)
+  sortlast_add_pvbatch_test(NAME SortLastRenderView SCRIPT ${py}/TestSortLastRenderView.py
+    NP ${np} LABELS slow TIMEOUT 400)
+endforeach ()
+foreach (np 2 3)
+  sortlast_add_client_server_test(NAME SortLastRenderView SCRIPT ${py}/TestSortLastRenderView.py
+    NP ${np} LABELS slow TIMEOUT 400)
+endforeach ()
+
+# IceT takes no part in the SortLast view's frames: its compositing entry
+# points are replaced by a tripwire that exits the process. The stock view
+# under the same wire must trip (WILL_FAIL), or the check proves nothing.
+add_library(slIceTTripwire MODULE Cxx/slIceTTripwire.c)
+foreach (mode sortlast stock)
+  sortlast_add_pvbatch_test(NAME NoIceT.${mode} SCRIPT ${py}/TestSortLastNoIceT.py NP 2
+    ARGS ${mode} LABELS quick)
+  set_property(TEST pvbatch.NoIceT.${mode}.np2 APPEND PROPERTY
+    ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:slIceTTripwire>")
+endforeach ()
+set_tests_properties(pvbatch.NoIceT.stock.np2 PROPERTIES WILL_FAIL TRUE)

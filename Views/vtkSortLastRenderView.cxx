@@ -1,0 +1,81 @@
+#include "vtkSortLastRenderView.h"
+
+#include "vtkObjectFactory.h"
+#include "vtkRenderViewBase.h"
+#include "vtkRenderer.h"
+#include "vtkSortLastRenderPass.h"
+#include "vtkSortLastSynchronizedRenderer.h"
+
+vtkStandardNewMacro(vtkSortLastRenderView);
+
+vtkSortLastRenderView::vtkSortLastRenderView()
+{
+  this->SortLastPass = vtkSortLastRenderPass::New();
+
+  // vtkPVRenderView's constructor has already made a vtkPVSynchronizedRenderer
+  // (with IceT on more than one rank). Its Initialize() runs in that
+  // constructor, too early for a subclass to change; so replace the whole
+  // object, on every rank alike (this constructor runs on all of them).
+  vtkSortLastSynchronizedRenderer* sync = vtkSortLastSynchronizedRenderer::New();
+  sync->InitializeWithoutIceT(this->GetSession());
+  sync->SetSortLastPass(this->SortLastPass);
+  sync->SetRenderer(this->RenderView->GetRenderer());
+  this->SynchronizedRenderers->SetRenderer(nullptr);
+  this->SynchronizedRenderers->Delete();
+  this->SynchronizedRenderers = sync;
+  this->SortLastPass->SetSynchronizer(sync->GetParallelSynchronizerClassName());
+
+  this->RemoteRenderingThreshold = 0.0;
+}
+
+vtkSortLastRenderView::~vtkSortLastRenderView()
+{
+  this->SortLastPass->Delete();
+}
+
+void vtkSortLastRenderView::SetRemoteRenderingThreshold(double)
+{
+  this->Superclass::SetRemoteRenderingThreshold(0.0);
+}
+
+void vtkSortLastRenderView::SetCompositingAlgorithm(int a)
+{
+  this->SortLastPass->SetCompositingAlgorithm(a);
+}
+
+void vtkSortLastRenderView::SetSparseCompositing(bool s)
+{
+  this->SortLastPass->SetSparseCompositing(s);
+}
+
+void vtkSortLastRenderView::SetShading(int s)
+{
+  this->SortLastPass->SetShading(s);
+}
+
+void vtkSortLastRenderView::SetNumberOfRasterizerThreads(int n)
+{
+  this->SortLastPass->SetNumberOfThreads(n);
+}
+
+void vtkSortLastRenderView::SetRankImageDirectory(const char* d)
+{
+  this->SortLastPass->SetRankImageDirectory(d ? d : "");
+}
+
+const char* vtkSortLastRenderView::GetFrameStatistics()
+{
+  return this->SortLastPass->GetFrameStatistics();
+}
+
+const char* vtkSortLastRenderView::GetParallelSynchronizerClassName()
+{
+  return static_cast<vtkSortLastSynchronizedRenderer*>(this->SynchronizedRenderers)
+    ->GetParallelSynchronizerClassName();
+}
+
+void vtkSortLastRenderView::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "SortLastPass: " << this->SortLastPass << "\n";
+}
