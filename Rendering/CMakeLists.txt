@@ -4,4 +4,5 @@ set(classes
 
 vtk_module_add_module(SortLast::Rendering
   CLASSES ${classes})
-vtk_module_link(SortLast::Rendering PRIVATE SortLastRenderingCore)
+# PUBLIC: the adapters take sortlast::ImageRGBAZ (Core/slImage.h) in their API.
+vtk_module_link(SortLast::Rendering PUBLIC SortLastRenderingCore)
