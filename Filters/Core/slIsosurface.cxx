@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <thread>
@@ -161,22 +162,23 @@ public:
       std::uint8_t bad = 0;
       if constexpr (std::is_floating_point<T>::value)
       {
+        // Branch-free so that it vectorizes: non-finite = all exponent bits set.
+        using U = typename std::conditional<sizeof(T) == 4, std::uint32_t, std::uint64_t>::type;
+        constexpr U expMask = sizeof(T) == 4 ? U(0x7f800000u) : U(0x7ff0000000000000ull);
+        auto one = [&](T v) {
+          U u;
+          std::memcpy(&u, &v, sizeof(T));
+          const std::uint8_t b = (u & expMask) == expMask;
+          const std::uint8_t in = v >= thr;
+          bad |= b;
+          return static_cast<std::uint8_t>((in & (b ^ 1)) | (b << 1));
+        };
         if (sx == 1)
           for (int i = 0; i < nx; ++i)
-          {
-            const T v = p[i];
-            const std::uint8_t b = !(v - v == 0);
-            c[i] = b ? std::uint8_t(Bad) : static_cast<std::uint8_t>(v >= thr);
-            bad |= b;
-          }
+            c[i] = one(p[i]);
         else
           for (int i = 0; i < nx; ++i)
-          {
-            const T v = p[i * sx];
-            const std::uint8_t b = !(v - v == 0);
-            c[i] = b ? std::uint8_t(Bad) : static_cast<std::uint8_t>(v >= thr);
-            bad |= b;
-          }
+            c[i] = one(p[i * sx]);
       }
       else
       {
@@ -317,6 +319,23 @@ public:
 
   // Index-space gradient at block vertex (x, y, z), finite where possible.
   void Gradient(int x, int y, int z, double g[3]) const
+  {
+    if (x > 0 && y > 0 && z > 0 && x + 1 < this->L.D[0] && y + 1 < this->L.D[1] && z + 1 < this->L.D[2])
+    {
+      const std::int64_t sx = this->L.S[0], sy = this->L.S[1], sz = this->L.S[2];
+      const T* c = this->Base + x * sx + y * sy + z * sz;
+      g[0] = 0.5 * (static_cast<double>(c[sx]) - static_cast<double>(c[-sx]));
+      g[1] = 0.5 * (static_cast<double>(c[sy]) - static_cast<double>(c[-sy]));
+      g[2] = 0.5 * (static_cast<double>(c[sz]) - static_cast<double>(c[-sz]));
+      if constexpr (!std::is_floating_point<T>::value)
+        return;
+      else if (std::isfinite(g[0] + g[1] + g[2]))
+        return;
+    }
+    this->GradientSlow(x, y, z, g);
+  }
+
+  void GradientSlow(int x, int y, int z, double g[3]) const
   {
     const int p[3] = { x, y, z };
     const double s = static_cast<double>(this->At(x, y, z));

@@ -1,0 +1,124 @@
+// Times the isosurface core (sortlast::Isosurface) on a raw float32 volume.
+//   isosurface_core_bench RAW NX NY NZ ISO THREADS NORMALS(0|1) REPEAT [double]
+// Prints one JSON object: best wall time over REPEAT runs (ms), points,
+// triangles, peak RSS (KiB, of this process: volume + output + scratch), and
+// whether the surface is closed (every directed edge once, reverse once),
+// checked on the last run outside the timing.
+// Output arrays are allocated once per run like a filter would (float points
+// unless "double"), never reused, so page faults are part of the cost as in VTK.
+#include "slIsosurface.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+int main(int argc, char** argv)
+{
+  if (argc < 9)
+  {
+    std::fprintf(stderr, "usage: %s RAW NX NY NZ ISO THREADS NORMALS REPEAT [double]\n", argv[0]);
+    return 2;
+  }
+  const int dims[3] = { std::atoi(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]) };
+  const double iso = std::atof(argv[5]);
+  const int threads = std::atoi(argv[6]);
+  const bool normals = std::atoi(argv[7]) != 0;
+  const int repeat = std::max(1, std::atoi(argv[8]));
+  const bool dbl = argc > 9 && std::string(argv[9]) == "double";
+  const std::size_t n = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+  std::vector<float> v(n);
+  FILE* f = std::fopen(argv[1], "rb");
+  if (!f || std::fread(v.data(), sizeof(float), n, f) != n)
+  {
+    std::fprintf(stderr, "cannot read %zu floats from %s\n", n, argv[1]);
+    return 1;
+  }
+  std::fclose(f);
+
+  sortlast::IsoGrid g;
+  g.Samples = v.data();
+  g.Type = sortlast::IsoScalarType::Float;
+  for (int d = 0; d < 3; ++d)
+    g.Dims[d] = dims[d];
+  sortlast::IsoOptions o;
+  o.NumberOfThreads = threads;
+  o.ComputeNormals = normals;
+  o.DoublePoints = dbl;
+
+  double best = 1e300;
+  std::int64_t np = 0, nt = 0;
+  std::unique_ptr<float[]> pf, nf;
+  std::unique_ptr<double[]> pd;
+  std::unique_ptr<std::int64_t[]> tri;
+  for (int r = 0; r < repeat; ++r)
+  {
+    pf.reset();
+    nf.reset();
+    pd.reset();
+    tri.reset();
+    const auto t0 = std::chrono::steady_clock::now();
+    const sortlast::IsoResult res = sortlast::Isosurface(g, { iso }, o, [&](std::int64_t p, std::int64_t t) {
+      sortlast::IsoBuffers b;
+      if (dbl)
+      {
+        pd.reset(new double[3 * p + 1]);
+        b.PointsD = pd.get();
+      }
+      else
+      {
+        pf.reset(new float[3 * p + 1]);
+        b.PointsF = pf.get();
+      }
+      if (normals)
+      {
+        nf.reset(new float[3 * p + 1]);
+        b.Normals = nf.get();
+      }
+      tri.reset(new std::int64_t[3 * t + 1]);
+      b.Triangles = tri.get();
+      return b;
+    });
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!res.Ok)
+    {
+      std::fprintf(stderr, "error: %s\n", res.Error.c_str());
+      return 1;
+    }
+    best = std::min(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
+    np = res.NumberOfPoints;
+    nt = res.NumberOfTriangles;
+  }
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  // Closedness of the last output (after timing): each directed edge once
+  // and its reverse once.
+  std::unordered_map<std::uint64_t, int> directed;
+  directed.reserve(static_cast<std::size_t>(3 * nt));
+  bool fits = np < (1ll << 31) && !std::getenv("SL_BENCH_NO_CHECK");
+  for (std::int64_t t = 0; fits && t < nt; ++t)
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::uint64_t a = tri[3 * t + k], b = tri[3 * t + (k + 1) % 3];
+      directed[(a << 32) | b]++;
+    }
+  std::int64_t boundary = 0, nonManifold = 0;
+  for (const auto& e : directed)
+  {
+    if (e.second != 1)
+      ++nonManifold;
+    const std::uint64_t r = (e.first << 32) | (e.first >> 32);
+    if (directed.find(r) == directed.end())
+      ++boundary;
+  }
+  std::printf("{\"ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, "
+              "\"boundary_edges\": %lld, \"nonmanifold_edges\": %lld}\n",
+    best, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss,
+    static_cast<long long>(boundary), static_cast<long long>(nonManifold));
+  return 0;
+}
