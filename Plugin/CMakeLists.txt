@@ -4,9 +4,11 @@ set(sortlast_xmls
   ${CMAKE_CURRENT_SOURCE_DIR}/MolecularSpheres.xml)
 
 set(sortlast_module_files
-  ${CMAKE_CURRENT_SOURCE_DIR}/../Filters/vtk.module)
+  ${CMAKE_CURRENT_SOURCE_DIR}/../Filters/vtk.module
+  ${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/vtk.module)
 set(sortlast_modules
-  SortLast::Filters)
+  SortLast::Filters
+  SortLast::Rendering)
 
 paraview_add_plugin(SortLast
   REQUIRED_ON_CLIENT

@@ -1,5 +1,7 @@
 # VTK adapters around the plain C++ cores in Core/.
 set(classes
+  vtkSortLastCompositor
+  vtkSortLastRasterizer
   )
 
 vtk_module_add_module(SortLast::Rendering

@@ -17,3 +17,14 @@ endforeach ()
 sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 4 SUFFIX emptyroot ARGS --empty-root --algorithm 1 --sparse 0
   LABELS mpi)
 endif ()
+
+# vtkSortLastCompositor over MPI against the serial reference (no display needed).
+if (TARGET SortLast::Rendering AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastCompositor.h")
+foreach (np 1 2 3 4 7)
+  sortlast_add_cxx_test(NAME TestSortLastCompositor SOURCES ${cxx}/TestSortLastCompositor.cxx
+    LIBRARIES SortLast::Rendering VTK::ParallelMPI VTK::mpi
+    NP ${np} TIMEOUT 120 LABELS mpi)
+endforeach ()
+target_include_directories(TestSortLastCompositor PRIVATE
+  "${CMAKE_CURRENT_SOURCE_DIR}/../Core/Testing")
+endif ()
