@@ -28,3 +28,13 @@ endforeach ()
 target_include_directories(TestSortLastCompositor PRIVATE
   "${CMAKE_CURRENT_SOURCE_DIR}/../Core/Testing")
 endif ()
+
+# vtkSortLastRasterizer vs VTK's OpenGL (llvmpipe) render, a baseline image, adapter edge cases.
+if (TARGET SortLast::Rendering AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastRasterizer.h")
+  set(_sl_raster_libs SortLast::Rendering VTK::RenderingOpenGL2 VTK::FiltersSources VTK::FiltersCore
+    VTK::FiltersGeneral VTK::IOImage VTK::RenderingCore)
+  sortlast_add_cxx_test(NAME TestSortLastRasterizer SOURCES ${cxx}/TestSortLastRasterizer.cxx
+    LIBRARIES ${_sl_raster_libs} SUFFIX compare ARGS compare TIMEOUT 120 LABELS quick)
+  sortlast_add_cxx_test(NAME TestSortLastRasterizer SUFFIX baseline ARGS baseline TIMEOUT 120 LABELS quick)
+  sortlast_add_cxx_test(NAME TestSortLastRasterizer SUFFIX api ARGS api TIMEOUT 120 LABELS quick)
+endif ()

@@ -1,0 +1,156 @@
+/**
+ * @class   vtkSortLastRasterizer
+ * @brief   software rasterizer of a vtkRenderer's opaque polygonal actors
+ *
+ * Reads a vtkRenderer (its visible opaque vtkActors, active camera and
+ * lights) and rasterizes it without OpenGL into a sortlast::ImageRGBAZ
+ * (RGBA8 + float32 window depth in OpenGL's [0, 1] convention, rows bottom
+ * first; uncovered pixels RGBA 0,0,0,0 and depth 1), using the plain C++
+ * core in Core/ (slRasterizer.h: transform in double relative to the camera,
+ * frustum reject, homogeneous near/far clipping with an x/y guard band,
+ * 8-bit sub-pixel fixed point with a top-left fill rule, z-buffer, flat /
+ * Gouraud / per-pixel Phong lighting in VTK's OpenGL2 model, std::thread
+ * over horizontal bands).
+ *
+ * What is read, per visible actor without translucent geometry
+ * (HasTranslucentPolygonalGeometry() false: opacity 1, opaque colours) whose
+ * property's representation is VTK_SURFACE:
+ * - the mapper's input: a vtkPolyData, or the vtkPolyData leaves of a
+ *   composite input (vtkCompositePolyDataMapper(2)); polygons (fan
+ *   triangulated, i.e. assumed convex, like VTK's OpenGL mapper) and triangle
+ *   strips; vertices and lines are not drawn;
+ * - the actor's matrix (position, orientation, scale, user matrix);
+ * - vtkProperty ambient / diffuse / specular / specular power / colours /
+ *   opacity / back- and front-face culling; Interpolation FLAT draws that
+ *   actor with face normals;
+ * - scalar colouring: the mapper's vtkMapper::MapScalars (its lookup table,
+ *   scalar mode, colour mode, range), once per leaf per change; point colours
+ *   are interpolated, cell colours are per triangle; (VTK's
+ *   InterpolateScalarsBeforeMapping texture path is not imitated: colours,
+ *   not scalars, are interpolated);
+ * - point normals if the input has them; otherwise face normals (what VTK's
+ *   OpenGL mapper does without normals), or, with ComputePointNormals on,
+ *   smooth area-weighted point normals computed here;
+ * - ren's active camera at aspect width/height (perspective or parallel)
+ *   and ren's switched-on lights (headlight, camera lights, scene lights,
+ *   a light kit's), each as a directional light with intensity and colour.
+ *   No light at all and AutomaticLightCreation on: one headlight, as VTK.
+ *
+ * Converted geometry (triangle indices, colours, normals) is cached per actor
+ * and leaf, keyed on the MTimes of the data, the mapper, its lookup table and
+ * the property, so repeated frames only transform and rasterize. Entries of
+ * actors no longer rendered are dropped.
+ *
+ * Does not: draw the background, 2D actors, volumes, translucent actors,
+ * wireframe / point representations, lines or vertices, textures (those
+ * props are skipped and counted in NumberOfSkippedProps); does not touch
+ * OpenGL or the render window.
+ */
+#ifndef vtkSortLastRasterizer_h
+#define vtkSortLastRasterizer_h
+
+#include "SortLastRenderingModule.h"
+#include "vtkObject.h"
+#include "slImage.h" // for sortlast::ImageRGBAZ
+
+#include <memory>
+
+class vtkRenderer;
+
+class SORTLASTRENDERING_EXPORT vtkSortLastRasterizer : public vtkObject
+{
+public:
+  static vtkSortLastRasterizer* New();
+  vtkTypeMacro(vtkSortLastRasterizer, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum ShadingModes
+  {
+    FLAT = 0,
+    GOURAUD = 1,
+    PHONG = 2
+  };
+
+  ///@{
+  /// FLAT (lighting per triangle, face normal), GOURAUD (per vertex,
+  /// interpolated; default) or PHONG (per pixel, deferred).
+  vtkSetClampMacro(ShadingMode, int, FLAT, PHONG);
+  vtkGetMacro(ShadingMode, int);
+  ///@}
+
+  ///@{
+  /// Rasterizer threads; 0 (default) = all cores.
+  vtkSetMacro(NumberOfThreads, int);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /// Compute smooth point normals for inputs without normals (default off:
+  /// face normals, like VTK's OpenGL mapper).
+  vtkSetMacro(ComputePointNormals, bool);
+  vtkGetMacro(ComputePointNormals, bool);
+  vtkBooleanMacro(ComputePointNormals, bool);
+  ///@}
+
+  /// Rasterizes the visible opaque actors of `ren` with its active camera at
+  /// aspect width/height and its lights into `image`, resized to width x
+  /// height. Uncovered pixels: RGBA 0,0,0,0, depth 1. Width or height <= 0
+  /// gives an empty image and true. Returns false (and vtkErrorMacro) on
+  /// error (no renderer, viewport over 16384 pixels).
+  bool Render(vtkRenderer* ren, int width, int height, sortlast::ImageRGBAZ& image);
+
+  /// Triangles submitted in the last Render.
+  vtkGetMacro(NumberOfTriangles, vtkIdType);
+  /// Of those: dropped as outside the frustum / as degenerate, NaN, culled
+  /// faces / set up and drawn (after clipping, pieces count).
+  vtkGetMacro(NumberOfRejectedTriangles, vtkIdType);
+  vtkGetMacro(NumberOfCulledTriangles, vtkIdType);
+  vtkGetMacro(NumberOfRasterizedTriangles, vtkIdType);
+  /// Props of the last Render that were not drawn (translucent, 2D, volumes,
+  /// non-surface representations, mappers without polygonal input).
+  vtkGetMacro(NumberOfSkippedProps, int);
+
+  ///@{
+  /// Stage times of the last Render in milliseconds: ConvertTime is reading
+  /// the VTK scene (cache hits are nearly free), then the core's stages;
+  /// TotalTime is the whole call.
+  vtkGetMacro(ConvertTime, double);
+  vtkGetMacro(TransformTime, double);
+  vtkGetMacro(SetupTime, double);
+  vtkGetMacro(RasterTime, double);
+  vtkGetMacro(ShadeTime, double);
+  vtkGetMacro(TotalTime, double);
+  ///@}
+
+  /// Drops the geometry cache.
+  void ReleaseCache();
+
+protected:
+  vtkSortLastRasterizer();
+  ~vtkSortLastRasterizer() override;
+
+  int ShadingMode = GOURAUD;
+  int NumberOfThreads = 0;
+  bool ComputePointNormals = false;
+
+  vtkIdType NumberOfTriangles = 0;
+  vtkIdType NumberOfRejectedTriangles = 0;
+  vtkIdType NumberOfCulledTriangles = 0;
+  vtkIdType NumberOfRasterizedTriangles = 0;
+  int NumberOfSkippedProps = 0;
+  double ConvertTime = 0;
+  double TransformTime = 0;
+  double SetupTime = 0;
+  double RasterTime = 0;
+  double ShadeTime = 0;
+  double TotalTime = 0;
+
+private:
+  vtkSortLastRasterizer(const vtkSortLastRasterizer&) = delete;
+  void operator=(const vtkSortLastRasterizer&) = delete;
+
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
+};
+
+#endif
