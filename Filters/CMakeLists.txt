@@ -1,6 +1,7 @@
 # VTK adapters around the plain C++ cores in Core/.
 set(classes
   vtkSortLastDemoScene
+  vtkSortLastIsosurface
   vtkSortLastMolecularSpheres)
 
 vtk_module_add_module(SortLast::Filters

@@ -1,6 +1,7 @@
 # One XML file per feature, so each proxy's documentation sits next to no other.
 set(sortlast_xmls
   ${CMAKE_CURRENT_SOURCE_DIR}/SortLastDemoScene.xml
+  ${CMAKE_CURRENT_SOURCE_DIR}/MarchingCubesIsosurface.xml
   ${CMAKE_CURRENT_SOURCE_DIR}/MolecularSpheres.xml)
 
 set(sortlast_module_files

@@ -1,0 +1,449 @@
+#include "vtkSortLastIsosurface.h"
+
+#include "vtkCellArray.h"
+#include "vtkContourValues.h"
+#include "vtkDataArray.h"
+#include "vtkDataSetAttributes.h"
+#include "vtkExtentTranslator.h"
+#include "vtkFloatArray.h"
+#include "vtkIdTypeArray.h"
+#include "vtkImageData.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMatrix3x3.h"
+#include "vtkObjectFactory.h"
+#include "vtkPointData.h"
+#include "vtkPoints.h"
+#include "vtkPolyData.h"
+#include "vtkSMPTools.h"
+#include "vtkStreamingDemandDrivenPipeline.h"
+
+#include "slIsosurface.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+vtkStandardNewMacro(vtkSortLastIsosurface);
+
+namespace
+{
+
+bool ScalarType(int vtkType, sortlast::IsoScalarType& t)
+{
+  using T = sortlast::IsoScalarType;
+  switch (vtkType)
+  {
+    case VTK_CHAR: t = T::Char; return true;
+    case VTK_SIGNED_CHAR: t = T::SignedChar; return true;
+    case VTK_UNSIGNED_CHAR: t = T::UnsignedChar; return true;
+    case VTK_SHORT: t = T::Short; return true;
+    case VTK_UNSIGNED_SHORT: t = T::UnsignedShort; return true;
+    case VTK_INT: t = T::Int; return true;
+    case VTK_UNSIGNED_INT: t = T::UnsignedInt; return true;
+    case VTK_LONG: t = T::Long; return true;
+    case VTK_UNSIGNED_LONG: t = T::UnsignedLong; return true;
+    case VTK_LONG_LONG: t = T::LongLong; return true;
+    case VTK_UNSIGNED_LONG_LONG: t = T::UnsignedLongLong; return true;
+    case VTK_ID_TYPE:
+      t = sizeof(vtkIdType) == 8 ? T::LongLong : T::Int;
+      return true;
+    case VTK_FLOAT: t = T::Float; return true;
+    case VTK_DOUBLE: t = T::Double; return true;
+  }
+  return false;
+}
+
+// The cells of piece `piece` of `pieces` of the whole extent (block split
+// by cells: neighbouring pieces share a plane of points). False if empty.
+bool PieceExtent(int piece, int pieces, const int whole[6], int ext[6])
+{
+  for (int d = 0; d < 3; ++d)
+    if (whole[2 * d + 1] < whole[2 * d])
+      return false;
+  if (pieces <= 1)
+  {
+    std::copy(whole, whole + 6, ext);
+    return true;
+  }
+  vtkNew<vtkExtentTranslator> et;
+  int w[6];
+  std::copy(whole, whole + 6, w);
+  if (!et->PieceToExtentThreadSafe(piece, pieces, 0, w, ext, vtkExtentTranslator::BLOCK_MODE, 0))
+    return false;
+  for (int d = 0; d < 3; ++d)
+    if (ext[2 * d + 1] < ext[2 * d])
+      return false;
+  return true;
+}
+
+template <typename T>
+void FillValue(T* out, vtkIdType begin, vtkIdType end, double v)
+{
+  std::fill(out + begin, out + end, static_cast<T>(v));
+}
+
+template <typename T>
+void Interpolate(const T* in, T* out, int nc, const std::vector<sortlast::IsoEdge>& edges)
+{
+  vtkSMPTools::For(0, static_cast<vtkIdType>(edges.size()), [&](vtkIdType b, vtkIdType e) {
+    for (vtkIdType p = b; p < e; ++p)
+    {
+      const sortlast::IsoEdge& ed = edges[p];
+      const T* a = in + ed.A * nc;
+      const T* c = in + ed.B * nc;
+      for (int k = 0; k < nc; ++k)
+      {
+        const double v = static_cast<double>(a[k]) + ed.T * (static_cast<double>(c[k]) - static_cast<double>(a[k]));
+        out[p * nc + k] = static_cast<T>(v);
+      }
+    }
+  });
+}
+
+} // namespace
+
+vtkSortLastIsosurface::vtkSortLastIsosurface()
+{
+  this->SetInputArrayToProcess(
+    0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, vtkDataSetAttributes::SCALARS);
+}
+
+vtkSortLastIsosurface::~vtkSortLastIsosurface() = default;
+
+void vtkSortLastIsosurface::SetValue(int i, double value)
+{
+  this->ContourValues->SetValue(i, value);
+}
+double vtkSortLastIsosurface::GetValue(int i)
+{
+  return this->ContourValues->GetValue(i);
+}
+double* vtkSortLastIsosurface::GetValues()
+{
+  return this->ContourValues->GetValues();
+}
+void vtkSortLastIsosurface::GetValues(double* contourValues)
+{
+  this->ContourValues->GetValues(contourValues);
+}
+void vtkSortLastIsosurface::SetNumberOfContours(int number)
+{
+  this->ContourValues->SetNumberOfContours(number);
+}
+vtkIdType vtkSortLastIsosurface::GetNumberOfContours()
+{
+  return this->ContourValues->GetNumberOfContours();
+}
+void vtkSortLastIsosurface::GenerateValues(int numContours, double range[2])
+{
+  this->ContourValues->GenerateValues(numContours, range);
+}
+void vtkSortLastIsosurface::GenerateValues(int numContours, double rangeStart, double rangeEnd)
+{
+  this->ContourValues->GenerateValues(numContours, rangeStart, rangeEnd);
+}
+
+vtkMTimeType vtkSortLastIsosurface::GetMTime()
+{
+  return std::max(this->Superclass::GetMTime(), this->ContourValues->GetMTime());
+}
+
+int vtkSortLastIsosurface::FillInputPortInformation(int, vtkInformation* info)
+{
+  // Any data set, so that a wrong type gets our clear error, not a pipeline one.
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");
+  return 1;
+}
+
+int vtkSortLastIsosurface::RequestUpdateExtent(
+  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  const int piece = outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER());
+  const int pieces = outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES());
+  if (!inInfo->Has(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT()))
+  {
+    // Not structured: pass the piece request on; RequestData reports the type.
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER(), piece);
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES(), pieces);
+    return 1;
+  }
+  int whole[6], ext[6];
+  inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
+  if (!PieceExtent(piece, pieces, whole, ext))
+  {
+    // Nothing to do here: ask for an empty extent.
+    const int empty[6] = { 0, -1, 0, -1, 0, -1 };
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), empty, 6);
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER(), 0);
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES(), 1);
+    return 1;
+  }
+  // One ghost layer of samples for the gradients at the piece's border.
+  for (int d = 0; d < 3; ++d)
+  {
+    ext[2 * d] = std::max(whole[2 * d], ext[2 * d] - 1);
+    ext[2 * d + 1] = std::min(whole[2 * d + 1], ext[2 * d + 1] + 1);
+  }
+  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), ext, 6);
+  // The extent says it all: a piece request passed on as well would make the
+  // producer intersect it with its own split.
+  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER(), 0);
+  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES(), 1);
+  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_GHOST_LEVELS(), 0);
+  return 1;
+}
+
+int vtkSortLastIsosurface::RequestData(
+  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  vtkDataObject* inObj = vtkDataObject::GetData(inInfo);
+  vtkPolyData* output = vtkPolyData::GetData(outInfo);
+  vtkImageData* input = vtkImageData::SafeDownCast(inObj);
+  if (!input)
+  {
+    vtkErrorMacro("Marching Cubes Isosurface needs vtkImageData input (uniform grid); got "
+      << (inObj ? inObj->GetClassName() : "no data")
+      << ". Use the Contour filter for other data types.");
+    return 0;
+  }
+  int extent[6];
+  input->GetExtent(extent);
+  if (input->GetNumberOfPoints() == 0)
+    return 1;
+  int association = 0;
+  vtkDataArray* array = this->GetInputArrayToProcess(0, inputVector, association);
+  vtkInformation* sel = this->GetInputArrayInformation(0);
+  const char* selName = sel && sel->Has(vtkDataObject::FIELD_NAME()) ? sel->Get(vtkDataObject::FIELD_NAME()) : nullptr;
+  if (!array && (!selName || !*selName))
+  {
+    // No array chosen (e.g. an empty ContourBy): the active point scalars.
+    array = input->GetPointData()->GetScalars();
+    association = vtkDataObject::FIELD_ASSOCIATION_POINTS;
+  }
+  if (!array)
+  {
+    vtkWarningMacro("No point scalars to contour: the output is empty.");
+    return 1;
+  }
+  if (association != vtkDataObject::FIELD_ASSOCIATION_POINTS)
+  {
+    vtkErrorMacro("Array " << (array->GetName() ? array->GetName() : "(unnamed)")
+                           << " is not a point array; marching cubes contours point data.");
+    return 0;
+  }
+  sortlast::IsoGrid grid;
+  if (!ScalarType(array->GetDataType(), grid.Type))
+  {
+    vtkErrorMacro("Array " << (array->GetName() ? array->GetName() : "(unnamed)") << " has type "
+                           << array->GetDataTypeAsString() << ", which cannot be contoured.");
+    return 0;
+  }
+  if (array->GetNumberOfTuples() != input->GetNumberOfPoints())
+  {
+    vtkErrorMacro("Array has " << array->GetNumberOfTuples() << " tuples for "
+                               << input->GetNumberOfPoints() << " points.");
+    return 0;
+  }
+  grid.Samples = array->GetVoidPointer(0);
+  grid.NumberOfComponents = array->GetNumberOfComponents();
+  grid.Component = 0;
+  for (int d = 0; d < 3; ++d)
+    grid.Dims[d] = extent[2 * d + 1] - extent[2 * d] + 1;
+
+  // The cells this piece owns: its block of the split, within what we got.
+  const int piece = outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER());
+  const int pieces = outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES());
+  int whole[6];
+  if (inInfo->Has(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT()))
+    inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
+  else
+    std::copy(extent, extent + 6, whole);
+  int own[6];
+  const bool hasOwn = PieceExtent(piece, pieces, whole, own);
+  if (!hasOwn)
+    return 1;
+  for (int d = 0; d < 3; ++d)
+  {
+    const int lo = std::max(own[2 * d], extent[2 * d]);
+    const int hi = std::min(own[2 * d + 1], extent[2 * d + 1]);
+    if (hi - lo < 1)
+      return 1; // no cell here
+    grid.RegionMin[d] = lo - extent[2 * d];
+    grid.RegionMax[d] = hi - extent[2 * d];
+  }
+
+  // index (block) -> world: origin + D diag(spacing) (extent_lo + index).
+  double origin[3], spacing[3];
+  input->GetOrigin(origin);
+  input->GetSpacing(spacing);
+  const double* D = input->GetDirectionMatrix()->GetData();
+  double minSpacing = VTK_DOUBLE_MAX;
+  for (int r = 0; r < 3; ++r)
+  {
+    double t = origin[r];
+    for (int c = 0; c < 3; ++c)
+    {
+      const double m = D[3 * r + c] * spacing[c];
+      grid.IndexToWorld[4 * r + c] = m;
+      t += m * extent[2 * c];
+    }
+    grid.IndexToWorld[4 * r + 3] = t;
+    minSpacing = std::min(minSpacing, std::fabs(spacing[r]));
+  }
+  // Automatic precision: float while its rounding (2^-24 of the largest
+  // coordinate) stays under 2^-12 of the spacing, i.e. |x| <= 4096 spacing.
+  double maxAbs = 0;
+  for (int corner = 0; corner < 8; ++corner)
+  {
+    const double idx[3] = { static_cast<double>((corner & 1) ? grid.Dims[0] - 1 : 0),
+      static_cast<double>((corner & 2) ? grid.Dims[1] - 1 : 0),
+      static_cast<double>((corner & 4) ? grid.Dims[2] - 1 : 0) };
+    for (int r = 0; r < 3; ++r)
+      maxAbs = std::max(maxAbs,
+        std::fabs(grid.IndexToWorld[4 * r] * idx[0] + grid.IndexToWorld[4 * r + 1] * idx[1] +
+          grid.IndexToWorld[4 * r + 2] * idx[2] + grid.IndexToWorld[4 * r + 3]));
+  }
+  bool useDouble = this->OutputPointsPrecision == vtkAlgorithm::DOUBLE_PRECISION;
+  if (this->OutputPointsPrecision == vtkAlgorithm::DEFAULT_PRECISION)
+    useDouble = !(maxAbs <= 4096.0 * minSpacing);
+
+  std::vector<double> values;
+  for (vtkIdType i = 0; i < this->ContourValues->GetNumberOfContours(); ++i)
+    values.push_back(this->ContourValues->GetValue(static_cast<int>(i)));
+
+  sortlast::IsoOptions opt;
+  opt.ComputeNormals = this->ComputeNormals != 0;
+  opt.RecordEdges = this->InterpolateAttributes != 0;
+  opt.DoublePoints = useDouble;
+  opt.NumberOfThreads = vtkSMPTools::GetEstimatedNumberOfThreads();
+  opt.ParallelFor = [](std::size_t n, const std::function<void(std::size_t, std::size_t)>& body) {
+    auto functor = [&](vtkIdType b, vtkIdType e) {
+      body(static_cast<std::size_t>(b), static_cast<std::size_t>(e));
+    };
+    vtkSMPTools::For(0, static_cast<vtkIdType>(n), 1, functor);
+  };
+  opt.Progress = [this](double f) {
+    this->UpdateProgress(f);
+    return !this->GetAbortExecute();
+  };
+
+  vtkNew<vtkPoints> points;
+  points->SetDataType(useDouble ? VTK_DOUBLE : VTK_FLOAT);
+  vtkNew<vtkFloatArray> normals;
+  normals->SetName("Normals");
+  normals->SetNumberOfComponents(3);
+  vtkNew<vtkIdTypeArray> conn;
+  std::vector<sortlast::IsoEdge> edges;
+  static_assert(sizeof(vtkIdType) == sizeof(std::int64_t), "64-bit vtkIdType expected");
+
+  const sortlast::IsoResult res =
+    sortlast::Isosurface(grid, values, opt, [&](std::int64_t np, std::int64_t nt) {
+      points->SetNumberOfPoints(np);
+      conn->SetNumberOfValues(3 * nt);
+      sortlast::IsoBuffers b;
+      if (useDouble)
+        b.PointsD = static_cast<double*>(points->GetVoidPointer(0));
+      else
+        b.PointsF = static_cast<float*>(points->GetVoidPointer(0));
+      if (opt.ComputeNormals)
+      {
+        normals->SetNumberOfTuples(np);
+        b.Normals = normals->GetPointer(0);
+      }
+      if (opt.RecordEdges)
+      {
+        edges.resize(np);
+        b.Edges = edges.data();
+      }
+      b.Triangles = reinterpret_cast<std::int64_t*>(conn->GetPointer(0));
+      return b;
+    });
+  if (!res.Ok)
+  {
+    vtkErrorMacro("Isosurface failed: " << res.Error);
+    return 0;
+  }
+  if (res.Aborted)
+    return 1;
+  const vtkIdType np = res.NumberOfPoints, nt = res.NumberOfTriangles;
+  if (nt == 0)
+    return 1; // no crossing: empty output, quietly
+
+  vtkNew<vtkIdTypeArray> offsets;
+  offsets->SetNumberOfValues(nt + 1);
+  vtkIdType* off = offsets->GetPointer(0);
+  vtkSMPTools::For(0, nt + 1, [off](vtkIdType b, vtkIdType e) {
+    for (vtkIdType i = b; i < e; ++i)
+      off[i] = 3 * i;
+  });
+  vtkNew<vtkCellArray> polys;
+  polys->SetData(offsets, conn);
+  output->SetPoints(points);
+  output->SetPolys(polys);
+  vtkPointData* outPD = output->GetPointData();
+  if (opt.ComputeNormals)
+    outPD->SetNormals(normals);
+
+  if (this->ComputeScalars)
+  {
+    vtkDataArray* s = vtkDataArray::CreateDataArray(array->GetDataType());
+    s->SetName(array->GetName() ? array->GetName() : "Scalars");
+    s->SetNumberOfComponents(1);
+    s->SetNumberOfTuples(np);
+    vtkIdType begin = 0;
+    for (std::size_t v = 0; v < values.size(); ++v)
+    {
+      const vtkIdType end = begin + res.PointsPerValue[v];
+      switch (s->GetDataType())
+      {
+        vtkTemplateMacro(FillValue(static_cast<VTK_TT*>(s->GetVoidPointer(0)), begin, end, values[v]));
+      }
+      begin = end;
+    }
+    outPD->SetScalars(s);
+    s->Delete();
+  }
+
+  if (opt.RecordEdges)
+  {
+    vtkPointData* inPD = input->GetPointData();
+    for (int a = 0; a < inPD->GetNumberOfArrays(); ++a)
+    {
+      vtkDataArray* in = inPD->GetArray(a);
+      if (!in || in->GetNumberOfTuples() != input->GetNumberOfPoints() || in->GetDataType() == VTK_BIT)
+        continue;
+      if ((this->ComputeScalars && in == array) ||
+        (in->GetName() && std::string(in->GetName()) == vtkDataSetAttributes::GhostArrayName()))
+        continue;
+      if (in->GetName() && outPD->GetArray(in->GetName()))
+        continue;
+      vtkDataArray* out = in->NewInstance();
+      out->SetName(in->GetName());
+      out->SetNumberOfComponents(in->GetNumberOfComponents());
+      out->SetNumberOfTuples(np);
+      switch (in->GetDataType())
+      {
+        vtkTemplateMacro(Interpolate(static_cast<const VTK_TT*>(in->GetVoidPointer(0)),
+          static_cast<VTK_TT*>(out->GetVoidPointer(0)), in->GetNumberOfComponents(), edges));
+      }
+      outPD->AddArray(out);
+      out->Delete();
+    }
+  }
+  return 1;
+}
+
+void vtkSortLastIsosurface::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  this->ContourValues->PrintSelf(os, indent.GetNextIndent());
+  os << indent << "ComputeNormals: " << this->ComputeNormals << "\n";
+  os << indent << "ComputeScalars: " << this->ComputeScalars << "\n";
+  os << indent << "InterpolateAttributes: " << this->InterpolateAttributes << "\n";
+  os << indent << "OutputPointsPrecision: " << this->OutputPointsPrecision << "\n";
+}
