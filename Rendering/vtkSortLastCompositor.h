@@ -8,7 +8,8 @@
  * Composite() is COLLECTIVE over the controller: every rank calls it every
  * frame with its own image (sortlast::ImageRGBAZ, Core/slImage.h: rows bottom
  * first, depth in [0, 1], 1 = nothing drawn). On return rank 0 holds the
- * composite; other ranks' images are left as they were. It returns false on
+ * composite, written in place; other ranks' images are undefined afterwards
+ * (every image is its rank's working buffer: no copy). It returns false on
  * every rank if the ranks disagree on the image size (or an image's buffers do
  * not match its size), without deadlock; rank 0's image is then unchanged.
  *

@@ -50,7 +50,7 @@ bool CompositeBinarySwap::Run()
   }
   if (rank + p2 < size)
   {
-    ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N) && ok;
+    ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N, SparseDecode::Merge) && ok;
   }
 
   // Swap halves.
@@ -59,14 +59,16 @@ bool CompositeBinarySwap::Run()
   {
     const int partner = rank ^ bit;
     const std::size_t mid = lo + (hi - lo) / 2;
+    // The last round also writes the canonical background of the final span.
+    const SparseDecode mode = bit == 1 ? SparseDecode::MergeFinal : SparseDecode::Merge;
     if (rank & bit)
     {
-      ok = this->ExchangeSpan(partner, TagSwap, lo, mid, mid, hi) && ok;
+      ok = this->ExchangeSpan(partner, TagSwap, lo, mid, mid, hi, mode) && ok;
       lo = mid;
     }
     else
     {
-      ok = this->ExchangeSpan(partner, TagSwap, mid, hi, lo, mid) && ok;
+      ok = this->ExchangeSpan(partner, TagSwap, mid, hi, lo, mid, mode) && ok;
       hi = mid;
     }
   }
@@ -80,7 +82,7 @@ bool CompositeBinarySwap::Run()
   {
     std::size_t b, e;
     FinalSpan(r, p2, this->N, &b, &e);
-    ok = this->ReceiveSpan(r, TagGather, b, e, /*copy=*/true) && ok;
+    ok = this->ReceiveSpan(r, TagGather, b, e, SparseDecode::Copy) && ok;
   }
   return ok;
 }

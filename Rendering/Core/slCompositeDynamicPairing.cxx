@@ -40,7 +40,7 @@ bool CompositeDynamicPairing::RunOther()
         ok = this->SendSpan(order[1], TagData, 0, this->N) && ok;
         break;
       case OrderReceive:
-        ok = this->ReceiveSpan(order[1], TagData, 0, this->N) && ok;
+        ok = this->ReceiveSpan(order[1], TagData, 0, this->N, SparseDecode::Merge) && ok;
         ok = this->SendSmall(ready, 0, TagReady) && ok;
         break;
       case OrderDone:
@@ -100,7 +100,7 @@ bool CompositeDynamicPairing::RunRoot()
         queue.pop_front();
         this->Pairs.emplace_back(last, 0);
         order(last, OrderSend, 0, 0);
-        ok = this->ReceiveSpan(last, TagData, 0, this->N) && ok;
+        ok = this->ReceiveSpan(last, TagData, 0, this->N, SparseDecode::MergeFinal) && ok;
         done(last, true);
         return ok;
       }

@@ -16,7 +16,11 @@ bool CompositePairwiseTree::Run()
     }
     if (rank + s < size)
     {
-      ok = this->ReceiveSpan(rank + s, TagData, 0, this->N) && ok;
+      // Rank 0's last merge also writes the canonical background.
+      const bool last = rank == 0 && 2 * s >= size;
+      ok = this->ReceiveSpan(rank + s, TagData, 0, this->N,
+             last ? SparseDecode::MergeFinal : SparseDecode::Merge) &&
+        ok;
     }
   }
   return ok;

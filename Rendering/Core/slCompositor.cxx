@@ -43,37 +43,33 @@ bool Compositor::Composite(
     this->N = image.NumberOfPixels();
     this->ImageValid = image.Width >= 0 && image.Height >= 0 && this->N <= MaxPixels &&
       image.Color.size() == 4 * this->N && image.Depth.size() == this->N;
+    this->Color = image.Color.data();
+    this->Depth = image.Depth.data();
 
-    const bool checkFirst = comm.Size() > 1 && !this->ChecksSizesItself();
-    if (checkFirst)
+    if (comm.Size() <= 1)
     {
-      StageTimer t(this->Stats.CheckMs);
-      ok = this->AgreeOnSize();
+      ok = this->ImageValid;
+      if (ok)
+      {
+        StageTimer t(this->Stats.LoadMs);
+        CanonicalizeBackground(this->Color, this->Depth, this->N, options.Background);
+      }
     }
     else
     {
-      ok = this->ImageValid || comm.Size() > 1;
-    }
-    if (ok)
-    {
-      if (this->ImageValid)
+      ok = true;
+      if (!this->ChecksSizesItself())
+      {
+        StageTimer t(this->Stats.CheckMs);
+        ok = this->AgreeOnSize();
+      }
+      if (ok && this->ImageValid)
       {
         StageTimer t(this->Stats.LoadMs);
-        if (this->Keys.size() < this->N)
-        {
-          this->Keys.resize(this->N);
-        }
-        KeysFromImage(image.Color.data(), image.Depth.data(), this->N, this->Keys.data());
-        this->Rect = options.Sparse ? ActiveRect(this->Keys.data(), this->Width, this->Height)
+        this->Rect = options.Sparse ? ActiveRect(this->Depth, this->Width, this->Height)
                                     : PixelRect{ 0, 0, this->Width, this->Height };
       }
-      ok = comm.Size() > 1 ? this->Run() : true;
-      if (ok && comm.Rank() == 0)
-      {
-        StageTimer t(this->Stats.StoreMs);
-        ImageFromKeys(
-          this->Keys.data(), this->N, options.Background, image.Color.data(), image.Depth.data());
-      }
+      ok = ok && this->Run();
     }
   }
   if (stats)
@@ -146,53 +142,48 @@ bool Compositor::ReceiveSmall(std::int32_t msg[4], int source, int tag, int* fro
   return ok && got == 16;
 }
 
-void Compositor::EnsureReceiveCapacity(std::size_t bytes)
+bool Compositor::SendBytes(const void* data, std::size_t bytes, int dest, int tag)
 {
-  const std::size_t words = (bytes + 7) / 8;
-  if (this->ReceiveBuffer.size() < words)
-  {
-    this->ReceiveBuffer.resize(words);
-  }
-}
-
-bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
-{
-  const std::size_t n = end - begin;
-  const void* data = this->Keys.data() + begin;
-  std::size_t bytes = 8 * n;
-  if (this->Options->Sparse)
-  {
-    StageTimer t(this->Stats.EncodeMs);
-    bytes = EncodeSparse(
-      this->Keys.data(), this->Width, begin, end, this->Rect, this->SendBuffer, this->RunsScratch);
-    data = this->SendBuffer.data();
-  }
   StageTimer t(this->Stats.CommunicateMs);
   this->Stats.BytesSent += static_cast<std::int64_t>(bytes);
   this->Stats.MessagesSent += 1;
   return this->Comm->Send(data, bytes, dest, tag);
 }
 
-bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, bool copy)
+bool Compositor::ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got)
+{
+  StageTimer t(this->Stats.CommunicateMs);
+  *got = 0;
+  const bool ok = this->Comm->Receive(data, capacity, source, tag, got, nullptr);
+  this->Stats.BytesReceived += static_cast<std::int64_t>(*got);
+  this->Stats.MessagesReceived += 1;
+  return ok;
+}
+
+bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
+{
+  const std::size_t n = end - begin;
+  if (!this->Options->Sparse)
+  {
+    return this->SendBytes(this->Color + 4 * begin, 4 * n, dest, tag) &&
+      this->SendBytes(this->Depth + begin, 4 * n, dest, tag);
+  }
+  std::size_t bytes;
+  {
+    StageTimer t(this->Stats.EncodeMs);
+    bytes = EncodeSparse(this->Color, this->Depth, this->Width, begin, end, this->Rect,
+      this->SendBuffer, this->RunsScratch);
+  }
+  return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
+}
+
+bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode)
 {
   StageTimer t(this->Stats.MergeMs);
   const std::size_t n = end - begin;
-  PixelKey* dst = this->Keys.data() + begin;
-  if (!this->Options->Sparse)
-  {
-    if (bytes != 8 * n)
-    {
-      return false;
-    }
-    if (!copy) // a copy was received in place
-    {
-      MergeKeys(dst, this->ReceiveBuffer.data(), n);
-    }
-    return true;
-  }
   PixelRect r;
-  const bool ok = copy ? CopySparse(this->ReceiveBuffer.data(), bytes, dst, n, &r)
-                       : MergeSparse(this->ReceiveBuffer.data(), bytes, dst, n, &r);
+  const bool ok = DecodeSparse(this->ReceiveBuffer.data(), bytes, this->Color + 4 * begin,
+    this->Depth + begin, n, mode, this->Options->Background, &r);
   if (ok)
   {
     this->Rect = UnionRect(this->Rect, r);
@@ -200,58 +191,96 @@ bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, b
   return ok;
 }
 
-bool Compositor::ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, bool copy)
+bool Compositor::ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode)
 {
   const std::size_t n = end - begin;
-  const std::size_t capacity = this->Options->Sparse ? SparseBound(n) : 8 * n;
-  void* target;
-  if (copy && !this->Options->Sparse)
+  std::size_t got1 = 0, got2 = 0;
+  if (!this->Options->Sparse)
   {
-    target = this->Keys.data() + begin; // straight into place, no copy
+    if (mode == SparseDecode::Copy) // straight into place
+    {
+      return this->ReceiveBytes(this->Color + 4 * begin, 4 * n, source, tag, &got1) &&
+        this->ReceiveBytes(this->Depth + begin, 4 * n, source, tag, &got2) && got1 == 4 * n &&
+        got2 == 4 * n;
+    }
+    if (this->ReceiveColor.size() < n)
+    {
+      this->ReceiveColor.resize(n);
+      this->ReceiveDepth.resize(n);
+    }
+    if (!this->ReceiveBytes(this->ReceiveColor.data(), 4 * n, source, tag, &got1) ||
+      !this->ReceiveBytes(this->ReceiveDepth.data(), 4 * n, source, tag, &got2) || got1 != 4 * n ||
+      got2 != 4 * n)
+    {
+      return false;
+    }
+    StageTimer t(this->Stats.MergeMs);
+    MergeImageSpan(this->Color + 4 * begin, this->Depth + begin,
+      reinterpret_cast<const std::uint8_t*>(this->ReceiveColor.data()),
+      reinterpret_cast<const float*>(this->ReceiveDepth.data()), n,
+      mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
+    return true;
   }
-  else
+  const std::size_t capacity = SparseBound(n);
+  if (this->ReceiveBuffer.size() < capacity / 8)
   {
-    this->EnsureReceiveCapacity(capacity);
-    target = this->ReceiveBuffer.data();
+    this->ReceiveBuffer.resize(capacity / 8);
   }
-  std::size_t got = 0;
-  bool ok;
-  {
-    StageTimer t(this->Stats.CommunicateMs);
-    ok = this->Comm->Receive(target, capacity, source, tag, &got, nullptr);
-    this->Stats.BytesReceived += static_cast<std::int64_t>(got);
-    this->Stats.MessagesReceived += 1;
-  }
-  return ok && this->Decode(got, begin, end, copy);
+  return this->ReceiveBytes(this->ReceiveBuffer.data(), capacity, source, tag, &got1) &&
+    this->Decode(got1, begin, end, mode);
 }
 
 bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
-  std::size_t keepBegin, std::size_t keepEnd)
+  std::size_t keepBegin, std::size_t keepEnd, SparseDecode mode)
 {
-  const void* data = this->Keys.data() + sendBegin;
-  std::size_t bytes = 8 * (sendEnd - sendBegin);
-  if (this->Options->Sparse)
-  {
-    StageTimer t(this->Stats.EncodeMs);
-    bytes = EncodeSparse(this->Keys.data(), this->Width, sendBegin, sendEnd, this->Rect,
-      this->SendBuffer, this->RunsScratch);
-    data = this->SendBuffer.data();
-  }
-  const std::size_t n = keepEnd - keepBegin;
-  const std::size_t capacity = this->Options->Sparse ? SparseBound(n) : 8 * n;
-  this->EnsureReceiveCapacity(capacity);
-  std::size_t got = 0;
-  bool ok;
-  {
+  const std::size_t ns = sendEnd - sendBegin;
+  const std::size_t nk = keepEnd - keepBegin;
+  auto exchange = [&](const void* data, std::size_t bytes, void* recv, std::size_t capacity,
+                    std::size_t* got) {
     StageTimer t(this->Stats.CommunicateMs);
-    ok = this->Comm->SendReceive(
-      data, bytes, partner, tag, this->ReceiveBuffer.data(), capacity, partner, tag, &got);
+    *got = 0;
+    const bool ok =
+      this->Comm->SendReceive(data, bytes, partner, tag, recv, capacity, partner, tag, got);
     this->Stats.BytesSent += static_cast<std::int64_t>(bytes);
     this->Stats.MessagesSent += 1;
-    this->Stats.BytesReceived += static_cast<std::int64_t>(got);
+    this->Stats.BytesReceived += static_cast<std::int64_t>(*got);
     this->Stats.MessagesReceived += 1;
+    return ok;
+  };
+  std::size_t got1 = 0, got2 = 0;
+  if (!this->Options->Sparse)
+  {
+    if (this->ReceiveColor.size() < nk)
+    {
+      this->ReceiveColor.resize(nk);
+      this->ReceiveDepth.resize(nk);
+    }
+    if (!exchange(this->Color + 4 * sendBegin, 4 * ns, this->ReceiveColor.data(), 4 * nk, &got1) ||
+      !exchange(this->Depth + sendBegin, 4 * ns, this->ReceiveDepth.data(), 4 * nk, &got2) ||
+      got1 != 4 * nk || got2 != 4 * nk)
+    {
+      return false;
+    }
+    StageTimer t(this->Stats.MergeMs);
+    MergeImageSpan(this->Color + 4 * keepBegin, this->Depth + keepBegin,
+      reinterpret_cast<const std::uint8_t*>(this->ReceiveColor.data()),
+      reinterpret_cast<const float*>(this->ReceiveDepth.data()), nk,
+      mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
+    return true;
   }
-  return ok && this->Decode(got, keepBegin, keepEnd, false);
+  std::size_t bytes;
+  {
+    StageTimer t(this->Stats.EncodeMs);
+    bytes = EncodeSparse(this->Color, this->Depth, this->Width, sendBegin, sendEnd, this->Rect,
+      this->SendBuffer, this->RunsScratch);
+  }
+  const std::size_t capacity = SparseBound(nk);
+  if (this->ReceiveBuffer.size() < capacity / 8)
+  {
+    this->ReceiveBuffer.resize(capacity / 8);
+  }
+  return exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), capacity, &got1) &&
+    this->Decode(got1, keepBegin, keepEnd, mode);
 }
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm)

@@ -4,7 +4,8 @@
 //
 // Composite() is COLLECTIVE over a Communicator: every rank calls it every
 // frame with its own RGBA8 + float32 depth image (slImage.h). On return rank 0
-// holds the composite; other ranks' images are left as they were.
+// holds the composite; other ranks' images are undefined (the images are the
+// working buffers: merged in place, no conversion pass).
 //
 // Result (bit for bit the same for every algorithm, full or sparse, any P,
 // any arrival order): per pixel, the minimum over all ranks of the key of
@@ -66,11 +67,11 @@ struct CompositeStats
   int MessagesReceived = 0;
   double TotalMs = 0;       // whole Composite() call
   double CheckMs = 0;       // the collective size check
-  double LoadMs = 0;        // image -> pixel keys (+ bounding rectangle if sparse)
+  double LoadMs = 0;        // active rectangle (sparse) or canonicalisation (P = 1)
   double EncodeMs = 0;      // sparse encoding
   double CommunicateMs = 0; // inside Send / Receive / SendReceive (includes waiting)
   double MergeMs = 0;       // z-merge and decoding of received spans
-  double StoreMs = 0;       // pixel keys -> image on rank 0
+  double StoreMs = 0;       // unused (kept 0: the last merge writes the result)
 };
 
 /// Message tags the compositors use (all below 16).
@@ -104,8 +105,11 @@ public:
   const CompositeStats& GetStats() const { return this->Stats; }
 
 protected:
-  /// The algorithm: Keys / Rect are loaded (if ImageValid); on return rank 0's
-  /// Keys must hold the composite.
+  /// The algorithm. Color / Depth point at the caller's image, which is the
+  /// working buffer (merged in place); Rect is its conservative active
+  /// rectangle (sparse mode). On return rank 0's image must be the composite,
+  /// canonical (every inactive pixel = background, 1.0f): algorithms fuse that
+  /// into their last merge (SparseDecode::MergeFinal). Called only when P > 1.
   virtual bool Run() = 0;
   /// True when Run() makes the size check itself (dynamic pairing does, so
   /// that ranks start pairing before the last one arrives). Run() is then
@@ -116,15 +120,16 @@ protected:
   /// Collective over all ranks: true iff every rank has a valid image of the
   /// same size. Binomial reduce to rank 0 then binomial broadcast.
   bool AgreeOnSize();
-  /// Sends Keys[begin, end) (raw or sparse-encoded) to dest.
+  /// Sends pixels [begin, end): full mode as two messages (colour bytes, then
+  /// depth bytes, straight from the image), sparse mode as one encoding.
   bool SendSpan(int dest, int tag, std::size_t begin, std::size_t end);
-  /// Receives a span from source and merges it into Keys[begin, end)
-  /// (copy = overwrite instead of merge).
-  bool ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, bool copy = false);
-  /// Sends Keys[sendBegin, sendEnd) to partner while receiving its
-  /// Keys[keepBegin, keepEnd) and merges that in.
+  /// Receives a span from source into pixels [begin, end) (merge, merge and
+  /// canonicalise, or overwrite).
+  bool ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
+  /// Sends [sendBegin, sendEnd) to partner while receiving its version of
+  /// [keepBegin, keepEnd) and merging it in.
   bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
-    std::size_t keepBegin, std::size_t keepEnd);
+    std::size_t keepBegin, std::size_t keepEnd, SparseDecode mode);
   bool SendSmall(const std::int32_t msg[4], int dest, int tag);
   bool ReceiveSmall(std::int32_t msg[4], int source, int tag, int* from = nullptr);
 
@@ -135,15 +140,19 @@ protected:
   int Width = 0;
   int Height = 0;
   std::size_t N = 0;
-  std::vector<PixelKey> Keys;
-  PixelRect Rect; // conservative bounds of the active pixels in Keys
+  std::uint8_t* Color = nullptr;
+  float* Depth = nullptr;
+  PixelRect Rect;
   std::vector<PixelKey> SendBuffer;
   std::vector<PixelKey> ReceiveBuffer;
+  std::vector<std::uint32_t> ReceiveColor;
+  std::vector<std::uint32_t> ReceiveDepth;
   std::vector<std::uint32_t> RunsScratch;
 
 private:
-  bool Decode(std::size_t bytes, std::size_t begin, std::size_t end, bool copy);
-  void EnsureReceiveCapacity(std::size_t bytes);
+  bool Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode);
+  bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
+  bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
 };
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm);

@@ -24,16 +24,16 @@ PixelRect UnionRect(const PixelRect& a, const PixelRect& b)
   return r;
 }
 
-PixelRect ActiveRect(const PixelKey* keys, int w, int h)
+PixelRect ActiveRect(const float* depth, int w, int h)
 {
   PixelRect r;
   r.X0 = w;
   r.Y0 = h;
   for (int y = 0; y < h; ++y)
   {
-    const PixelKey* row = keys + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    const float* row = depth + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
     int first = 0;
-    while (first < w && row[first] == BackgroundKey)
+    while (first < w && !DepthIsActive(row[first]))
     {
       ++first;
     }
@@ -42,7 +42,7 @@ PixelRect ActiveRect(const PixelKey* keys, int w, int h)
       continue;
     }
     int last = w - 1;
-    while (row[last] == BackgroundKey)
+    while (!DepthIsActive(row[last]))
     {
       --last;
     }
@@ -81,13 +81,16 @@ struct RunBuilder
     this->I += static_cast<std::uint32_t>(k);
   }
 
-  void Scan(const PixelKey* p, std::size_t n)
+  // Scans pixels [a, a + n) of the image arrays.
+  void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n)
   {
+    const float* z = depth + a;
+    const std::uint8_t* c = color + 4 * a;
     std::size_t i = 0;
     while (i < n)
     {
       std::size_t j = i;
-      while (j < n && p[j] == BackgroundKey)
+      while (j < n && !DepthIsActive(z[j]))
       {
         ++j;
       }
@@ -97,9 +100,9 @@ struct RunBuilder
       }
       i = j;
       PixelKey* out = this->Active + this->NumberOfActive;
-      while (j < n && p[j] != BackgroundKey)
+      while (j < n && DepthIsActive(z[j]))
       {
-        *out++ = p[j];
+        *out++ = MakeKey(z[j], c + 4 * j);
         ++j;
       }
       this->NumberOfActive += j - i;
@@ -125,8 +128,9 @@ void WriteHeader(PixelKey* out, const SparseHeader& h)
 
 } // namespace
 
-std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std::size_t end,
-  const PixelRect& rect, std::vector<PixelKey>& out, std::vector<std::uint32_t>& scratchRuns)
+std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns)
 {
   const std::size_t n = end > begin ? end - begin : 0;
   const std::size_t words = SparseBound(n) / 8;
@@ -171,7 +175,7 @@ std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std
         }
         if (c > a)
         {
-          b.Scan(keys + a, c - a);
+          b.Scan(color, depth, a, c - a);
         }
         if (segEnd > c)
         {
@@ -200,9 +204,10 @@ std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std
     h.Runs = 0;
     h.Active = static_cast<std::uint32_t>(n);
     WriteHeader(out.data(), h);
-    if (n)
+    PixelKey* o = out.data() + 4;
+    for (std::size_t i = 0; i < n; ++i)
     {
-      std::memcpy(out.data() + 4, keys + begin, 8 * n);
+      o[i] = MakeKey(depth[begin + i], color + 4 * (begin + i));
     }
     return SparseBound(n);
   }
@@ -217,13 +222,10 @@ std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std
   return sizeof(SparseHeader) + 8 * (b.NumberOfActive + pairs);
 }
 
-namespace
+bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
+  std::size_t pixels, SparseDecode mode, const std::uint8_t* background, PixelRect* rect)
 {
-
-template <bool Merge>
-bool Decode(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels, PixelRect* rect)
-{
-  if (bytes < sizeof(SparseHeader))
+  if (bytes < sizeof(SparseHeader) || (mode != SparseDecode::Merge && !background))
   {
     return false;
   }
@@ -234,19 +236,20 @@ bool Decode(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixe
     return false;
   }
   const PixelKey* keys = static_cast<const PixelKey*>(data) + 4;
+  const std::uint8_t* finalBg = mode == SparseDecode::MergeFinal ? background : nullptr;
   if (h.Format == SparseHeader::Raw)
   {
     if (bytes != SparseBound(pixels))
     {
       return false;
     }
-    if (Merge)
+    if (mode == SparseDecode::Copy)
     {
-      MergeKeys(dst, keys, pixels);
+      WriteKeysToImage(color, depth, keys, pixels, background);
     }
-    else if (pixels)
+    else
     {
-      std::memcpy(dst, keys, 8 * pixels);
+      MergeKeysIntoImage(color, depth, keys, pixels, finalBg);
     }
   }
   else if (h.Format == SparseHeader::Sparse)
@@ -267,18 +270,22 @@ bool Decode(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixe
       {
         return false;
       }
-      if (!Merge)
+      if (mode == SparseDecode::Copy)
       {
-        std::fill(dst + pos, dst + pos + ia[0], BackgroundKey);
+        FillBackground(color + 4 * pos, depth + pos, ia[0], background);
+      }
+      else if (mode == SparseDecode::MergeFinal)
+      {
+        CanonicalizeBackground(color + 4 * pos, depth + pos, ia[0], background);
       }
       pos += ia[0];
-      if (Merge)
+      if (mode == SparseDecode::Copy)
       {
-        MergeKeys(dst + pos, keys + used, ia[1]);
+        WriteKeysToImage(color + 4 * pos, depth + pos, keys + used, ia[1], background);
       }
       else
       {
-        std::memcpy(dst + pos, keys + used, 8 * std::size_t(ia[1]));
+        MergeKeysIntoImage(color + 4 * pos, depth + pos, keys + used, ia[1], nullptr);
       }
       pos += ia[1];
       used += ia[1];
@@ -300,18 +307,6 @@ bool Decode(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixe
     rect->Y1 = h.Y1;
   }
   return true;
-}
-
-} // namespace
-
-bool MergeSparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels, PixelRect* rect)
-{
-  return Decode<true>(data, bytes, dst, pixels, rect);
-}
-
-bool CopySparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels, PixelRect* rect)
-{
-  return Decode<false>(data, bytes, dst, pixels, rect);
 }
 
 } // namespace sortlast

@@ -1,7 +1,7 @@
 // SortLast rendering core: the sort-last-sparse encoding of a span of pixels.
 //
-// The compositors work on an image as W*H pixel keys (slZMerge.h) in row-major
-// order and exchange contiguous spans [begin, end) of it. A sparse span is
+// The compositors exchange contiguous spans [begin, end) of a W x H image in
+// row-major order (the image's own RGBA8 + float depth arrays). A sparse span is
 //
 //   SparseHeader (32 bytes)
 //   Active keys   : uint64 x header.Active   (the active pixels, in order)
@@ -43,8 +43,9 @@ struct PixelRect
 
 PixelRect UnionRect(const PixelRect& a, const PixelRect& b);
 
-/// Exact bounding rectangle of the non-background keys of a w x h image.
-PixelRect ActiveRect(const PixelKey* keys, int w, int h);
+/// Exact bounding rectangle of the active pixels (slZMerge.h DepthIsActive)
+/// of a w x h depth image.
+PixelRect ActiveRect(const float* depth, int w, int h);
 
 struct SparseHeader
 {
@@ -67,20 +68,28 @@ inline std::size_t SparseBound(std::size_t pixels)
   return sizeof(SparseHeader) + 8 * pixels;
 }
 
-/// Encodes keys[begin, end) of an image `width` pixels wide whose active
-/// pixels all lie in `rect` into `out` (resized to hold at least
-/// SparseBound(end - begin) bytes). Returns the encoded size in bytes.
-std::size_t EncodeSparse(const PixelKey* keys, int width, std::size_t begin, std::size_t end,
-  const PixelRect& rect, std::vector<PixelKey>& out, std::vector<std::uint32_t>& scratchRuns);
+/// Encodes pixels [begin, end) of an image `width` pixels wide (colour RGBA8
+/// and depth arrays of the whole image) whose active pixels all lie in `rect`
+/// into `out` (resized to at least SparseBound(end - begin) bytes). Active
+/// pixels are stored as their slZMerge.h keys. Returns the size in bytes.
+std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns);
 
-/// Merges an encoded span into dst[0, pixels) (dst = min(dst, span)); on
-/// success *rect (if given) is the rectangle the sender declared.
-bool MergeSparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels,
-  PixelRect* rect = nullptr);
+enum class SparseDecode
+{
+  Merge,      // z-merge into the destination
+  MergeFinal, // z-merge, then inactive destination pixels become the background
+  Copy        // overwrite: active pixels exactly, inactive ones as the background
+};
 
-/// Like MergeSparse but overwrites dst: inactive runs become BackgroundKey.
-bool CopySparse(const void* data, std::size_t bytes, PixelKey* dst, std::size_t pixels,
-  PixelRect* rect = nullptr);
+/// Decodes an encoded span into the destination arrays (already offset to
+/// the span's first pixel; `pixels` long). `background` is needed for
+/// MergeFinal and Copy. On success *rect (if given) is the sender's rectangle.
+/// False (destination partly written) if the data is malformed or its pixel
+/// count is not `pixels`.
+bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
+  std::size_t pixels, SparseDecode mode, const std::uint8_t* background, PixelRect* rect = nullptr);
 
 } // namespace sortlast
 

@@ -55,6 +55,120 @@ void MergeKeys(PixelKey* dst, const PixelKey* src, std::size_t n)
   }
 }
 
+namespace
+{
+inline std::uint32_t Load32(const void* p)
+{
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+inline void Store32(void* p, std::uint32_t v)
+{
+  std::memcpy(p, &v, 4);
+}
+inline PixelKey KeyOf(std::uint32_t u, std::uint32_t c)
+{
+  const std::uint32_t m = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+  return m < 0xbf800000u ? ((static_cast<PixelKey>(m) << 32) | c) : BackgroundKey;
+}
+inline std::uint32_t DepthBitsOfKey(PixelKey k)
+{
+  const std::uint32_t m = static_cast<std::uint32_t>(k >> 32);
+  return (m & 0x80000000u) ? (m & 0x7fffffffu) : ~m;
+}
+} // namespace
+
+SL_MULTIVERSION
+void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inColor,
+  const float* inDepth, std::size_t n, const std::uint8_t* background)
+{
+  if (!background)
+  {
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
+      const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
+      const bool take = KeyOf(ui, ci) < KeyOf(u, c);
+      Store32(depth + i, take ? ui : u);
+      Store32(color + 4 * i, take ? ci : c);
+    }
+    return;
+  }
+  const std::uint32_t bg = Load32(background), one = 0x3f800000u;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
+    const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
+    const PixelKey k = KeyOf(u, c), ki = KeyOf(ui, ci);
+    const PixelKey w = ki < k ? ki : k;
+    const bool active = w != BackgroundKey;
+    Store32(depth + i, active ? (ki < k ? ui : u) : one);
+    Store32(color + 4 * i, active ? static_cast<std::uint32_t>(w) : bg);
+  }
+}
+
+SL_MULTIVERSION
+void MergeKeysIntoImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
+  const std::uint8_t* background)
+{
+  const std::uint32_t bg = background ? Load32(background) : 0u;
+  const bool canonical = background != nullptr;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
+    const PixelKey k = KeyOf(u, c), ki = in[i];
+    if (ki < k)
+    {
+      Store32(depth + i, DepthBitsOfKey(ki));
+      Store32(color + 4 * i, static_cast<std::uint32_t>(ki));
+    }
+    else if (canonical && k == BackgroundKey && (u != 0x3f800000u || c != bg))
+    {
+      Store32(depth + i, 0x3f800000u);
+      Store32(color + 4 * i, bg);
+    }
+  }
+}
+
+void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
+  const std::uint8_t background[4])
+{
+  const std::uint32_t bg = Load32(background);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const PixelKey k = in[i];
+    const bool active = k != BackgroundKey;
+    Store32(depth + i, active ? DepthBitsOfKey(k) : 0x3f800000u);
+    Store32(color + 4 * i, active ? static_cast<std::uint32_t>(k) : bg);
+  }
+}
+
+void CanonicalizeBackground(
+  std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
+{
+  const std::uint32_t bg = Load32(background);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const std::uint32_t u = Load32(depth + i);
+    if (static_cast<std::int32_t>(u) >= 0x3f800000 && (u != 0x3f800000u || Load32(color + 4 * i) != bg))
+    {
+      Store32(depth + i, 0x3f800000u);
+      Store32(color + 4 * i, bg);
+    }
+  }
+}
+
+void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
+{
+  const std::uint32_t bg = Load32(background);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    Store32(depth + i, 0x3f800000u);
+    Store32(color + 4 * i, bg);
+  }
+}
+
 std::size_t CountActiveKeys(const PixelKey* keys, std::size_t n)
 {
   std::size_t count = 0;

@@ -78,6 +78,41 @@ void MergeKeys(PixelKey* dst, const PixelKey* src, std::size_t n);
 /// Number of keys that are not BackgroundKey.
 std::size_t CountActiveKeys(const PixelKey* keys, std::size_t n);
 
+// ---- Kernels working in place on an image's own arrays (what the
+// compositors use: no conversion pass; keys are formed on the fly) ----
+
+/// True when a depth value is active (sorts below 1.0f, see above).
+inline bool DepthIsActive(float depth)
+{
+  std::int32_t s;
+  std::memcpy(&s, &depth, 4);
+  return s < 0x3f800000;
+}
+
+/// The z-merge of an incoming span into (color, depth): per pixel the smaller
+/// key wins. With `background` non-null the result is also canonical: pixels
+/// that end up inactive become (background, 1.0f).
+void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inColor,
+  const float* inDepth, std::size_t n, const std::uint8_t* background = nullptr);
+
+/// The z-merge of n incoming keys (any, BackgroundKey allowed) into (color,
+/// depth); `background` as for MergeImageSpan.
+void MergeKeysIntoImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
+  const std::uint8_t* background = nullptr);
+
+/// Writes n keys into (color, depth): active keys exactly, BackgroundKey as
+/// (background, 1.0f).
+void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
+  const std::uint8_t background[4]);
+
+/// Inactive pixels become (background, 1.0f); active ones are untouched.
+/// Only writes pixels that differ.
+void CanonicalizeBackground(
+  std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4]);
+
+/// Every pixel becomes (background, 1.0f).
+void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4]);
+
 } // namespace sortlast
 
 #endif

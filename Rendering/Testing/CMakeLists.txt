@@ -37,4 +37,16 @@ if (TARGET SortLast::Rendering AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSor
     LIBRARIES ${_sl_raster_libs} SUFFIX compare ARGS compare TIMEOUT 120 LABELS quick)
   sortlast_add_cxx_test(NAME TestSortLastRasterizer SUFFIX baseline ARGS baseline TIMEOUT 120 LABELS quick)
   sortlast_add_cxx_test(NAME TestSortLastRasterizer SUFFIX api ARGS api TIMEOUT 120 LABELS quick)
+  # Benchmark driver for Benchmarks/rasterizer_benchmark.sh (not a test).
+  add_executable(rasterizer_benchmark ${CMAKE_SOURCE_DIR}/Benchmarks/rasterizer_benchmark.cxx)
+  target_link_libraries(rasterizer_benchmark PRIVATE ${_sl_raster_libs} SortLastFiltersCore)
+endif ()
+
+# Driver of Benchmarks/compositor_benchmark.sh (not a test): ours vs IceT vs the MPI limit.
+if (TARGET SortLast::Rendering AND TARGET ParaView::icet)
+  add_executable(compositor_bench ${CMAKE_SOURCE_DIR}/Benchmarks/compositor_bench.cxx)
+  target_link_libraries(compositor_bench PRIVATE SortLast::Rendering SortLastFiltersCore
+    VTK::ParallelMPI VTK::mpi ParaView::icet)
+  set_target_properties(compositor_bench PROPERTIES ENABLE_EXPORTS ON
+    RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 endif ()

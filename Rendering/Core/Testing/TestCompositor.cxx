@@ -9,7 +9,7 @@
 // (DisplayNoDraw), all ranks empty, W*H < P. Plus: the same compositor
 // reused over frames switching full/sparse; sizes disagreeing (false on every
 // rank, no message left behind); dynamic pairing under shuffled arrival
-// orders; the kernels and the sparse codec on their own.
+// orders; the kernels (against scalar definitions) and the sparse codec.
 //
 //   TestCompositor          the quick set
 //   TestCompositor large    adds 8192 x 8192 at P = 2
@@ -188,34 +188,116 @@ void TestKernels()
   SL_CHECK(CountActiveKeys(keys.data(), n) == static_cast<std::size_t>(std::count_if(z.begin(), z.end(), [](float v) { return v < 1.0f; })));
 }
 
+// Scalar reference of the in-place merge: per pixel the smaller MakeKey wins
+// (ties between two inactive pixels keep the destination); with `bg`,
+// inactive results become (bg, 1).
+void RefMerge(std::uint8_t* c, float* z, const std::uint8_t* ci, const float* zi, std::size_t n,
+  const std::uint8_t* bg)
+{
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const PixelKey k = MakeKey(z[i], c + 4 * i), ki = MakeKey(zi[i], ci + 4 * i);
+    if (ki < k)
+    {
+      std::memcpy(c + 4 * i, ci + 4 * i, 4);
+      z[i] = zi[i];
+    }
+    if (bg && std::min(k, ki) == BackgroundKey)
+    {
+      std::memcpy(c + 4 * i, bg, 4);
+      z[i] = 1.0f;
+    }
+  }
+}
+
+struct SoA
+{
+  std::vector<std::uint8_t> C;
+  std::vector<float> Z;
+  bool operator==(const SoA& o) const
+  {
+    return this->C == o.C && this->Z.size() == o.Z.size() &&
+      std::memcmp(this->Z.data(), o.Z.data(), 4 * this->Z.size()) == 0;
+  }
+};
+
+SoA RandomImage(std::mt19937& g, int w, int h, int density)
+{
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  SoA im;
+  im.C.resize(4 * n);
+  im.Z.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
+    const bool inBlob = x > w / 4 && x < w / 2 + 1 && y > h / 5 && y < h / 2 + 1;
+    const bool active = (inBlob && density > 0) || (density == 4 && g() % 2) ||
+      (density == 1 && g() % 97 == 0) || density == 5;
+    const std::uint32_t c = static_cast<std::uint32_t>(g());
+    std::memcpy(&im.C[4 * i], &c, 4);
+    const unsigned k = g() % 3;
+    im.Z[i] = active ? static_cast<float>(g() % 4096) / 4096.0f
+                     : (k == 0 ? 1.0f : (k == 1 ? 1.5f : std::numeric_limits<float>::quiet_NaN()));
+  }
+  return im;
+}
+
+void TestKernelsInPlace()
+{
+  std::mt19937 g(29);
+  const std::uint8_t bg[4] = { 1, 2, 3, 4 };
+  for (int density : { 0, 1, 4, 5 })
+  {
+    SoA a = RandomImage(g, 101, 7, density), b = RandomImage(g, 101, 7, 4);
+    const std::size_t n = a.Z.size();
+    for (int fin = 0; fin < 2; ++fin)
+    {
+      SoA x = a, y = a;
+      MergeImageSpan(x.C.data(), x.Z.data(), b.C.data(), b.Z.data(), n, fin ? bg : nullptr);
+      RefMerge(y.C.data(), y.Z.data(), b.C.data(), b.Z.data(), n, fin ? bg : nullptr);
+      SL_CHECK(x == y);
+      std::vector<PixelKey> keys(n);
+      KeysFromImage(b.C.data(), b.Z.data(), n, keys.data());
+      x = a;
+      MergeKeysIntoImage(x.C.data(), x.Z.data(), keys.data(), n, fin ? bg : nullptr);
+      SL_CHECK(x == y);
+    }
+    SoA x = a;
+    CanonicalizeBackground(x.C.data(), x.Z.data(), n, bg);
+    bool same = true;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const bool act = a.Z[i] < 1.0f;
+      same = same && (act ? (x.Z[i] == a.Z[i] && std::memcmp(&x.C[4 * i], &a.C[4 * i], 4) == 0)
+                          : (x.Z[i] == 1.0f && std::memcmp(&x.C[4 * i], bg, 4) == 0));
+    }
+    SL_CHECK(same);
+  }
+}
+
 void TestSparseCodec()
 {
-  // Random images of different densities, random spans, with and without an
-  // exact rectangle: decode(encode(x)) must equal x, and merge must equal MergeKeys.
+  // Random images of different densities, random spans, with an exact and a
+  // whole-image rectangle: Copy-decoding gives the canonical span, Merge-
+  // decoding equals the full in-place merge, MergeFinal its canonical form.
   std::mt19937 g(11);
   std::vector<PixelKey> enc;
   std::vector<std::uint32_t> runs;
+  const std::uint8_t bg[4] = { 7, 7, 7, 0 };
   const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 37, 23 }, { 128, 64 } };
   for (const auto& wh : sizes)
   {
     const int w = wh[0], h = wh[1];
     const std::size_t n = static_cast<std::size_t>(w) * h;
-    for (int density = 0; density <= 4; ++density)
+    for (int density = 0; density <= 5; ++density)
     {
-      std::vector<PixelKey> keys(n, BackgroundKey), other(n);
-      // A blob in a corner region plus random speckle.
-      for (std::size_t i = 0; i < n; ++i)
-      {
-        const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
-        const bool inBlob = x > w / 4 && x < w / 2 + 1 && y > h / 5 && y < h / 2 + 1;
-        if ((inBlob && density > 0) || (density == 4 && g() % 2) || (density == 1 && g() % 97 == 0))
-        {
-          keys[i] = (static_cast<PixelKey>(0x80000000u + (g() % 0x3f000000u)) << 32) | g();
-        }
-        other[i] = (g() % 3 == 0) ? BackgroundKey : ((static_cast<PixelKey>(0x80000000u + (g() % 0x3f000000u)) << 32) | g());
-      }
-      const PixelRect exact = ActiveRect(keys.data(), w, h);
+      SoA im = RandomImage(g, w, h, density), other = RandomImage(g, w, h, 4);
+      const PixelRect exact = ActiveRect(im.Z.data(), w, h);
       const PixelRect full{ 0, 0, w, h };
+      if (density == 0)
+      {
+        SL_CHECK(exact.Empty());
+      }
       for (int trial = 0; trial < 6; ++trial)
       {
         std::size_t b = n ? g() % (n + 1) : 0, e = n ? g() % (n + 1) : 0;
@@ -228,39 +310,68 @@ void TestSparseCodec()
         {
           std::swap(b, e);
         }
+        const std::size_t m = e - b;
         const PixelRect& rect = (trial % 2) ? full : exact;
-        const std::size_t bytes = EncodeSparse(keys.data(), w, b, e, rect, enc, runs);
-        SL_CHECK(bytes <= SparseBound(e - b));
-        std::vector<PixelKey> dec(e - b, 7);
+        const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, enc, runs);
+        SL_CHECK(bytes <= SparseBound(m));
+        // Copy
+        SoA dec;
+        dec.C.assign(4 * m, 99);
+        dec.Z.assign(m, 0.25f);
         PixelRect got;
-        SL_CHECK(CopySparse(enc.data(), bytes, dec.data(), e - b, &got));
-        SL_CHECK(std::equal(dec.begin(), dec.end(), keys.begin() + static_cast<std::ptrdiff_t>(b)));
+        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), m, SparseDecode::Copy, bg, &got));
+        SoA want;
+        want.C.assign(im.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), im.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
+        want.Z.assign(im.Z.begin() + static_cast<std::ptrdiff_t>(b), im.Z.begin() + static_cast<std::ptrdiff_t>(e));
+        CanonicalizeBackground(want.C.data(), want.Z.data(), m, bg);
+        SL_CHECK(dec == want);
         SL_CHECK(got.X0 == rect.X0 && got.Y1 == rect.Y1);
-        std::vector<PixelKey> m1(other.begin() + static_cast<std::ptrdiff_t>(b), other.begin() + static_cast<std::ptrdiff_t>(e));
-        std::vector<PixelKey> m2 = m1;
-        SL_CHECK(MergeSparse(enc.data(), bytes, m1.data(), e - b));
-        MergeKeys(m2.data(), keys.data() + b, e - b);
-        SL_CHECK(m1 == m2);
+        // Merge and MergeFinal
+        for (int fin = 0; fin < 2; ++fin)
+        {
+          SoA x, y;
+          x.C.assign(other.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), other.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
+          x.Z.assign(other.Z.begin() + static_cast<std::ptrdiff_t>(b), other.Z.begin() + static_cast<std::ptrdiff_t>(e));
+          y = x;
+          SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), m,
+            fin ? SparseDecode::MergeFinal : SparseDecode::Merge, bg));
+          RefMerge(y.C.data(), y.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m, fin ? bg : nullptr);
+          SL_CHECK(x == y);
+        }
         // Malformed input is refused, not read past.
-        SL_CHECK(!MergeSparse(enc.data(), bytes - 8, m1.data(), e - b));
-        SL_CHECK(!MergeSparse(enc.data(), bytes, m1.data(), e - b + 1));
+        SL_CHECK(!DecodeSparse(enc.data(), bytes - 8, dec.C.data(), dec.Z.data(), m, SparseDecode::Merge, bg));
+        SL_CHECK(!DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), m + 1, SparseDecode::Merge, bg));
       }
       if (density == 0)
       {
-        const std::size_t bytes = EncodeSparse(keys.data(), w, 0, n, exact, enc, runs);
+        const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, 0, n, exact, enc, runs);
         SL_CHECK(bytes <= sizeof(SparseHeader) + 8); // empty: one run at most
+      }
+      if (density == 4 && n > 100)
+      {
+        // Alternating pixels: falls back to Raw, never larger than the bound,
+        // and still decodes exactly.
+        SoA alt = im;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          alt.Z[i] = (i % 2) ? 1.0f : 0.5f;
+        }
+        const std::size_t bytes = EncodeSparse(alt.C.data(), alt.Z.data(), w, 0, n, full, enc, runs);
+        SL_CHECK(bytes == SparseBound(n));
+        SoA dec = other;
+        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), n, SparseDecode::Copy, bg));
+        CanonicalizeBackground(alt.C.data(), alt.Z.data(), n, bg);
+        SL_CHECK(dec == alt);
       }
     }
   }
   // Corrupt run counts.
-  std::vector<PixelKey> keys(100, BackgroundKey);
-  keys[50] = 5;
-  const std::size_t bytes = EncodeSparse(keys.data(), 10, 0, 100, PixelRect{ 0, 0, 10, 10 }, enc, runs);
+  SoA im = RandomImage(g, 10, 10, 1);
+  const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), 10, 0, 100, PixelRect{ 0, 0, 10, 10 }, enc, runs);
   std::vector<PixelKey> bad(enc.begin(), enc.end());
   std::uint32_t huge[2] = { 0xffffffffu, 0xffffffffu };
   std::memcpy(reinterpret_cast<unsigned char*>(bad.data()) + bytes - 8, huge, 8);
-  std::vector<PixelKey> dst(100, BackgroundKey);
-  SL_CHECK(!MergeSparse(bad.data(), bytes, dst.data(), 100));
+  SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 100, SparseDecode::Merge, bg));
 }
 
 void TestSizes()
@@ -488,7 +599,7 @@ void TestStats()
     // size check: 16 bytes up + 16 down per non-root edge
     SL_CHECK(f.Stats[1].BytesSent == S + 16);
     SL_CHECK(f.Stats[0].BytesReceived == 2 * S + 2 * 16);
-    SL_CHECK(f.Stats[0].MessagesReceived == 4);
+    SL_CHECK(f.Stats[0].MessagesReceived == 6); // 2 size checks + 2 x (colour, depth)
     std::int64_t sent = 0, recv = 0;
     for (const auto& s : f.Stats)
     {
@@ -555,6 +666,7 @@ void TestLarge()
 int main(int argc, char* argv[])
 {
   TestKernels();
+  TestKernelsInPlace();
   TestSparseCodec();
   TestSizes();
   TestReuseAndSwitch();
