@@ -1,7 +1,7 @@
 // SortLast rasterizer core, stage 3: triangle setup.
 //
 // Fixed point: window x and y are snapped to 8 fractional bits (1/256 pixel,
-// round to nearest, ties to even: SnapToFixed), as llvmpipe and most GPUs do.
+// round to nearest, ties up: SnapToFixed), as llvmpipe and most GPUs do.
 // Every vertex that reaches setup lies inside the guard band, |x|, |y| <=
 // 2^20 pixels (slRasterTransform.h), so snapped coordinates fit 29 bits, edge
 // deltas 30 bits and edge functions / doubled areas 61 bits: all edge
@@ -37,10 +37,14 @@ constexpr int RasterSubpixelBits = 8;
 constexpr int RasterSubpixelScale = 1 << RasterSubpixelBits;
 constexpr int RasterMaxViewport = 16384;
 
-/// Window coordinate (pixels) to fixed point. Caller guarantees |v| <= 2^20.
+/// Window coordinate (pixels) to fixed point, rounding to nearest with ties
+/// up: floor(v * 256 + 1/2). Caller guarantees |v| <= 2^20 (so the biased
+/// value is positive and truncation is floor; no libm call).
 inline std::int32_t SnapToFixed(double v)
 {
-  return static_cast<std::int32_t>(std::nearbyint(v * RasterSubpixelScale));
+  const double bias = 1073741824.0; // 2^30
+  return static_cast<std::int32_t>(
+    static_cast<std::int64_t>(v * RasterSubpixelScale + 0.5 + bias) - static_cast<std::int64_t>(bias));
 }
 
 /// A triangle ready to rasterize: counter-clockwise, snapped, with its pixel
@@ -49,7 +53,12 @@ struct SetupTriangle
 {
   std::int32_t X[3], Y[3];
   std::int32_t MinX, MinY, MaxX, MaxY; // pixels, inclusive
-  float Z[3];                          // window depth
+  // Window depth as a plane over pixel centres: z(px, py) = ZOrigin +
+  // DzDx (px - MinX) + DzDy (py - MinY), computed in double from the snapped
+  // vertices (SetupDepthPlane), so huge clipped triangles keep their precision
+  // inside the viewport.
+  float ZOrigin, DzDx, DzDy;
+  float InvArea; // 1 / doubled area in fixed-point units
   float InvW[3];
   std::uint32_t Rgba[3]; // colours (RGBA8): lit (Gouraud / flat) or base (Phong)
   std::uint32_t Extra;   // Phong: index of its attribute record; bit 31: back facing
@@ -115,6 +124,26 @@ inline SetupResult SetupFixed(const std::int32_t x[3], const std::int32_t y[3], 
   t.MinY = py0;
   t.MaxY = py1;
   return SetupResult::Ok;
+}
+
+/// Fills the depth plane and InvArea of t (X, Y, MinX, MinY set) from the
+/// window depths of its (reordered) vertices.
+inline void SetupDepthPlane(SetupTriangle& t, const float z[3])
+{
+  const double x1 = static_cast<double>(t.X[1]) - t.X[0], y1 = static_cast<double>(t.Y[1]) - t.Y[0];
+  const double x2 = static_cast<double>(t.X[2]) - t.X[0], y2 = static_cast<double>(t.Y[2]) - t.Y[0];
+  const double a = x1 * y2 - x2 * y1;
+  const double ia = 1.0 / a;
+  const double z1 = static_cast<double>(z[1]) - z[0], z2 = static_cast<double>(z[2]) - z[0];
+  // per fixed-point unit
+  const double dzdx = (z1 * y2 - z2 * y1) * ia;
+  const double dzdy = (z2 * x1 - z1 * x2) * ia;
+  const double cx = static_cast<double>(t.MinX) * RasterSubpixelScale + RasterSubpixelScale / 2 - t.X[0];
+  const double cy = static_cast<double>(t.MinY) * RasterSubpixelScale + RasterSubpixelScale / 2 - t.Y[0];
+  t.ZOrigin = static_cast<float>(z[0] + dzdx * cx + dzdy * cy);
+  t.DzDx = static_cast<float>(dzdx * RasterSubpixelScale);
+  t.DzDy = static_cast<float>(dzdy * RasterSubpixelScale);
+  t.InvArea = static_cast<float>(ia);
 }
 
 } // namespace sortlast

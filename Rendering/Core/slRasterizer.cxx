@@ -96,9 +96,12 @@ struct Rasterizer::Internals
 
   struct ThreadData
   {
-    std::vector<SetupTriangle> Tris;
+    // Setup records are binned by value: each band reads its triangles
+    // sequentially (an index list into one array made the raster pass wait
+    // on cache misses).
+    std::vector<std::vector<SetupTriangle>> Bins;
     std::vector<PhongRecord> Phong;
-    std::vector<std::vector<std::uint32_t>> Bins;
+    std::size_t Count = 0;
     std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
   };
   std::vector<ThreadData> Threads;
@@ -114,8 +117,8 @@ struct Rasterizer::Internals
 
   void SetupRange(int t, std::size_t gbegin, std::size_t gend);
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
-    const float z[3], const float iw[3], const std::uint32_t rgba[3], const float (*n)[3],
-    const float (*p)[3]);
+    const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
+    const float* const p[3]);
   void RasterBand(int band);
   void ShadeBand(int band);
   template <int Mode, bool Count>
@@ -131,7 +134,7 @@ Rasterizer::~Rasterizer() = default;
 
 void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3],
   const std::int32_t fy[3], const float z[3], const float iw[3], const std::uint32_t rgba[3],
-  const float (*n)[3], const float (*p)[3])
+  const float* const n[3], const float* const p[3])
 {
   ThreadData& td = this->Threads[t];
   const RasterMesh& m = this->Scene->Meshes[mesh];
@@ -152,11 +155,12 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
     }
     return;
   }
+  const float zo[3] = { z[order[0]], z[order[1]], z[order[2]] };
   for (int k = 0; k < 3; ++k)
   {
-    tri.Z[k] = z[order[k]];
     tri.InvW[k] = iw[order[k]];
   }
+  SetupDepthPlane(tri, zo);
   const bool flat = this->UseFlat[mesh] != 0;
   if (flat)
   {
@@ -211,13 +215,12 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
       td.Phong.push_back(rec);
     }
   }
-  const std::uint32_t idx = static_cast<std::uint32_t>(td.Tris.size());
-  td.Tris.push_back(tri);
+  ++td.Count;
   const int b0 = tri.MinY / this->BandHeight;
   const int b1 = tri.MaxY / this->BandHeight;
   for (int b = b0; b <= b1; ++b)
   {
-    td.Bins[b].push_back(idx);
+    td.Bins[b].push_back(tri);
   }
 }
 
@@ -286,11 +289,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           V.Fixed[2 * v[2] + 1] };
         const float z[3] = { V.WindowZ[v[0]], V.WindowZ[v[1]], V.WindowZ[v[2]] };
         const float iw[3] = { V.InvW[v[0]], V.InvW[v[1]], V.InvW[v[2]] };
-        const float nn[3][3] = { { n[0][0], n[0][1], n[0][2] }, { n[1][0], n[1][1], n[1][2] },
-          { n[2][0], n[2][1], n[2][2] } };
-        const float pp[3][3] = { { p[0][0], p[0][1], p[0][2] }, { p[1][0], p[1][1], p[1][2] },
-          { p[2][0], p[2][1], p[2][2] } };
-        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, nn, pp);
+        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p);
         continue;
       }
       // Slow path: clip against near / far / w / guard band.
@@ -350,7 +349,9 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       {
         const int s[3] = { 0, i, i + 1 };
         std::int32_t fx[3], fy[3];
-        float z[3], iw[3], nn[3][3], pp[3][3];
+        float z[3], iw[3];
+        const float* nn[3];
+        const float* pp[3];
         std::uint32_t cc[3];
         for (int k = 0; k < 3; ++k)
         {
@@ -359,12 +360,9 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           z[k] = pz[s[k]];
           iw[k] = piw[s[k]];
           cc[k] = pc[s[k]];
-          for (int j = 0; j < 3; ++j)
-          {
-            nn[k][j] = pn[s[k]][j];
-            // Flat shading uses the original face (centroid and normal).
-            pp[k][j] = flat ? p[k][j] : pe[s[k]][j];
-          }
+          nn[k] = pn[s[k]];
+          // Flat shading uses the original face (centroid and normal).
+          pp[k] = flat ? p[k] : pe[s[k]];
         }
         this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp);
       }
@@ -375,30 +373,25 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
 template <int Mode, bool Count>
 void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int y0, int y1)
 {
-  // Mode 0: flat colour, 1: interpolated colour, 2: Phong visibility buffer.
+  // Mode 0: flat colour, 1: interpolated colour, 2: Phong visibility buffer
+  // (+ interpolated base colour).
   const int x0 = tri.MinX, x1 = tri.MaxX;
-  std::int64_t e[3], sx[3], sy[3];
   const std::int64_t cx = static_cast<std::int64_t>(x0) * RasterSubpixelScale + RasterSubpixelScale / 2;
   const std::int64_t cy = static_cast<std::int64_t>(y0) * RasterSubpixelScale + RasterSubpixelScale / 2;
-  std::int64_t bias[3];
+  std::int64_t e[3], sx[3], sy[3], bias[3];
   for (int k = 0; k < 3; ++k)
   {
-    const int a = (k + 1) % 3, b = (k + 2) % 3;
+    const int a = k == 2 ? 0 : k + 1;
+    const int b = k == 0 ? 2 : k - 1;
     const std::int64_t dx = static_cast<std::int64_t>(tri.X[b]) - tri.X[a];
     const std::int64_t dy = static_cast<std::int64_t>(tri.Y[b]) - tri.Y[a];
-    const bool topLeft = dy < 0 || (dy == 0 && dx < 0);
-    bias[k] = topLeft ? 0 : -1;
+    bias[k] = (dy < 0 || (dy == 0 && dx < 0)) ? 0 : -1; // top-left edges keep their centres
     e[k] = dx * (cy - tri.Y[a]) - dy * (cx - tri.X[a]) + bias[k];
     sx[k] = -dy * RasterSubpixelScale;
     sy[k] = dx * RasterSubpixelScale;
   }
-  const std::int64_t area = static_cast<std::int64_t>(tri.X[1] - tri.X[0]) * (tri.Y[2] - tri.Y[0]) -
-    static_cast<std::int64_t>(tri.X[2] - tri.X[0]) * (tri.Y[1] - tri.Y[0]);
-  const float invA = 1.0f / static_cast<float>(area);
-  // Depth in double: huge clipped triangles cancel large barycentric terms.
-  const double z0 = tri.Z[0];
-  const double dz1 = (static_cast<double>(tri.Z[1]) - tri.Z[0]) / static_cast<double>(area);
-  const double dz2 = (static_cast<double>(tri.Z[2]) - tri.Z[0]) / static_cast<double>(area);
+  const float invA = tri.InvArea;
+  const float dzdx = tri.DzDx;
   float c0[4], d1[4], d2[4];
   if (Mode != 0)
   {
@@ -418,24 +411,43 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   const int W = this->Width;
   std::uint8_t* color = this->Image->Color.data();
   float* depth = this->Image->Depth.data();
+  // Screen-linear colours when 1/w varies by under 0.5 % over the triangle
+  // (small or screen-parallel triangles): no per-pixel division.
+  const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
+  const bool linear = wmax <= wmin * 1.005f;
   for (int y = y0; y <= y1; ++y)
   {
-    std::int64_t e0 = e[0], e1 = e[1], e2 = e[2];
+    const float zrow = tri.ZOrigin + tri.DzDy * static_cast<float>(y - tri.MinY);
     const std::size_t row = static_cast<std::size_t>(y) * W;
-    for (int x = x0; x <= x1; ++x)
+    // Coverage of up to 64 pixels at a time as a bit mask (no branch per
+    // pixel), then one iteration per covered pixel.
+    for (int xs = x0; xs <= x1; xs += 64)
     {
-      if ((e0 | e1 | e2) >= 0)
+      const int n = std::min(64, x1 - xs + 1);
+      const std::int64_t off = static_cast<std::int64_t>(xs - x0);
+      const std::int64_t s0 = e[0] + off * sx[0], s1 = e[1] + off * sx[1], s2 = e[2] + off * sx[2];
+      std::uint64_t mask = 0;
       {
+        std::int64_t a0 = s0, a1 = s1, a2 = s2;
+        for (int j = 0; j < n; ++j)
+        {
+          mask |= (static_cast<std::uint64_t>(~(a0 | a1 | a2)) >> 63) << j;
+          a0 += sx[0];
+          a1 += sx[1];
+          a2 += sx[2];
+        }
+      }
+      while (mask)
+      {
+        const int j = __builtin_ctzll(mask);
+        mask &= mask - 1;
+        const int x = xs + j;
         const std::size_t i = row + x;
         if (Count)
         {
           ++this->Counter[i];
         }
-        const float w1 = static_cast<float>(e1 - bias[1]) * invA;
-        const float w2 = static_cast<float>(e2 - bias[2]) * invA;
-        const double zd = z0 + static_cast<double>(e1 - bias[1]) * dz1 +
-          static_cast<double>(e2 - bias[2]) * dz2;
-        float z = static_cast<float>(zd);
+        float z = zrow + dzdx * static_cast<float>(x - x0);
         z = z < 0 ? 0 : (z > 1 ? 1 : z);
         if (z <= depth[i])
         {
@@ -446,16 +458,23 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
           }
           else
           {
-            const float w0 = 1.0f - w1 - w2;
-            const float q0 = w0 * iw0, q1 = w1 * iw1, q2 = w2 * iw2;
-            const float s = 1.0f / (q0 + q1 + q2);
-            const float b1 = q1 * s, b2 = q2 * s;
-            std::uint8_t* px = color + 4 * i;
-            for (int j = 0; j < 4; ++j)
+            const float w1 = static_cast<float>(s1 + j * sx[1] - bias[1]) * invA;
+            const float w2 = static_cast<float>(s2 + j * sx[2] - bias[2]) * invA;
+            float b1 = w1, b2 = w2;
+            if (!linear)
             {
-              float v = c0[j] + b1 * d1[j] + b2 * d2[j];
+              const float w0 = 1.0f - w1 - w2;
+              const float q0 = w0 * iw0, q1 = w1 * iw1, q2 = w2 * iw2;
+              const float sc = 1.0f / (q0 + q1 + q2);
+              b1 = q1 * sc;
+              b2 = q2 * sc;
+            }
+            std::uint8_t* px = color + 4 * i;
+            for (int k = 0; k < 4; ++k)
+            {
+              float v = c0[k] + b1 * d1[k] + b2 * d2[k];
               v = v < 0 ? 0 : (v > 255.0f ? 255.0f : v);
-              px[j] = static_cast<std::uint8_t>(v);
+              px[k] = static_cast<std::uint8_t>(v);
             }
             if (Mode == 2)
             {
@@ -466,9 +485,6 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
           }
         }
       }
-      e0 += sx[0];
-      e1 += sx[1];
-      e2 += sx[2];
     }
     e[0] += sy[0];
     e[1] += sy[1];
@@ -492,9 +508,8 @@ void Rasterizer::Internals::RasterBand(int band)
   for (std::size_t t = 0; t < this->Threads.size(); ++t)
   {
     const ThreadData& td = this->Threads[t];
-    for (std::uint32_t idx : td.Bins[band])
+    for (const SetupTriangle& tri : td.Bins[band])
     {
-      const SetupTriangle& tri = td.Tris[idx];
       const int ya = std::max(y0, static_cast<int>(tri.MinY));
       const int yb = std::min(y1, static_cast<int>(tri.MaxY));
       const bool flatTri = tri.Rgba[0] == tri.Rgba[1] && tri.Rgba[1] == tri.Rgba[2];
@@ -702,7 +717,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   I.Threads.resize(nt);
   for (auto& td : I.Threads)
   {
-    td.Tris.clear();
+    td.Count = 0;
     td.Phong.clear();
     td.Bins.resize(I.NumBands);
     for (auto& b : td.Bins)
@@ -723,7 +738,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     st.TrianglesClipped += td.Clipped;
     st.TrianglesCulled += td.Culled;
     st.TrianglesEmpty += td.Empty;
-    st.TrianglesRasterized += td.Tris.size();
+    st.TrianglesRasterized += td.Count;
   }
 
   // ---- raster

@@ -324,8 +324,8 @@ void TestDegenerate()
   std::int64_t x[3], y[3];
   for (int k = 0; k < 3; ++k)
   {
-    x[k] = static_cast<std::int64_t>(std::nearbyint(sl[3 * k] * 256));
-    y[k] = static_cast<std::int64_t>(std::nearbyint(sl[3 * k + 1] * 256));
+    x[k] = static_cast<std::int64_t>(std::floor(sl[3 * k] * 256 + 0.5));
+    y[k] = static_cast<std::int64_t>(std::floor(sl[3 * k + 1] * 256 + 0.5));
   }
   int bad = 0;
   for (int py = 0; py < H; ++py)

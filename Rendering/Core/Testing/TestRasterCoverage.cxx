@@ -255,8 +255,8 @@ void TestFan()
         for (int k = 0; k < 3; ++k)
         {
           const std::uint32_t v = tri[3 * i + k];
-          x[k] = static_cast<std::int64_t>(std::nearbyint(pts[3 * v] * 256));
-          y[k] = static_cast<std::int64_t>(std::nearbyint(pts[3 * v + 1] * 256));
+          x[k] = static_cast<std::int64_t>(std::floor(pts[3 * v] * 256 + 0.5));
+          y[k] = static_cast<std::int64_t>(std::floor(pts[3 * v + 1] * 256 + 0.5));
         }
         ref += rtest::ReferenceCovers(x, y, px, py) ? 1 : 0;
       }

@@ -1,0 +1,295 @@
+// Driver of Benchmarks/rasterizer_benchmark.sh: one scene, one thread count,
+// VTK + OpenGL (llvmpipe; LP_NUM_THREADS set by the caller) and
+// vtkSortLastRasterizer rendering the SAME vtkRenderer (same actors, camera,
+// lights) at size x size, side by side in this process. Prints one JSON
+// object.
+//
+//   rasterizer_benchmark --scene molecules|isosurface --threads N [--frames F] [--size S]
+//
+// molecules: the demo scene's atoms (sortlast::GenerateDemoAtoms, 2232 atoms,
+//   seed 1, packing 0.3) as UV spheres of 224 triangles (vtkSphereSource's
+//   16 x 9 layout) with per-point RGB element colours: ~500,000 triangles.
+// isosurface: vtkFlyingEdges3D (with normals) of sin(x)+sin(y)+sin(z) on an
+//   N^3 grid (N = 200 gives ~2.3M triangles), one colour.
+#include "vtkSortLastRasterizer.h"
+
+#include "slDemoScene.h"
+
+#include "vtkActor.h"
+#include "vtkCamera.h"
+#include "vtkCellArray.h"
+#include "vtkFlyingEdges3D.h"
+#include "vtkFloatArray.h"
+#include "vtkImageData.h"
+#include "vtkNew.h"
+#include "vtkPointData.h"
+#include "vtkPoints.h"
+#include "vtkPolyData.h"
+#include "vtkPolyDataMapper.h"
+#include "vtkProperty.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkSphereSource.h"
+#include "vtkUnsignedCharArray.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b)
+{
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+double Median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+vtkSmartPointer<vtkPolyData> Molecules()
+{
+  const sortlast::DemoAtoms atoms = sortlast::GenerateDemoAtoms(2232, 1, 0.3);
+  vtkNew<vtkSphereSource> s;
+  s->SetThetaResolution(16);
+  s->SetPhiResolution(9);
+  s->SetRadius(1.0);
+  s->Update();
+  vtkPolyData* t = s->GetOutput();
+  const vtkIdType np = t->GetNumberOfPoints();
+  std::vector<float> tp(3 * np), tn(3 * np);
+  for (vtkIdType i = 0; i < np; ++i)
+  {
+    double p[3], n[3];
+    t->GetPoint(i, p);
+    t->GetPointData()->GetNormals()->GetTuple(i, n);
+    for (int k = 0; k < 3; ++k)
+    {
+      tp[3 * i + k] = static_cast<float>(p[k]);
+      tn[3 * i + k] = static_cast<float>(n[k]);
+    }
+  }
+  std::vector<vtkIdType> tt;
+  vtkCellArray* polys = t->GetPolys();
+  polys->InitTraversal();
+  vtkIdType npts;
+  const vtkIdType* ids;
+  while (polys->GetNextCell(npts, ids))
+  {
+    for (vtkIdType k = 1; k + 1 < npts; ++k)
+    {
+      tt.insert(tt.end(), { ids[0], ids[k], ids[k + 1] });
+    }
+  }
+  const std::size_t na = atoms.Size();
+  vtkNew<vtkFloatArray> pts;
+  pts->SetNumberOfComponents(3);
+  pts->SetNumberOfTuples(na * np);
+  vtkNew<vtkFloatArray> nrm;
+  nrm->SetName("Normals");
+  nrm->SetNumberOfComponents(3);
+  nrm->SetNumberOfTuples(na * np);
+  vtkNew<vtkUnsignedCharArray> col;
+  col->SetName("rgb");
+  col->SetNumberOfComponents(3);
+  col->SetNumberOfTuples(na * np);
+  float* P = pts->GetPointer(0);
+  float* N = nrm->GetPointer(0);
+  unsigned char* C = col->GetPointer(0);
+  for (std::size_t a = 0; a < na; ++a)
+  {
+    const int z = atoms.AtomicNumber[a];
+    const unsigned char rgb[3] = { static_cast<unsigned char>(z == 8 ? 230 : (z == 6 ? 150 : (z == 7 ? 60 : (z == 16 ? 230 : 240)))),
+      static_cast<unsigned char>(z == 8 ? 40 : (z == 6 ? 150 : (z == 7 ? 80 : (z == 16 ? 200 : 240)))),
+      static_cast<unsigned char>(z == 8 ? 40 : (z == 6 ? 150 : (z == 7 ? 230 : (z == 16 ? 40 : 240)))) };
+    for (vtkIdType i = 0; i < np; ++i)
+    {
+      const std::size_t o = a * np + i;
+      for (int k = 0; k < 3; ++k)
+      {
+        P[3 * o + k] = static_cast<float>(atoms.Points[3 * a + k] + atoms.Radius[a] * tp[3 * i + k]);
+        N[3 * o + k] = tn[3 * i + k];
+        C[3 * o + k] = rgb[k];
+      }
+    }
+  }
+  const vtkIdType ntri = static_cast<vtkIdType>(tt.size() / 3);
+  vtkNew<vtkIdTypeArray> conn, off;
+  conn->SetNumberOfTuples(3 * ntri * na);
+  off->SetNumberOfTuples(ntri * na + 1);
+  for (std::size_t a = 0; a < na; ++a)
+  {
+    for (vtkIdType j = 0; j < 3 * ntri; ++j)
+    {
+      conn->SetValue(a * 3 * ntri + j, tt[j] + static_cast<vtkIdType>(a * np));
+    }
+  }
+  for (vtkIdType c = 0; c <= ntri * static_cast<vtkIdType>(na); ++c)
+  {
+    off->SetValue(c, 3 * c);
+  }
+  vtkNew<vtkCellArray> cells;
+  cells->SetData(off, conn);
+  auto pd = vtkSmartPointer<vtkPolyData>::New();
+  vtkNew<vtkPoints> points;
+  points->SetData(pts);
+  pd->SetPoints(points);
+  pd->SetPolys(cells);
+  pd->GetPointData()->SetNormals(nrm);
+  pd->GetPointData()->SetScalars(col);
+  return pd;
+}
+
+vtkSmartPointer<vtkPolyData> Isosurface(int n)
+{
+  vtkNew<vtkImageData> img;
+  img->SetDimensions(n, n, n);
+  img->SetSpacing(1.0 / (n - 1), 1.0 / (n - 1), 1.0 / (n - 1));
+  img->AllocateScalars(VTK_FLOAT, 1);
+  float* s = static_cast<float*>(img->GetScalarPointer());
+  const double f = 6 * M_PI;
+  for (int k = 0; k < n; ++k)
+  {
+    for (int j = 0; j < n; ++j)
+    {
+      for (int i = 0; i < n; ++i)
+      {
+        const double x = double(i) / (n - 1), y = double(j) / (n - 1), z = double(k) / (n - 1);
+        s[(static_cast<std::size_t>(k) * n + j) * n + i] =
+          static_cast<float>(std::sin(f * x) + std::sin(f * y) + std::sin(f * z));
+      }
+    }
+  }
+  vtkNew<vtkFlyingEdges3D> fe;
+  fe->SetInputData(img);
+  fe->SetValue(0, 0.3);
+  fe->ComputeNormalsOn();
+  fe->ComputeScalarsOff();
+  fe->Update();
+  auto pd = vtkSmartPointer<vtkPolyData>::New();
+  pd->ShallowCopy(fe->GetOutput());
+  return pd;
+}
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  std::string scene = "molecules";
+  int threads = 1, frames = 10, size = 1024, grid = 200;
+  for (int i = 1; i + 1 < argc; i += 2)
+  {
+    const std::string a = argv[i];
+    if (a == "--scene")
+      scene = argv[i + 1];
+    else if (a == "--threads")
+      threads = std::atoi(argv[i + 1]);
+    else if (a == "--frames")
+      frames = std::atoi(argv[i + 1]);
+    else if (a == "--size")
+      size = std::atoi(argv[i + 1]);
+    else if (a == "--grid")
+      grid = std::atoi(argv[i + 1]);
+  }
+  const auto tb = Clock::now();
+  vtkSmartPointer<vtkPolyData> pd = scene == "isosurface" ? Isosurface(grid) : Molecules();
+  const double buildMs = Ms(tb, Clock::now());
+
+  vtkNew<vtkPolyDataMapper> mapper;
+  mapper->SetInputData(pd);
+  vtkNew<vtkActor> actor;
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetSpecular(0.3);
+  actor->GetProperty()->SetSpecularPower(30);
+  if (scene == "isosurface")
+  {
+    actor->GetProperty()->SetColor(0.85, 0.75, 0.55);
+  }
+  vtkNew<vtkRenderer> ren;
+  ren->AddActor(actor);
+  ren->SetBackground(0, 0, 0);
+  vtkNew<vtkRenderWindow> win;
+  win->SetOffScreenRendering(1);
+  win->SetMultiSamples(0);
+  win->SetSize(size, size);
+  win->AddRenderer(ren);
+  ren->GetActiveCamera()->SetPosition(1, 0.8, 1.6);
+  ren->GetActiveCamera()->SetFocalPoint(0, 0, 0);
+  ren->ResetCamera();
+  ren->GetActiveCamera()->Zoom(scene == "isosurface" ? 1.1 : 1.2);
+  ren->ResetCameraClippingRange();
+
+  // VTK + OpenGL: first frame (uploads) apart, then the steady state.
+  auto t0 = Clock::now();
+  win->Render();
+  win->WaitForCompletion();
+  const double glFirst = Ms(t0, Clock::now());
+  std::vector<double> gl;
+  for (int f = 0; f < frames; ++f)
+  {
+    t0 = Clock::now();
+    win->Render();
+    win->WaitForCompletion();
+    gl.push_back(Ms(t0, Clock::now()));
+  }
+  // read back once so the comparison below is of finished pixels
+  std::vector<float> glz(static_cast<std::size_t>(size) * size);
+  win->GetZbufferData(0, 0, size - 1, size - 1, glz.data());
+
+  vtkNew<vtkSortLastRasterizer> r;
+  r->SetNumberOfThreads(threads);
+  sortlast::ImageRGBAZ im;
+  t0 = Clock::now();
+  r->Render(ren, size, size, im);
+  const double oursFirst = Ms(t0, Clock::now());
+  struct Frame
+  {
+    double Total, Convert, Transform, Shade, Setup, Raster;
+  };
+  std::vector<Frame> ours;
+  std::vector<double> totals;
+  for (int f = 0; f < frames; ++f)
+  {
+    t0 = Clock::now();
+    r->Render(ren, size, size, im);
+    const double ms = Ms(t0, Clock::now());
+    ours.push_back({ ms, r->GetConvertTime(), r->GetTransformTime(), r->GetShadeTime(),
+      r->GetSetupTime(), r->GetRasterTime() });
+    totals.push_back(ms);
+  }
+  const double oursMed = Median(totals);
+  Frame med{};
+  for (const Frame& f : ours)
+  {
+    if (f.Total == oursMed)
+    {
+      med = f;
+    }
+  }
+  // coverage agreement with OpenGL (sanity: same scene drawn)
+  std::size_t covGL = 0, disagree = 0;
+  for (std::size_t i = 0; i < glz.size(); ++i)
+  {
+    const bool a = glz[i] < 1.0f, b = im.Depth[i] < 1.0f;
+    covGL += a;
+    disagree += a != b;
+  }
+  const double tris = static_cast<double>(r->GetNumberOfTriangles());
+  const double points = static_cast<double>(pd->GetNumberOfPoints());
+  std::printf("{\"scene\": \"%s\", \"threads\": %d, \"size\": %d, \"triangles\": %.0f, \"points\": %.0f, "
+              "\"rasterized\": %lld, \"culled\": %lld, \"frames\": %d, \"build_ms\": %.1f, "
+              "\"llvmpipe_first_ms\": %.2f, \"llvmpipe_ms\": %.2f, \"ours_first_ms\": %.2f, "
+              "\"ours_ms\": %.2f, \"convert_ms\": %.3f, \"transform_ms\": %.3f, \"shade_ms\": %.3f, "
+              "\"setup_ms\": %.3f, \"raster_ms\": %.3f, \"covered_px\": %zu, \"coverage_disagree_px\": "
+              "%zu}\n",
+    scene.c_str(), threads, size, tris, points,
+    static_cast<long long>(r->GetNumberOfRasterizedTriangles()),
+    static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, buildMs, glFirst, Median(gl),
+    oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree);
+  return 0;
+}

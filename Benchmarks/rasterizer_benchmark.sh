@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# vtkSortLastRasterizer vs VTK + OpenGL (Mesa llvmpipe), same vtkRenderer
+# (actors, camera, lights), 1024x1024, side by side in each run:
+#   - molecules: the demo scene's 2232 atoms as 224-triangle UV spheres
+#     (~490,000 triangles, per-point colours, point normals);
+#   - isosurface: vtkFlyingEdges3D of sin+sin+sin on a 200^3 grid (~2.3M triangles).
+# At 1 and 2 threads: LP_NUM_THREADS = our NumberOfThreads. Steady-state frames
+# (geometry already uploaded / converted), median of --frames.
+#   Benchmarks/rasterizer_benchmark.sh [build-dir]
+# Builds the driver (rasterizer_benchmark) in build-dir (default: build/),
+# writes Benchmarks/results/rasterizer.json and rasterizer.md.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:-$here/build}"
+frames="${SORTLAST_BENCH_FRAMES:-9}"
+cmake --build "$build" --target rasterizer_benchmark >/dev/null
+exe="$(find "$build" -name rasterizer_benchmark -type f -perm -u+x | head -n1)"
+[ -n "$exe" ] || { echo "rasterizer_benchmark not built under $build" >&2; exit 1; }
+out="$here/Benchmarks/results"; mkdir -p "$out"
+tmp="$(mktemp -d)"
+for scene in molecules isosurface; do
+  for t in 1 2; do
+    echo "== $scene, $t thread(s)" >&2
+    LP_NUM_THREADS=$t python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
+      "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$tmp/$scene-$t.json" >&2
+  done
+done
+python3 - "$tmp" "$out" <<'PY'
+import glob, json, os, subprocess, sys
+tmp, out = sys.argv[1], sys.argv[2]
+rows = []
+for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
+    for line in open(f):
+        line = line.strip()
+        if line.startswith("{"):
+            rows.append(json.loads(line))
+# Machine limits (../shared/notes/platform.md): ~18 GB/s read on one thread,
+# 23-29 GB/s on two; scalar setup ~23 ns/triangle; setup + raster + z + Gouraud
+# of 2-3 px triangles 60-76 ns (13-16 Mtri/s per core) before transform/lighting.
+bw = {1: 18e9, 2: 26e9}
+for r in rows:
+    r["ratio_ours_over_llvmpipe"] = r["ours_ms"] / r["llvmpipe_ms"]
+    r["speedup_vs_llvmpipe"] = r["llvmpipe_ms"] / r["ours_ms"]
+    r["mtri_per_s_per_core"] = r["triangles"] / (r["ours_ms"] * 1e-3) / r["threads"] / 1e6
+    r["ns_per_triangle_core"] = r["ours_ms"] * 1e6 * r["threads"] / r["triangles"]
+    # bytes a frame must at least touch: vertices (xyz + normal float, rgba) read,
+    # indices read, the 8 MiB colour+depth image written once
+    bytes_min = r["points"] * (12 + 12 + 4) + r["triangles"] * 12 + r["size"] ** 2 * 8
+    r["min_bytes"] = bytes_min
+    r["bandwidth_floor_ms"] = bytes_min / bw[r["threads"]] * 1e3
+    r["target_met_tenth_of_llvmpipe"] = r["ours_ms"] <= 0.1 * r["llvmpipe_ms"]
+    r["target_met_10mtri_per_core"] = r["mtri_per_s_per_core"] >= 10
+cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
+                     capture_output=True, text=True).stdout.strip()
+json.dump({"cpu": cpu, "runs": rows}, open(os.path.join(out, "rasterizer.json"), "w"), indent=1)
+L = []
+L.append("# Rasterizer benchmark: vtkSortLastRasterizer vs VTK + llvmpipe\n")
+L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkRenderer, camera and "
+         "lights for both; 1024x1024; steady-state frames (median); LP_NUM_THREADS = our threads. "
+         "Ours = the whole vtkSortLastRasterizer::Render (scene read from the cache, transform, "
+         "per-vertex shade, setup/clip/bin, raster). llvmpipe = vtkRenderWindow::Render + "
+         "WaitForCompletion (VTK's mapper at -O0 + Mesa).\n")
+L.append("| scene | threads | triangles | llvmpipe ms | ours ms | ours/llvmpipe | Mtri/s/core | "
+         "transform | shade | setup | raster | convert | bandwidth floor ms | coverage disagree px |")
+L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+for r in rows:
+    L.append(f"| {r['scene']} | {r['threads']} | {r['triangles']:.0f} | {r['llvmpipe_ms']:.1f} | "
+             f"{r['ours_ms']:.1f} | {r['ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_s_per_core']:.1f} | "
+             f"{r['transform_ms']:.1f} | {r['shade_ms']:.1f} | {r['setup_ms']:.1f} | {r['raster_ms']:.1f} | "
+             f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} |")
+L.append("")
+L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")
+for r in rows:
+    L.append(f"- {r['scene']} x{r['threads']}: {r['speedup_vs_llvmpipe']:.2f}x faster than llvmpipe "
+             f"(target 10x: {'met' if r['target_met_tenth_of_llvmpipe'] else 'NOT met'}); "
+             f"{r['mtri_per_s_per_core']:.1f} Mtri/s/core = {r['ns_per_triangle_core']:.0f} ns per triangle-core "
+             f"(target 10: {'met' if r['target_met_10mtri_per_core'] else 'NOT met'}; platform.md's "
+             f"setup+raster-only figure is 60-76 ns); the memory-bandwidth floor of the frame is "
+             f"{r['bandwidth_floor_ms']:.2f} ms ({r['bandwidth_floor_ms'] / r['ours_ms'] * 100:.0f}% of ours).")
+open(os.path.join(out, "rasterizer.md"), "w").write("\n".join(L) + "\n")
+print("\n".join(L))
+PY
+rm -rf "$tmp"

@@ -1,0 +1,164 @@
+// Core-only timing of the rasterizer (no VTK): the demo atoms as 224-triangle
+// UV spheres (the layout vtkSphereSource(16, 9) gives), 1024 x 1024, headlight
+// + specular, per shading mode and thread count. Prints stage times and
+// fragment statistics. Used to tune the core; the real benchmark with the
+// llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh.
+//   rasterizer_core_bench [threads] [frames] [shading 0|1|2]
+#include "slDemoScene.h"
+#include "slRasterizer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+using namespace sortlast;
+
+static void LookAt(const double eye[3], const double at[3], const double up[3], double m[16])
+{
+  double f[3] = { at[0] - eye[0], at[1] - eye[1], at[2] - eye[2] };
+  double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  for (double& v : f)
+    v /= fl;
+  double s[3] = { f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0] };
+  double sl = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+  for (double& v : s)
+    v /= sl;
+  const double u[3] = { s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0] };
+  for (int i = 0; i < 16; ++i)
+    m[i] = (i % 5 == 0);
+  for (int j = 0; j < 3; ++j)
+  {
+    m[j] = s[j];
+    m[4 + j] = u[j];
+    m[8 + j] = -f[j];
+  }
+  m[3] = -(s[0] * eye[0] + s[1] * eye[1] + s[2] * eye[2]);
+  m[7] = -(u[0] * eye[0] + u[1] * eye[1] + u[2] * eye[2]);
+  m[11] = (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]);
+}
+
+int main(int argc, char** argv)
+{
+  const int threads = argc > 1 ? std::atoi(argv[1]) : 1;
+  const int frames = argc > 2 ? std::atoi(argv[2]) : 5;
+  const DemoAtoms atoms = GenerateDemoAtoms(2232, 1, 0.3);
+  // UV sphere 16 x 9 (poles + 7 rings of 16)
+  const int th = 16, ph = 9;
+  std::vector<float> sp, sn;
+  sp.insert(sp.end(), { 0, 0, 1 });
+  sp.insert(sp.end(), { 0, 0, -1 });
+  for (int j = 1; j < ph - 1; ++j)
+  {
+    const double phi = M_PI * j / (ph - 1);
+    for (int i = 0; i < th; ++i)
+    {
+      const double t = 2 * M_PI * i / th;
+      sp.insert(sp.end(), { float(std::sin(phi) * std::cos(t)), float(std::sin(phi) * std::sin(t)),
+                            float(std::cos(phi)) });
+    }
+  }
+  sn = sp;
+  std::vector<std::uint32_t> st;
+  auto ring = [&](int j, int i) { return std::uint32_t(2 + (j - 1) * th + (i % th)); };
+  for (int i = 0; i < th; ++i)
+  {
+    st.insert(st.end(), { 0u, ring(1, i), ring(1, i + 1) });
+    st.insert(st.end(), { 1u, ring(ph - 2, i + 1), ring(ph - 2, i) });
+  }
+  for (int j = 1; j < ph - 2; ++j)
+    for (int i = 0; i < th; ++i)
+    {
+      st.insert(st.end(), { ring(j, i), ring(j + 1, i), ring(j + 1, i + 1) });
+      st.insert(st.end(), { ring(j, i), ring(j + 1, i + 1), ring(j, i + 1) });
+    }
+  const std::size_t nsp = sp.size() / 3, nst = st.size() / 3;
+  std::vector<float> P, N;
+  std::vector<std::uint32_t> T;
+  std::vector<std::uint8_t> C;
+  double lo[3] = { 1e30, 1e30, 1e30 }, hi[3] = { -1e30, -1e30, -1e30 };
+  for (std::size_t a = 0; a < atoms.Size(); ++a)
+  {
+    const std::uint32_t base = static_cast<std::uint32_t>(P.size() / 3);
+    for (std::size_t i = 0; i < nsp; ++i)
+      for (int k = 0; k < 3; ++k)
+      {
+        const double v = atoms.Points[3 * a + k] + atoms.Radius[a] * sp[3 * i + k];
+        P.push_back(float(v));
+        N.push_back(sn[3 * i + k]);
+        lo[k] = std::min(lo[k], v);
+        hi[k] = std::max(hi[k], v);
+      }
+    for (std::size_t i = 0; i < nsp; ++i)
+      C.insert(C.end(), { std::uint8_t(100 + atoms.AtomicNumber[a] * 9), 150, 200, 255 });
+    for (std::uint32_t v : st)
+      T.push_back(base + v);
+  }
+  RasterScene scene;
+  scene.Width = scene.Height = 1024;
+  RasterMesh m;
+  m.PointsFloat = P.data();
+  m.NumberOfPoints = P.size() / 3;
+  m.Triangles = T.data();
+  m.NumberOfTriangles = T.size() / 3;
+  m.Normals = N.data();
+  m.Colors = C.data();
+  m.Material.Ambient = 0.1;
+  m.Material.Diffuse = 0.8;
+  m.Material.Specular = 0.3;
+  m.Material.SpecularPower = 30;
+  scene.Meshes.push_back(m);
+  const double c[3] = { (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2 };
+  const double r = 0.5 * std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                     (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const double d = r / std::sin(15 * M_PI / 180);
+  const double dir[3] = { 0.5, 0.4, 0.77 };
+  const double eye[3] = { c[0] + d * dir[0], c[1] + d * dir[1], c[2] + d * dir[2] };
+  const double up[3] = { 0, 1, 0 };
+  LookAt(eye, c, up, scene.Camera.View);
+  std::copy(eye, eye + 3, scene.Camera.Position);
+  const double n = d - r, f = d + r, cot = 1 / std::tan(15 * M_PI / 180);
+  double* Pm = scene.Camera.Projection;
+  std::fill(Pm, Pm + 16, 0.0);
+  Pm[0] = cot;
+  Pm[5] = cot;
+  Pm[10] = -(f + n) / (f - n);
+  Pm[11] = -2 * f * n / (f - n);
+  Pm[14] = -1;
+  scene.Lights.push_back(RasterLight());
+  std::printf("%zu triangles, %zu points\n", T.size() / 3, P.size() / 3);
+  const int only = argc > 3 ? std::atoi(argv[3]) : -1; // one shading mode only
+  for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+  {
+    if (only >= 0 && int(sh) != only)
+      continue;
+    Rasterizer rz;
+    RasterOptions o;
+    o.NumberOfThreads = threads;
+    o.Shading = sh;
+    ImageRGBAZ im;
+    RasterStats best;
+    best.TotalMs = 1e30;
+    for (int fr = 0; fr < frames; ++fr)
+    {
+      RasterStats s;
+      rz.Render(scene, o, im, &s);
+      if (s.TotalMs < best.TotalMs)
+        best = s;
+    }
+    std::vector<std::uint32_t> cnt(1024 * 1024, 0);
+    o.CoverageCounter = cnt.data();
+    rz.Render(scene, o, im);
+    double frags = 0;
+    for (auto v : cnt)
+      frags += v;
+    std::printf("shading %d threads %d: total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
+                "rasterized %zu empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
+      int(sh), threads, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
+      best.TrianglesRasterized, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
+      im.CountActivePixels());
+  }
+  return 0;
+}
