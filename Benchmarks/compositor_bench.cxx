@@ -196,7 +196,7 @@ Bounds RenderPiece(int size, bool zoomed, int rank, int P, sortlast::ImageRGBAZ&
   const double extent = std::max({ hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2] }) + 4.0;
   // View: rotate 35 deg about y then 20 deg about x.
   const double ay = 35 * M_PI / 180, ax = 20 * M_PI / 180;
-  const double pxPerA = (zoomed ? 1.25 : 0.6) * size / extent;
+  const double pxPerA = (zoomed ? 1.25 : 0.45) * size / extent;
   const double zScale = 0.4 / extent;
   Bounds b{ size, size, 0, 0 };
   for (std::size_t idx : piece)
@@ -413,11 +413,13 @@ int main(int argc, char* argv[])
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
                     "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, "
-                    "\"identical_to_first\": %s, \"ok\": %s, \"active_fraction\": %.4f}\n",
+                    "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
+                    "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
           ownMax[0], B, Median(xms), Median(zms), limit, identical ? "true" : "false",
-          ok ? "true" : "false", static_cast<double>(activeSum) / static_cast<double>(N));
+          ok ? "true" : "false", static_cast<double>(activeSum) / static_cast<double>(N) / P,
+          static_cast<double>(ours.CountActivePixels()) / static_cast<double>(N));
         std::fflush(stdout);
       }
     }

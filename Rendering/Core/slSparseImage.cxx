@@ -6,6 +6,85 @@
 namespace sortlast
 {
 
+namespace
+{
+// First index in [i, n) whose depth is active (n if none): blocks of 16
+// tested at once (a vectorizable OR-reduction), then one by one.
+inline std::size_t SkipInactive(const float* z, std::size_t i, std::size_t n)
+{
+  while (i + 16 <= n)
+  {
+    std::int32_t v[16];
+    std::memcpy(v, z + i, sizeof(v));
+    int any = 0;
+    for (int k = 0; k < 16; ++k)
+    {
+      any |= v[k] < 0x3f800000;
+    }
+    if (any)
+    {
+      break;
+    }
+    i += 16;
+  }
+  while (i < n && !DepthIsActive(z[i]))
+  {
+    ++i;
+  }
+  return i;
+}
+
+// First index in [i, n) whose depth is inactive (n if none).
+inline std::size_t SkipActive(const float* z, std::size_t i, std::size_t n)
+{
+  while (i + 16 <= n)
+  {
+    std::int32_t v[16];
+    std::memcpy(v, z + i, sizeof(v));
+    int all = 1;
+    for (int k = 0; k < 16; ++k)
+    {
+      all &= v[k] < 0x3f800000;
+    }
+    if (!all)
+    {
+      break;
+    }
+    i += 16;
+  }
+  while (i < n && DepthIsActive(z[i]))
+  {
+    ++i;
+  }
+  return i;
+}
+
+// Last active index in [0, n) plus one, scanning from the end (0 if none).
+inline std::size_t LastActiveEnd(const float* z, std::size_t n)
+{
+  while (n >= 16)
+  {
+    std::int32_t v[16];
+    std::memcpy(v, z + n - 16, sizeof(v));
+    int any = 0;
+    for (int k = 0; k < 16; ++k)
+    {
+      any |= v[k] < 0x3f800000;
+    }
+    if (any)
+    {
+      break;
+    }
+    n -= 16;
+  }
+  while (n > 0 && !DepthIsActive(z[n - 1]))
+  {
+    --n;
+  }
+  return n;
+}
+} // namespace
+
 PixelRect UnionRect(const PixelRect& a, const PixelRect& b)
 {
   if (a.Empty())
@@ -32,20 +111,12 @@ PixelRect ActiveRect(const float* depth, int w, int h)
   for (int y = 0; y < h; ++y)
   {
     const float* row = depth + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-    int first = 0;
-    while (first < w && !DepthIsActive(row[first]))
-    {
-      ++first;
-    }
+    const int first = static_cast<int>(SkipInactive(row, 0, static_cast<std::size_t>(w)));
     if (first == w)
     {
       continue;
     }
-    int last = w - 1;
-    while (!DepthIsActive(row[last]))
-    {
-      --last;
-    }
+    const int last = static_cast<int>(LastActiveEnd(row, static_cast<std::size_t>(w))) - 1;
     r.X0 = std::min(r.X0, first);
     r.X1 = std::max(r.X1, last + 1);
     r.Y0 = std::min(r.Y0, y);
@@ -89,22 +160,15 @@ struct RunBuilder
     std::size_t i = 0;
     while (i < n)
     {
-      std::size_t j = i;
-      while (j < n && !DepthIsActive(z[j]))
-      {
-        ++j;
-      }
+      std::size_t j = SkipInactive(z, i, n);
       if (j > i)
       {
         this->Inactive(j - i);
       }
       i = j;
-      PixelKey* out = this->Active + this->NumberOfActive;
-      while (j < n && DepthIsActive(z[j]))
-      {
-        *out++ = MakeKey(z[j], c + 4 * j);
-        ++j;
-      }
+      j = SkipActive(z, i, n);
+      // all active: the vectorized conversion (no background mapping occurs)
+      KeysFromImage(c + 4 * i, z + i, j - i, this->Active + this->NumberOfActive);
       this->NumberOfActive += j - i;
       this->A += static_cast<std::uint32_t>(j - i);
       i = j;

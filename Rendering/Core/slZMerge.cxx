@@ -144,11 +144,38 @@ void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std
   }
 }
 
+SL_MULTIVERSION
 void CanonicalizeBackground(
   std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
 {
   const std::uint32_t bg = Load32(background);
-  for (std::size_t i = 0; i < n; ++i)
+  std::size_t i = 0;
+  // Blocks of 16: usually already canonical (the renderer cleared to the
+  // background), so only read; fix a block only when some pixel needs it.
+  for (; i + 16 <= n; i += 16)
+  {
+    std::uint32_t u[16], c[16];
+    std::memcpy(u, depth + i, sizeof(u));
+    std::memcpy(c, color + 4 * i, sizeof(c));
+    int need = 0;
+    for (int k = 0; k < 16; ++k)
+    {
+      const bool inactive = static_cast<std::int32_t>(u[k]) >= 0x3f800000;
+      need |= inactive & ((u[k] != 0x3f800000u) | (c[k] != bg));
+    }
+    if (need)
+    {
+      for (int k = 0; k < 16; ++k)
+      {
+        const bool inactive = static_cast<std::int32_t>(u[k]) >= 0x3f800000;
+        u[k] = inactive ? 0x3f800000u : u[k];
+        c[k] = inactive ? bg : c[k];
+      }
+      std::memcpy(depth + i, u, sizeof(u));
+      std::memcpy(color + 4 * i, c, sizeof(c));
+    }
+  }
+  for (; i < n; ++i)
   {
     const std::uint32_t u = Load32(depth + i);
     if (static_cast<std::int32_t>(u) >= 0x3f800000 && (u != 0x3f800000u || Load32(color + 4 * i) != bg))

@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# Compositing benchmark: the same per-rank images composited by
+# vtkSortLastCompositor (pairwise tree, binary swap, dynamic pairing; full and
+# sparse), by IceT configured as ParaView 5.11's vtkIceTCompositePass does, and
+# the LIMIT (the same bytes over a bare MPI_Sendrecv + one streaming z-min),
+# all in the same mpirun, at P = 2, 4, 8 and 1024^2, 2048^2, on two scenes
+# (the demo molecule in the middle of the view, and zoomed to fill it).
+#   Benchmarks/compositor_benchmark.sh [build-dir]      (default: build/)
+# SORTLAST_BENCH_FRAMES (default 7) timed frames per method (median reported).
+# Writes Benchmarks/results/compositor.json and compositor.md.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:-$here/build}"
+[ -f "$build/CMakeCache.txt" ] || { echo "no CMake build in $build; configure/build first" >&2; exit 1; }
+cmake --build "$build" --target compositor_bench >&2
+bench="$build/bin/compositor_bench"
+[ -x "$bench" ] || { echo "compositor_bench not built in $build" >&2; exit 1; }
+frames="${SORTLAST_BENCH_FRAMES:-7}"
+out="$here/Benchmarks/results"; mkdir -p "$out"
+tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+for scene in molecular zoomed; do
+  for size in 1024 2048; do
+    for np in 2 4 8; do
+      echo "compositor_benchmark: scene $scene, ${size}^2, P=$np" >&2
+      python3 "$here/Testing/Scripts/sortlast_run.py" --mpi "$np" --timeout 900 -- \
+        "$bench" --size "$size" --scene "$scene" --frames "$frames" \
+        > "$tmp/$scene-$size-$np.jsonl"
+    done
+  done
+done
+python3 - "$tmp" "$out" "$(nproc)" "$frames" <<'PY'
+import glob, json, os, subprocess, sys
+tmp, out, cores, frames = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+rows = []
+for f in sorted(glob.glob(os.path.join(tmp, "*.jsonl"))):
+    for line in open(f):
+        line = line.strip()
+        if line.startswith("{"):
+            rows.append(json.loads(line))
+cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
+                     capture_output=True, text=True).stdout.strip()
+configs = sorted({(r["scene"], r["size"], r["P"]) for r in rows},
+                 key=lambda c: (c[0] != "molecular", c[1], c[2]))
+summary = {"bytes_vs_icet": [], "time_vs_limit": [], "sparse_vs_full_bytes": []}
+md = []
+md.append("# Compositor benchmark: vtkSortLastCompositor vs IceT vs the machine's limit\n")
+md.append("Command: `Benchmarks/compositor_benchmark.sh`. Machine: %s, %d cores; other engineers'"
+          " builds and tests ran at the same time, so times are noisy: every ratio below compares"
+          " numbers measured in the same mpirun. Median of %d frames (after one warm-up), time ="
+          " max over ranks per frame. P > %d is OVERSUBSCRIBED (P = 4, 8 here): those times mostly"
+          " measure the scheduler, bytes and messages are exact.\n" % (cpu, cores, frames, cores))
+md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside the timed call, counted"
+          " the same way for everyone by PMPI interposition (point-to-point payloads; a collective"
+          " counts as one message of its send buffer; for IceT this equals its own ICET_BYTES_SENT)."
+          " Ours include the 16-byte size-check / pairing control messages; full spans travel as two"
+          " messages (colour, depth).\n"
+          "- limit = the same bytes (busiest rank's max of sent and received) through one bare"
+          " MPI_Sendrecv between rank pairs, all pairs at once, + one streaming 64-bit z-min over"
+          " them, measured in the same run. It ignores round dependencies, so it is a lower bound"
+          " no real algorithm reaches exactly.\n"
+          "- IceT: libIceTCore/IceTMPI of Debian's ParaView 5.11 (-O0), icetCompositeImage on the"
+          " same buffers, strategy SEQUENTIAL + single-image AUTOMATIC, RGBA_UBYTE + FLOAT depth,"
+          " COMPOSITE_ONE_BUFFER off, FLOATING_VIEWPORT on, per-rank bounds = the rank's active"
+          " rectangle. IceT always compresses (it is sparse internally).\n"
+          "- 'same bytes' = every variant of ours gave the identical composite (hash); 'IceT diff' ="
+          " pixels where IceT's composite differs from ours.\n")
+for (scene, size, P) in configs:
+    rs = [r for r in rows if (r["scene"], r["size"], r["P"]) == (scene, size, P)]
+    icet = next((r for r in rs if r["method"] == "icet"), None)
+    ours = [r for r in rs if r["method"] != "icet"]
+    cov = ours[0].get("composite_active_fraction", 0) if ours else 0
+    rcov = ours[0].get("rank_active_fraction_mean", 0) if ours else 0
+    md.append("\n## %s, %d^2, P = %d%s\n" % (scene, size, P, " (oversubscribed)" if P > cores else ""))
+    md.append("Active pixels: %.1f%% of the composite, %.1f%% of a rank's image on average.\n"
+              % (100 * cov, 100 * rcov))
+    md.append("| method | mode | ms | limit ms | ms / limit | bytes (busiest rank) | bytes / IceT |"
+              " msgs | same bytes |")
+    md.append("|---|---|---|---|---|---|---|---|---|")
+    for r in ours:
+        ratio_t = r["ms"] / r["limit_ms"] if r["limit_ms"] > 0 else float("nan")
+        ratio_b = r["bytes_max_rank"] / icet["bytes_max_rank"] if icet and icet["bytes_max_rank"] else float("nan")
+        md.append("| %s | %s | %.2f | %.2f | %.2f | %d | %.2f | %d | %s |" % (
+            r["method"], "sparse" if r["sparse"] else "full", r["ms"], r["limit_ms"], ratio_t,
+            r["bytes_max_rank"], ratio_b, r["msgs_max_rank"], "yes" if r["identical_to_first"] and r["ok"] else "NO"))
+        summary["time_vs_limit"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
+                                         "sparse": r["sparse"], "ratio": ratio_t})
+        summary["bytes_vs_icet"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
+                                         "sparse": r["sparse"], "ratio": ratio_b})
+    if icet:
+        md.append("| IceT (%s) | sparse | %.2f | | | %d | 1.00 | %d | IceT diff: %d px |" % (
+            "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
+            icet["ms"], icet["bytes_max_rank"], icet["msgs_max_rank"], icet["pixels_differing_from_ours"]))
+    for m in ("pairwise-tree", "binary-swap", "dynamic-pairing"):
+        f = next((r for r in ours if r["method"] == m and not r["sparse"]), None)
+        s = next((r for r in ours if r["method"] == m and r["sparse"]), None)
+        if f and s and s["bytes_max_rank"]:
+            summary["sparse_vs_full_bytes"].append({"scene": scene, "size": size, "P": P, "method": m,
+                "ratio_busiest": f["bytes_max_rank"] / s["bytes_max_rank"],
+                "ratio_total": f["bytes_total"] / max(1, s["bytes_total"])})
+    if icet:
+        ms_ratios = ", ".join("%s %s %.2f" % (r["method"], "sparse" if r["sparse"] else "full",
+                              r["ms"] / icet["ms"]) for r in ours)
+        md.append("\nTime / IceT time (IceT is -O0, so this proves little): " + ms_ratios + "\n")
+
+def fmt(x):
+    return "%.2f" % x
+md.append("\n## Targets\n")
+bi = [b for b in summary["bytes_vs_icet"] if b["sparse"]]
+md.append("- No more bytes than IceT at each P (busiest rank). Sparse variants: %d of %d configurations"
+          " at or below IceT (worst ratio %s); full variants never compress, worst %s (they move whole"
+          " spans by design; use Sparse)." % (
+              sum(1 for b in bi if b["ratio"] <= 1.0), len(bi), fmt(max(b["ratio"] for b in bi)),
+              fmt(max(b["ratio"] for b in summary["bytes_vs_icet"] if not b["sparse"]))))
+best = {}
+for b in summary["bytes_vs_icet"]:
+    k = (b["scene"], b["size"], b["P"])
+    best[k] = min(best.get(k, 9e9), b["ratio"])
+md.append("  Best of ours per configuration / IceT: " + ", ".join(
+    "%s %d^2 P=%d: %s" % (k[0], k[1], k[2], fmt(v)) for k, v in sorted(best.items())) + ".")
+tl = [t for t in summary["time_vs_limit"] if t["P"] <= cores]
+md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of %d within; ratios: %s." % (
+    cores, sum(1 for t in tl if t["ratio"] <= 1.5), len(tl),
+    ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"], "sparse" if t["sparse"] else "full",
+                                   fmt(t["ratio"])) for t in tl)))
+tlo = [t for t in summary["time_vs_limit"] if t["P"] > cores]
+if tlo:
+    md.append("  Oversubscribed (P > %d): %d of %d within 1.5x (median ratio %s)." % (
+        cores, sum(1 for t in tlo if t["ratio"] <= 1.5), len(tlo),
+        fmt(sorted(t["ratio"] for t in tlo)[len(tlo) // 2])))
+sv = [s for s in summary["sparse_vs_full_bytes"] if s["scene"] == "molecular"]
+md.append("- Sparse >= 3x fewer bytes than full on the molecular scene (busiest rank): %d of %d; "
+          "ratios: %s." % (sum(1 for s in sv if s["ratio_busiest"] >= 3), len(sv),
+                           ", ".join("%d^2 P=%d %s %s" % (s["size"], s["P"], s["method"], fmt(s["ratio_busiest"])) for s in sv)))
+json.dump({"rows": rows, "summary": summary, "cores": cores, "frames": frames},
+          open(os.path.join(out, "compositor.json"), "w"), indent=1)
+open(os.path.join(out, "compositor.md"), "w").write("\n".join(md) + "\n")
+print("\n".join(md))
+PY
