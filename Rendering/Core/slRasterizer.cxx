@@ -13,6 +13,10 @@
 #include <thread>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sortlast
 {
 
@@ -392,7 +396,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   }
   const float invA = tri.InvArea;
   const float dzdx = tri.DzDx;
-  float c0[4], d1[4], d2[4];
+  float c0[4] = { 0, 0, 0, 0 }, d1[4] = { 0, 0, 0, 0 }, d2[4] = { 0, 0, 0, 0 };
   if (Mode != 0)
   {
     float c1[4], c2[4];
@@ -406,6 +410,10 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       c0[j] += 0.5f;
     }
   }
+#if defined(__SSE2__)
+  const __m128 vc0 = _mm_loadu_ps(c0), vd1 = _mm_loadu_ps(d1), vd2 = _mm_loadu_ps(d2);
+  const __m128 v255 = _mm_set1_ps(255.0f);
+#endif
   const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
   const std::uint32_t vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
   const int W = this->Width;
@@ -415,10 +423,130 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   // (small or screen-parallel triangles): no per-pixel division.
   const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
   const bool linear = wmax <= wmin * 1.005f;
+  // One covered fragment at (x, y) with edge values f1, f2 (biased).
+  auto fragment = [&](int x, int y, std::int64_t f1, std::int64_t f2) {
+    const std::size_t i = static_cast<std::size_t>(y) * W + x;
+    if (Count)
+    {
+      ++this->Counter[i];
+    }
+    const float z = std::min(1.0f,
+      std::max(0.0f,
+        tri.ZOrigin + tri.DzDy * static_cast<float>(y - tri.MinY) + dzdx * static_cast<float>(x - x0)));
+    if (!(z <= depth[i]))
+    {
+      return;
+    }
+    depth[i] = z;
+    if (Mode == 0)
+    {
+      std::memcpy(color + 4 * i, &tri.Rgba[0], 4);
+      return;
+    }
+    const float w1 = static_cast<float>(f1 - bias[1]) * invA;
+    const float w2 = static_cast<float>(f2 - bias[2]) * invA;
+    float b1 = w1, b2 = w2;
+    if (!linear)
+    {
+      const float w0 = 1.0f - w1 - w2;
+      const float q0 = w0 * iw0, q1 = w1 * iw1, q2 = w2 * iw2;
+      const float sc = 1.0f / (q0 + q1 + q2);
+      b1 = q1 * sc;
+      b2 = q2 * sc;
+    }
+#if defined(__SSE2__)
+    const __m128 v = _mm_add_ps(
+      vc0, _mm_add_ps(_mm_mul_ps(_mm_set1_ps(b1), vd1), _mm_mul_ps(_mm_set1_ps(b2), vd2)));
+    const __m128i q = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(v, _mm_setzero_ps()), v255));
+    const __m128i p16 = _mm_packs_epi32(q, q);
+    const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(p16, p16));
+    std::memcpy(color + 4 * i, &packed, 4);
+#else
+    std::uint8_t* px = color + 4 * i;
+    for (int k = 0; k < 4; ++k)
+    {
+      float v = c0[k] + b1 * d1[k] + b2 * d2[k];
+      v = v < 0 ? 0 : (v > 255.0f ? 255.0f : v);
+      px[k] = static_cast<std::uint8_t>(v);
+    }
+#endif
+    if (Mode == 2)
+    {
+      this->Visibility[i] = vis;
+      this->Bary[2 * i] = b1;
+      this->Bary[2 * i + 1] = b2;
+    }
+  };
+
+  if (x1 - x0 < 8 && y1 - y0 < 8)
+  {
+    // Small triangle: one 64-bit coverage mask for the whole box (8 bits a
+    // row), then one iteration per covered pixel.
+    std::uint64_t mask = 0;
+#if defined(__SSE2__)
+    const std::int32_t ex0 = std::min(tri.X[0], std::min(tri.X[1], tri.X[2]));
+    const std::int32_t ex1 = std::max(tri.X[0], std::max(tri.X[1], tri.X[2]));
+    const std::int32_t ey0 = std::min(tri.Y[0], std::min(tri.Y[1], tri.Y[2]));
+    const std::int32_t ey1 = std::max(tri.Y[0], std::max(tri.Y[1], tri.Y[2]));
+    if (ex1 - ex0 < 16 * RasterSubpixelScale && ey1 - ey0 < 16 * RasterSubpixelScale)
+    {
+      // Vertices within 16 pixels: every edge value in the box fits 26 bits,
+      // so 4 pixels at a time in 32-bit lanes (sign bit = outside).
+      __m128i vs[3], vstep4[3];
+      for (int k = 0; k < 3; ++k)
+      {
+        const std::int32_t sxk = static_cast<std::int32_t>(sx[k]);
+        vs[k] = _mm_set_epi32(3 * sxk, 2 * sxk, sxk, 0);
+        vstep4[k] = _mm_set1_epi32(4 * sxk);
+      }
+      const std::uint32_t wmask = (1u << (x1 - x0 + 1)) - 1u;
+      for (int y = y0; y <= y1; ++y)
+      {
+        const std::int64_t r = y - y0;
+        __m128i l[3], h[3];
+        for (int k = 0; k < 3; ++k)
+        {
+          l[k] = _mm_add_epi32(_mm_set1_epi32(static_cast<std::int32_t>(e[k] + r * sy[k])), vs[k]);
+          h[k] = _mm_add_epi32(l[k], vstep4[k]);
+        }
+        const __m128i lo = _mm_or_si128(_mm_or_si128(l[0], l[1]), l[2]);
+        const __m128i hi = _mm_or_si128(_mm_or_si128(h[0], h[1]), h[2]);
+        const std::uint32_t out = static_cast<std::uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(lo))) |
+          (static_cast<std::uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(hi))) << 4);
+        mask |= static_cast<std::uint64_t>(~out & wmask) << (8 * r);
+      }
+    }
+    else
+#endif
+    {
+      std::int64_t r0 = e[0], r1 = e[1], r2 = e[2];
+      for (int y = y0; y <= y1; ++y)
+      {
+        std::int64_t a0 = r0, a1 = r1, a2 = r2;
+        const int sh = 8 * (y - y0);
+        for (int x = x0; x <= x1; ++x)
+        {
+          mask |= (static_cast<std::uint64_t>(~(a0 | a1 | a2)) >> 63) << (sh + x - x0);
+          a0 += sx[0];
+          a1 += sx[1];
+          a2 += sx[2];
+        }
+        r0 += sy[0];
+        r1 += sy[1];
+        r2 += sy[2];
+      }
+    }
+    while (mask)
+    {
+      const int j = __builtin_ctzll(mask);
+      mask &= mask - 1;
+      const int dxp = j & 7, dyp = j >> 3;
+      fragment(x0 + dxp, y0 + dyp, e[1] + dxp * sx[1] + dyp * sy[1], e[2] + dxp * sx[2] + dyp * sy[2]);
+    }
+    return;
+  }
   for (int y = y0; y <= y1; ++y)
   {
-    const float zrow = tri.ZOrigin + tri.DzDy * static_cast<float>(y - tri.MinY);
-    const std::size_t row = static_cast<std::size_t>(y) * W;
     // Coverage of up to 64 pixels at a time as a bit mask (no branch per
     // pixel), then one iteration per covered pixel.
     for (int xs = x0; xs <= x1; xs += 64)
@@ -441,49 +569,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       {
         const int j = __builtin_ctzll(mask);
         mask &= mask - 1;
-        const int x = xs + j;
-        const std::size_t i = row + x;
-        if (Count)
-        {
-          ++this->Counter[i];
-        }
-        float z = zrow + dzdx * static_cast<float>(x - x0);
-        z = z < 0 ? 0 : (z > 1 ? 1 : z);
-        if (z <= depth[i])
-        {
-          depth[i] = z;
-          if (Mode == 0)
-          {
-            std::memcpy(color + 4 * i, &tri.Rgba[0], 4);
-          }
-          else
-          {
-            const float w1 = static_cast<float>(s1 + j * sx[1] - bias[1]) * invA;
-            const float w2 = static_cast<float>(s2 + j * sx[2] - bias[2]) * invA;
-            float b1 = w1, b2 = w2;
-            if (!linear)
-            {
-              const float w0 = 1.0f - w1 - w2;
-              const float q0 = w0 * iw0, q1 = w1 * iw1, q2 = w2 * iw2;
-              const float sc = 1.0f / (q0 + q1 + q2);
-              b1 = q1 * sc;
-              b2 = q2 * sc;
-            }
-            std::uint8_t* px = color + 4 * i;
-            for (int k = 0; k < 4; ++k)
-            {
-              float v = c0[k] + b1 * d1[k] + b2 * d2[k];
-              v = v < 0 ? 0 : (v > 255.0f ? 255.0f : v);
-              px[k] = static_cast<std::uint8_t>(v);
-            }
-            if (Mode == 2)
-            {
-              this->Visibility[i] = vis;
-              this->Bary[2 * i] = b1;
-              this->Bary[2 * i + 1] = b2;
-            }
-          }
-        }
+        fragment(xs + j, y, s1 + j * sx[1], s2 + j * sx[2]);
       }
     }
     e[0] += sy[0];
