@@ -9,8 +9,8 @@
 // molecules: the demo scene's atoms (sortlast::GenerateDemoAtoms, 2232 atoms,
 //   seed 1, packing 0.3) as UV spheres of 224 triangles (vtkSphereSource's
 //   16 x 9 layout) with per-point RGB element colours: ~500,000 triangles.
-// isosurface: vtkFlyingEdges3D (with normals) of sin(x)+sin(y)+sin(z) on an
-//   N^3 grid (N = 200 gives ~2.3M triangles), one colour.
+// isosurface: vtkFlyingEdges3D (with normals) of sin(6 pi x)+... (x in [0,1]) on an
+//   N^3 grid (N = 220, 6 periods per axis: ~2M triangles), one colour.
 #include "vtkSortLastRasterizer.h"
 
 #include "slDemoScene.h"
@@ -153,7 +153,7 @@ vtkSmartPointer<vtkPolyData> Isosurface(int n)
   img->SetSpacing(1.0 / (n - 1), 1.0 / (n - 1), 1.0 / (n - 1));
   img->AllocateScalars(VTK_FLOAT, 1);
   float* s = static_cast<float*>(img->GetScalarPointer());
-  const double f = 6 * M_PI;
+  const double f = 12 * M_PI;
   for (int k = 0; k < n; ++k)
   {
     for (int j = 0; j < n; ++j)
@@ -181,7 +181,7 @@ vtkSmartPointer<vtkPolyData> Isosurface(int n)
 int main(int argc, char* argv[])
 {
   std::string scene = "molecules";
-  int threads = 1, frames = 10, size = 1024, grid = 200;
+  int threads = 1, frames = 10, size = 1024, grid = 220;
   for (int i = 1; i + 1 < argc; i += 2)
   {
     const std::string a = argv[i];

@@ -3,7 +3,7 @@
 # (actors, camera, lights), 1024x1024, side by side in each run:
 #   - molecules: the demo scene's 2232 atoms as 224-triangle UV spheres
 #     (~490,000 triangles, per-point colours, point normals);
-#   - isosurface: vtkFlyingEdges3D of sin+sin+sin on a 200^3 grid (~2.3M triangles).
+#   - isosurface: vtkFlyingEdges3D of sin+sin+sin (6 periods) on a 220^3 grid (~2M triangles).
 # At 1 and 2 threads: LP_NUM_THREADS = our NumberOfThreads. Steady-state frames
 # (geometry already uploaded / converted), median of --frames.
 #   Benchmarks/rasterizer_benchmark.sh [build-dir]

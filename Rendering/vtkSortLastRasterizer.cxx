@@ -12,6 +12,7 @@
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
+#include "vtkImageData.h"
 #include "vtkLight.h"
 #include "vtkLightCollection.h"
 #include "vtkMapper.h"
@@ -271,7 +272,35 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
     }
     int cellFlag = 0;
     vtkUnsignedCharArray* colors = mapper->MapScalars(pd, 1.0, cellFlag);
-    if (colors && colors->GetNumberOfComponents() == 4)
+    vtkFloatArray* tcoords = mapper->GetColorCoordinates();
+    vtkImageData* texture = mapper->GetColorTextureMap();
+    if (!colors && tcoords && texture && tcoords->GetNumberOfTuples() == np &&
+      texture->GetNumberOfScalarComponents() == 4 && texture->GetScalarType() == VTK_UNSIGNED_CHAR)
+    {
+      // InterpolateScalarsBeforeMapping (ParaView's default): VTK mapped the
+      // scalars to texture coordinates into a colour texture; look each
+      // point's colour up there (nearest texel; row 1 is VTK's NaN colour).
+      int dims[3];
+      texture->GetDimensions(dims);
+      const unsigned char* texels = static_cast<const unsigned char*>(texture->GetScalarPointer());
+      const float* t = tcoords->GetPointer(0);
+      const int nc = tcoords->GetNumberOfComponents();
+      c.ColorStore.resize(4 * c.NumberOfPoints);
+      for (vtkIdType i = 0; i < np; ++i)
+      {
+        const float u = t[nc * i];
+        int col = static_cast<int>(std::floor(u * dims[0]));
+        col = col < 0 ? 0 : (col >= dims[0] ? dims[0] - 1 : col);
+        int row = 0;
+        if (nc > 1 && dims[1] > 1 && t[nc * i + 1] > 0.5f)
+        {
+          row = dims[1] - 1;
+        }
+        const unsigned char* px = texels + 4 * (static_cast<std::size_t>(row) * dims[0] + col);
+        std::copy(px, px + 4, &c.ColorStore[4 * i]);
+      }
+    }
+    else if (colors && colors->GetNumberOfComponents() == 4)
     {
       const std::uint8_t* p = colors->GetPointer(0);
       const vtkIdType nc = colors->GetNumberOfTuples();

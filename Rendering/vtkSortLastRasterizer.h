@@ -25,9 +25,11 @@
  *   actor with face normals;
  * - scalar colouring: the mapper's vtkMapper::MapScalars (its lookup table,
  *   scalar mode, colour mode, range), once per leaf per change; point colours
- *   are interpolated, cell colours are per triangle; (VTK's
- *   InterpolateScalarsBeforeMapping texture path is not imitated: colours,
- *   not scalars, are interpolated);
+ *   are interpolated, cell colours are per triangle. With
+ *   InterpolateScalarsBeforeMapping (ParaView's default) VTK maps to a colour
+ *   texture instead; each point's colour is then looked up in that texture
+ *   (nearest texel) and the colours, not the texture coordinates, are
+ *   interpolated across triangles;
  * - point normals if the input has them; otherwise face normals (what VTK's
  *   OpenGL mapper does without normals), or, with ComputePointNormals on,
  *   smooth area-weighted point normals computed here;

@@ -3,8 +3,9 @@
 //
 //   TestSortLastRasterizer -D <data> -T <temp> -V <baseline dir> [compare|baseline|api]
 //
-// compare: a scene of lit spheres, a scalar-coloured (point and cell scalars
-//   through a lookup table) surface and a composite (multiblock) input, with
+// compare: a scene of lit spheres, scalar-coloured surfaces (point scalars as
+//   colours and through VTK's colour texture, cell scalars; lookup tables) and a
+//   composite (multiblock) input, with
 //   the automatic headlight and with a vtkLightKit, perspective and parallel.
 //   VTK renders it; the rasterizer renders the same vtkRenderer; per shading
 //   mode the per-pixel RGB difference over pixels both cover (mean, 99th
@@ -125,6 +126,27 @@ void BuildScene(vtkRenderer* ren)
   ca->SetMapper(cm);
   ca->GetProperty()->SetSpecular(0.2);
   ren->AddActor(ca);
+
+  // A dense sphere coloured by elevation with InterpolateScalarsBeforeMapping
+  // (VTK colours through a texture, ParaView's default; the adapter looks the
+  // colours up per point).
+  vtkNew<vtkSphereSource> es;
+  es->SetCenter(-1.0, 1.3, -1.2);
+  es->SetRadius(0.55);
+  es->SetThetaResolution(64);
+  es->SetPhiResolution(64);
+  vtkNew<vtkElevationFilter> elev2;
+  elev2->SetInputConnection(es->GetOutputPort());
+  elev2->SetLowPoint(0, 0.75, 0);
+  elev2->SetHighPoint(0, 1.85, 0);
+  vtkNew<vtkPolyDataMapper> em;
+  em->SetInputConnection(elev2->GetOutputPort());
+  em->SetLookupTable(lut);
+  em->SetScalarRange(0, 1);
+  em->InterpolateScalarsBeforeMappingOn();
+  vtkNew<vtkActor> ea;
+  ea->SetMapper(em);
+  ren->AddActor(ea);
 
   // A tilted plane with cell scalars (flat colours per cell).
   vtkNew<vtkPlaneSource> plane;
