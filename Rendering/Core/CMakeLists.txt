@@ -13,7 +13,8 @@ set(sortlast_rendering_core_sources
   slRasterTransform.cxx
   slRasterClip.cxx
   slRasterShade.cxx
-  slRasterizer.cxx)
+  slRasterizer.cxx
+  slTriangleBalance.cxx)
 
 add_library(SortLastRenderingCore STATIC ${sortlast_rendering_core_sources})
 target_include_directories(SortLastRenderingCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -19,3 +19,8 @@ sortlast_add_core_test(NAME TestRasterCoverage
 sortlast_add_core_test(NAME TestRasterClip
   SOURCES TestRasterClip.cxx
   LIBRARIES SortLastRenderingCore)
+
+# Load balancing: plan, exchange over threads, flattening, against brute force.
+sortlast_add_core_test(NAME TestTriangleBalance
+  SOURCES TestTriangleBalance.cxx
+  LIBRARIES SortLastRenderingCore)
