@@ -346,6 +346,7 @@ int vtkSortLastMolecularSpheres::RequestData(
   opt.Mode = static_cast<sortlast::TessellationMode>(this->TessellationMode);
   opt.Level = this->Level;
   opt.MaxLevel = this->MaxLevel;
+  opt.Placement = static_cast<sortlast::SpherePlacement>(this->SpherePlacement);
   opt.WorldTolerance = this->WorldTolerance;
   opt.PixelTolerance = this->PixelTolerance;
   for (int k = 0; k < 3; ++k)
@@ -457,6 +458,7 @@ void vtkSortLastMolecularSpheres::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "TessellationMode: " << this->TessellationMode << "\n";
   os << indent << "Level: " << this->Level << "\n";
   os << indent << "MaxLevel: " << this->MaxLevel << "\n";
+  os << indent << "SpherePlacement: " << this->SpherePlacement << "\n";
   os << indent << "WorldTolerance: " << this->WorldTolerance << "\n";
   os << indent << "PixelTolerance: " << this->PixelTolerance << "\n";
   os << indent << "CameraPosition: " << this->CameraPosition[0] << " " << this->CameraPosition[1]

@@ -41,7 +41,9 @@
  * CameraViewAngle / ViewportHeight or ParallelProjection + ParallelScale,
  * using a bound that holds for every point of every atom, so near atoms get
  * more triangles and far ones fewer). Both tolerance modes stop at MaxLevel;
- * atoms that would need more are counted in the warning.
+ * atoms that would need more are counted in the warning. SpherePlacement
+ * INSCRIBED keeps the mesh inside the true sphere; BALANCED halves the error
+ * of every level by letting it straddle the sphere.
  *
  * Bad input: atoms with a NaN, infinite, negative or zero radius, or a
  * NaN/infinite coordinate, and bonds to them, are skipped; one warning counts
@@ -91,6 +93,11 @@ public:
   };
   enum
   {
+    INSCRIBED = 0,
+    BALANCED = 1
+  };
+  enum
+  {
     POINTS_AUTOMATIC = 0,
     POINTS_FLOAT = 1,
     POINTS_DOUBLE = 2
@@ -112,6 +119,16 @@ public:
   /// Highest level the tolerance modes may use, 0..8 (default 6).
   vtkSetClampMacro(MaxLevel, int, 0, 8);
   vtkGetMacro(MaxLevel, int);
+  ///@}
+
+  ///@{
+  /// INSCRIBED (default): sphere points on the true sphere, the mesh inside
+  /// it (bounds within the atom's). BALANCED: points pushed out to
+  /// R*2/(2-e) so the mesh straddles the sphere: the max distance (either
+  /// side) is e/(2-e), about half, for the same triangles; the tolerance
+  /// modes then need about half the triangles.
+  vtkSetClampMacro(SpherePlacement, int, 0, 1);
+  vtkGetMacro(SpherePlacement, int);
   ///@}
 
   ///@{
@@ -241,6 +258,7 @@ protected:
   int TessellationMode = FIXED_LEVEL;
   int Level = 3;
   int MaxLevel = 6;
+  int SpherePlacement = INSCRIBED;
   double WorldTolerance = 0.01;
   double PixelTolerance = 0.5;
   double CameraPosition[3] = { 0, 0, 100 };

@@ -55,6 +55,20 @@
         <Documentation>Highest level the tolerance modes may use; atoms that
           would need more get MaxLevel and are counted in a warning.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="SpherePlacement" command="SetSpherePlacement"
+        number_of_elements="1" default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Inscribed"/>
+          <Entry value="1" text="Balanced"/>
+        </EnumerationDomain>
+        <Documentation>'Inscribed': the sphere's points lie on the true
+          sphere and the triangles inside it (the error is one-sided).
+          'Balanced': the points are pushed out just enough that the
+          triangles straddle the true sphere, which halves the maximum
+          distance for the same triangles (so the tolerance modes need about
+          half the triangles); the mesh then pokes out of the true sphere by
+          up to that distance.</Documentation>
+      </IntVectorProperty>
       <DoubleVectorProperty name="WorldTolerance" command="SetWorldTolerance"
         number_of_elements="1" default_values="0.01">
         <DoubleRangeDomain name="range" min="0"/>

@@ -2,8 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <thread>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace sortlast
 {
@@ -41,6 +46,61 @@ void ParallelFor(std::size_t n, int threads, F&& fn)
   fn(std::size_t(0), std::min(n, chunk));
   for (auto& th : pool)
     th.join();
+}
+
+// Staging batches of about this many points (~32 KiB of float points).
+constexpr std::size_t BatchPoints = 2730;
+
+// A growable buffer without value-initialisation.
+template <typename T>
+struct Buffer
+{
+  std::unique_ptr<T[]> Storage;
+  T* Data = nullptr;
+  std::size_t Capacity = 0;
+  T* Grow(std::size_t n)
+  {
+    if (n > this->Capacity)
+    {
+      const std::size_t c = std::max(n, 2 * this->Capacity);
+      std::unique_ptr<T[]> s(new T[c]);
+      if (this->Data)
+        std::memcpy(s.get(), this->Data, this->Capacity * sizeof(T));
+      this->Storage = std::move(s);
+      this->Data = this->Storage.get();
+      this->Capacity = c;
+    }
+    return this->Data;
+  }
+};
+
+// memcpy with non-temporal stores for the 16-byte aligned middle.
+void StreamCopy(void* dst, const void* src, std::size_t bytes)
+{
+#if defined(__SSE2__)
+  char* d = static_cast<char*>(dst);
+  const char* s = static_cast<const char*>(src);
+  std::size_t head = (16 - reinterpret_cast<std::uintptr_t>(d) % 16) % 16;
+  head = std::min(head, bytes);
+  std::memcpy(d, s, head);
+  d += head;
+  s += head;
+  bytes -= head;
+  const std::size_t n16 = bytes / 16;
+  for (std::size_t i = 0; i < n16; ++i)
+    _mm_stream_si128(reinterpret_cast<__m128i*>(d) + i,
+      _mm_loadu_si128(reinterpret_cast<const __m128i*>(s) + i));
+  std::memcpy(d + 16 * n16, s + 16 * n16, bytes - 16 * n16);
+#else
+  std::memcpy(dst, src, bytes);
+#endif
+}
+
+void StreamFence()
+{
+#if defined(__SSE2__)
+  _mm_sfence();
+#endif
 }
 
 bool Finite3(const double* p)
@@ -123,48 +183,73 @@ void Generate(const MolecularInput& in, const MolecularOptions& opt, const Molec
       unit[l] = &GetUnitIcosphere(l);
   const int threads = ThreadCount(opt.NumberOfThreads, std::size_t(plan.NumberOfPoints) * 3);
 
+  // Each thread builds a batch of consecutive atoms in small cache-resident
+  // buffers, then streams the batch to the output (non-temporal stores: the
+  // output is far bigger than the caches, and ordinary stores would first
+  // read every destination line).
   ParallelFor(in.NumberOfAtoms, threads, [&](std::size_t b, std::size_t e) {
-    for (std::size_t a = b; a < e; ++a)
+    Buffer<P> bp;
+    Buffer<float> bn;
+    Buffer<unsigned char> bc;
+    Buffer<I> bt;
+    std::size_t a = b;
+    while (a < e)
     {
-      const int l = plan.AtomLevel[a];
-      if (l < 0)
-        continue;
-      const UnitSphere& s = *unit[l];
-      const double* c = in.Points + 3 * a;
-      const double r = in.Radius[a];
-      const std::int64_t p0 = plan.AtomPointOffset[a];
-      const std::size_t np = s.NumberOfPoints();
-      const double* u = s.Points.data();
-      P* out = pts + 3 * p0;
-      for (std::size_t i = 0; i < 3 * np; i += 3)
+      const std::size_t first = a;
+      std::size_t np = 0, nt = 0;
+      while (a < e && (a == first || np < BatchPoints))
       {
-        out[i + 0] = static_cast<P>(c[0] + r * u[i + 0]);
-        out[i + 1] = static_cast<P>(c[1] + r * u[i + 1]);
-        out[i + 2] = static_cast<P>(c[2] + r * u[i + 2]);
-      }
-      if (nrm)
-        std::copy(s.Normals.begin(), s.Normals.end(), nrm + 3 * p0);
-      if (col)
-      {
-        const unsigned char* rgb = in.Colors + 3 * a;
-        unsigned char* o = col + 3 * p0;
-        for (std::size_t i = 0; i < 3 * np; i += 3)
+        const int l = plan.AtomLevel[a];
+        if (l >= 0)
         {
-          o[i] = rgb[0];
-          o[i + 1] = rgb[1];
-          o[i + 2] = rgb[2];
+          const UnitSphere& s = *unit[l];
+          const double* c = in.Points + 3 * a;
+          const double r = in.Radius[a] * plan.VertexScale[l];
+          const std::size_t sp = s.NumberOfPoints(), st = s.NumberOfTriangles();
+          P* op = bp.Grow(3 * (np + sp)) + 3 * np;
+          const double* u = s.Points.data();
+          for (std::size_t i = 0; i < 3 * sp; i += 3)
+          {
+            op[i + 0] = static_cast<P>(c[0] + r * u[i + 0]);
+            op[i + 1] = static_cast<P>(c[1] + r * u[i + 1]);
+            op[i + 2] = static_cast<P>(c[2] + r * u[i + 2]);
+          }
+          if (nrm)
+            std::memcpy(bn.Grow(3 * (np + sp)) + 3 * np, s.Normals.data(), 3 * sp * sizeof(float));
+          if (col)
+          {
+            const unsigned char* rgb = in.Colors + 3 * a;
+            unsigned char* o = bc.Grow(3 * (np + sp)) + 3 * np;
+            for (std::size_t i = 0; i < 3 * sp; i += 3)
+            {
+              o[i] = rgb[0];
+              o[i + 1] = rgb[1];
+              o[i + 2] = rgb[2];
+            }
+          }
+          if (conn)
+          {
+            const std::uint32_t* t = s.Triangles.data();
+            I* o = bt.Grow(3 * (nt + st)) + 3 * nt;
+            const I base = static_cast<I>(plan.AtomPointOffset[a]);
+            for (std::size_t i = 0; i < 3 * st; ++i)
+              o[i] = base + static_cast<I>(t[i]);
+          }
+          np += sp;
+          nt += st;
         }
+        ++a;
       }
+      const std::int64_t p0 = plan.AtomPointOffset[first], t0 = plan.AtomTriangleOffset[first];
+      StreamCopy(pts + 3 * p0, bp.Data, 3 * np * sizeof(P));
+      if (nrm)
+        StreamCopy(nrm + 3 * p0, bn.Data, 3 * np * sizeof(float));
+      if (col)
+        StreamCopy(col + 3 * p0, bc.Data, 3 * np);
       if (conn)
-      {
-        const std::uint32_t* t = s.Triangles.data();
-        const std::size_t nt3 = s.Triangles.size();
-        I* o = conn + 3 * plan.AtomTriangleOffset[a];
-        const I base = static_cast<I>(p0);
-        for (std::size_t i = 0; i < nt3; ++i)
-          o[i] = base + static_cast<I>(t[i]);
-      }
+        StreamCopy(conn + 3 * t0, bt.Data, 3 * nt * sizeof(I));
     }
+    StreamFence();
   });
 
   const int n = plan.BondResolution;
@@ -190,8 +275,16 @@ void Generate(const MolecularInput& in, const MolecularOptions& opt, const Molec
   {
     const std::size_t nt = std::size_t(plan.NumberOfTriangles);
     ParallelFor(nt + 1, threads, [&](std::size_t b, std::size_t e) {
-      for (std::size_t t = b; t < e; ++t)
-        offsets[t] = static_cast<I>(3 * t);
+      constexpr std::size_t chunk = 4096;
+      I buf[chunk];
+      for (std::size_t t = b; t < e; t += chunk)
+      {
+        const std::size_t m = std::min(chunk, e - t);
+        for (std::size_t i = 0; i < m; ++i)
+          buf[i] = static_cast<I>(3 * (t + i));
+        StreamCopy(offsets + t, buf, m * sizeof(I));
+      }
+      StreamFence();
     });
   }
 }
@@ -236,24 +329,26 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
     int level = fixed;
     bool met = true;
     if (opt.Mode == TessellationMode::WorldTolerance)
-      level = LevelForWorldTolerance(r, opt.WorldTolerance, maxLevel, &met);
+      level = LevelForWorldTolerance(r, opt.WorldTolerance, maxLevel, &met, opt.Placement);
     else if (opt.Mode == TessellationMode::ScreenTolerance)
     {
-      level = LevelForPixelTolerance(opt.Camera, c, r, opt.PixelTolerance, maxLevel, &met);
-      const double px = r * IcosphereError(level) * PixelsPerWorldUnitBound(opt.Camera, c, r);
+      level = LevelForPixelTolerance(opt.Camera, c, r, opt.PixelTolerance, maxLevel, &met, opt.Placement);
+      const double px = PixelErrorBound(opt.Camera, c, r, level, opt.Placement);
       if (std::isfinite(px))
         plan.MaxPixelError = std::max(plan.MaxPixelError, px);
     }
     plan.AtomsOverBound += !met;
     plan.AtomLevel[a] = std::int8_t(level);
     plan.LevelCount[level]++;
-    const double err = r * IcosphereError(level);
+    const double err = r * SphereError(level, opt.Placement);
     plan.MaxWorldError = std::max(plan.MaxWorldError, err);
     minBound = std::min(minBound, err);
-    maxAbs = std::max(maxAbs, std::max({ std::fabs(c[0]), std::fabs(c[1]), std::fabs(c[2]) }) + r);
+    maxAbs = std::max(maxAbs, std::max({ std::fabs(c[0]), std::fabs(c[1]), std::fabs(c[2]) }) + 1.5 * r);
     np += std::int64_t(IcospherePoints(level));
     nt += std::int64_t(IcosphereTriangles(level));
   }
+  for (int l = 0; l <= MaxSphereLevel; ++l)
+    plan.VertexScale[l] = plan.LevelCount[l] ? SphereVertexScale(l, opt.Placement) : 1.0;
   plan.AtomPointOffset[n] = np;
   plan.AtomTriangleOffset[n] = nt;
   plan.SpherePoints = np;

@@ -1,7 +1,8 @@
 // SortLast filters core: atoms as instanced icospheres, bonds as cylinders.
 //
 // Every atom becomes the cached unit icosphere of its level
-// (slSphereTessellation.h) scaled by its radius and moved to its centre, no
+// (slSphereTessellation.h) scaled by its radius (times the placement's vertex
+// scale: 1 inscribed, 2/(2-e) balanced) and moved to its centre, no
 // sphere generated per atom. The level is fixed, or the smallest one whose
 // error bound meets a world tolerance or a pixel tolerance for a camera, per
 // atom. Bonds become open cylinders of BondResolution sides from each atom's
@@ -67,6 +68,7 @@ struct MolecularOptions
   double PixelTolerance = 0.5; // ScreenTolerance: the same in pixels
   SphereCamera Camera;         // ScreenTolerance
   int MaxLevel = 6;            // cap of the tolerance modes, clamped to MaxSphereLevel
+  SpherePlacement Placement = SpherePlacement::Inscribed; // see slSphereTessellation.h
   bool Normals = true;
   bool Colors = true; // only if MolecularInput::Colors is given
   bool Bonds = false;
@@ -89,9 +91,10 @@ struct MolecularPlan
   std::size_t SkippedPosition = 0; // NaN or infinite coordinate (and valid radius)
   std::size_t SkippedBonds = 0;
   std::size_t AtomsOverBound = 0; // tolerance not met even at MaxLevel
-  double MaxWorldError = 0;       // max over kept atoms of R * IcosphereError(level)
+  double MaxWorldError = 0;       // max over kept atoms of R * SphereError(level, placement)
   double MaxPixelError = 0;       // ScreenTolerance: max of the pixel bound
   std::size_t LevelCount[MaxSphereLevel + 1] = {};
+  double VertexScale[MaxSphereLevel + 1] = {}; // SphereVertexScale of each level used
   bool DoublePoints = false;
   std::size_t KeptAtoms() const;
 };

@@ -187,7 +187,19 @@ double IcosphereError(int level)
   return GetUnitIcosphere(level).MaxError;
 }
 
-int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met)
+double SphereError(int level, SpherePlacement placement)
+{
+  const double e = IcosphereError(level);
+  return placement == SpherePlacement::Balanced ? e / (2.0 - e) : e;
+}
+
+double SphereVertexScale(int level, SpherePlacement placement)
+{
+  return placement == SpherePlacement::Balanced ? 2.0 / (2.0 - IcosphereError(level)) : 1.0;
+}
+
+int LevelForWorldTolerance(
+  double radius, double tolerance, int maxLevel, bool* met, SpherePlacement placement)
 {
   maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
   if (met)
@@ -201,7 +213,7 @@ int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* 
     return maxLevel;
   }
   for (int l = 0; l <= maxLevel; ++l)
-    if (radius * IcosphereError(l) <= tolerance)
+    if (radius * SphereError(l, placement) <= tolerance)
       return l;
   if (met)
     *met = false;
@@ -242,24 +254,31 @@ double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3
   return Focal(camera) * (d + radius) / (zn * zn);
 }
 
+double PixelErrorBound(const SphereCamera& camera, const double center[3], double radius, int level,
+  SpherePlacement placement)
+{
+  const double k =
+    PixelsPerWorldUnitBound(camera, center, radius * SphereVertexScale(level, placement));
+  return k == 0 ? 0.0 : radius * SphereError(level, placement) * k;
+}
+
 int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
-  double pixelTolerance, int maxLevel, bool* met)
+  double pixelTolerance, int maxLevel, bool* met, SpherePlacement placement)
 {
   maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
   if (met)
     *met = true;
   if (!(radius > 0))
     return 0;
-  const double s = PixelsPerWorldUnitBound(camera, center, radius);
-  if (s == 0)
-    return 0;
-  if (!std::isfinite(s) || !(pixelTolerance > 0))
-  {
-    if (met)
-      *met = false;
-    return maxLevel;
-  }
-  return LevelForWorldTolerance(radius, pixelTolerance / s, maxLevel, met);
+  if (PixelsPerWorldUnitBound(camera, center, radius * SphereVertexScale(0, placement)) == 0)
+    return 0; // wholly behind the eye
+  if (pixelTolerance > 0)
+    for (int l = 0; l <= maxLevel; ++l)
+      if (PixelErrorBound(camera, center, radius, l, placement) <= pixelTolerance)
+        return l;
+  if (met)
+    *met = false;
+  return maxLevel;
 }
 
 } // namespace sortlast

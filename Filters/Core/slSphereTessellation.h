@@ -21,6 +21,13 @@
 // of that edge (a its angle). The level's error is the max over its triangles
 // (computed when it is built), and scales with the radius R.
 //
+// Placement. Inscribed (the default): points on the sphere, the mesh inside
+// it, error e (one-sided). Balanced: points at radius s = 2/(2-e), so the
+// mesh straddles the sphere: |p| ranges over [s(1-e), s] (the largest |p| of a
+// flat triangle is at a corner), and the max distance max(s-1, 1-s(1-e)) is
+// smallest, e/(2-e), when both sides are equal: about half the inscribed error
+// for the same triangles (the mesh pokes out of the true sphere by that much).
+//
 // Screen space. With a perspective camera of vertical view angle va and a
 // viewport H pixels high, the focal length is f = H/(2 tan(va/2)) pixels and
 // a sphere of radius R at distance d projects to R_px = R*f/d pixels. The
@@ -78,10 +85,24 @@ inline std::size_t IcospherePoints(int level)
   return (std::size_t(10) << (2 * level)) + 2;
 }
 
-/// Smallest level in [0, maxLevel] whose error R*IcosphereError(L) is at most
+enum class SpherePlacement
+{
+  Inscribed = 0,
+  Balanced = 1
+};
+
+/// Max distance to the unit sphere of level `level` placed as `placement`:
+/// e (Inscribed) or e/(2-e) (Balanced), e = IcosphereError(level).
+double SphereError(int level, SpherePlacement placement);
+
+/// Radius at which the unit points are placed: 1 or 2/(2-e).
+double SphereVertexScale(int level, SpherePlacement placement);
+
+/// Smallest level in [0, maxLevel] whose error R*SphereError(L) is at most
 /// `tolerance`. If none is, returns maxLevel and sets *met = false (when given).
 /// tolerance <= 0 or not finite gives maxLevel (and *met = false unless R = 0).
-int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met = nullptr);
+int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met = nullptr,
+  SpherePlacement placement = SpherePlacement::Inscribed);
 
 struct SphereCamera
 {
@@ -105,11 +126,17 @@ double ProjectedRadiusPixels(const SphereCamera& camera, const double center[3],
 /// Parallel: H/(2*ParallelScale).
 double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3], double radius);
 
-/// Smallest level whose error in pixels (bound above) is at most
-/// `pixelTolerance`; maxLevel and *met = false if none is. Spheres wholly
+/// Smallest level whose error in pixels, R*SphereError(L) times the bound
+/// above over the ball the mesh fills (radius R*SphereVertexScale(L)), is at
+/// most `pixelTolerance`; maxLevel and *met = false if none is. Spheres wholly
 /// behind the eye get level 0 (they are not seen) and *met = true.
 int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
-  double pixelTolerance, int maxLevel, bool* met = nullptr);
+  double pixelTolerance, int maxLevel, bool* met = nullptr,
+  SpherePlacement placement = SpherePlacement::Inscribed);
+
+/// The pixel error bound of level `level` for this sphere (as above).
+double PixelErrorBound(const SphereCamera& camera, const double center[3], double radius, int level,
+  SpherePlacement placement = SpherePlacement::Inscribed);
 
 } // namespace sortlast
 

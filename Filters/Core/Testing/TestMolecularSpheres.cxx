@@ -196,6 +196,38 @@ int main()
     SL_CHECK(worst < 4e-6); // float rounding of coordinates below 42
   }
 
+  // Balanced placement: points at R * 2/(2-e), the plan's error e/(2-e).
+  {
+    const Atoms a = RandomAtoms(200, 12, 0);
+    sortlast::MolecularOptions opt;
+    opt.Mode = sortlast::TessellationMode::WorldTolerance;
+    opt.WorldTolerance = 0.01;
+    opt.Placement = sortlast::SpherePlacement::Balanced;
+    const Result r = Run(a, opt);
+    double worst = 0;
+    bool meets = true;
+    for (std::size_t i = 0; i < a.R.size(); ++i)
+    {
+      const int l = r.Plan.AtomLevel[i];
+      const double s = 2.0 / (2.0 - sortlast::IcosphereError(l));
+      meets = meets && a.R[i] * (s - 1) <= opt.WorldTolerance;
+      for (std::int64_t p = r.Plan.AtomPointOffset[i]; p < r.Plan.AtomPointOffset[i + 1]; ++p)
+      {
+        double len = 0;
+        for (int k = 0; k < 3; ++k)
+          len += (r.Point(p, k) - a.P[3 * i + k]) * (r.Point(p, k) - a.P[3 * i + k]);
+        worst = std::max(worst, std::fabs(std::sqrt(len) - a.R[i] * s));
+      }
+    }
+    SL_CHECK(meets);
+    SL_CHECK(worst < 4e-6);
+    SL_CHECK(r.Plan.MaxWorldError <= opt.WorldTolerance);
+    // Fewer triangles than inscribed for the same tolerance.
+    opt.Placement = sortlast::SpherePlacement::Inscribed;
+    const sortlast::MolecularPlan q = sortlast::PlanMolecularSpheres(a.In(), opt);
+    SL_CHECK(r.Plan.NumberOfTriangles < q.NumberOfTriangles);
+  }
+
   // Only what is asked: no normals, no colours.
   {
     const Atoms a = RandomAtoms(50, 3, 0);
@@ -271,6 +303,10 @@ int main()
           sortlast::PixelsPerWorldUnitBound(opt.Camera, &a.P[3 * i], a.R[i]) <= 0.5;
     }
     SL_CHECK(each);
+    opt.Placement = sortlast::SpherePlacement::Balanced;
+    const sortlast::MolecularPlan b = sortlast::PlanMolecularSpheres(a.In(), opt);
+    SL_CHECK(b.AtomsOverBound == 0 && b.MaxPixelError <= 0.5);
+    SL_CHECK(b.NumberOfTriangles < r.Plan.NumberOfTriangles);
   }
 
   // Bad atoms: skipped and counted, bonds to them too.

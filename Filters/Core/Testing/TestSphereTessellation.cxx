@@ -111,7 +111,8 @@ struct Projector
 
 // Max screen distance between sampled mesh points of the sphere (center, r) at
 // `level` and the true sphere points in the same directions.
-double MeasuredPixelError(const Projector& pr, const double c[3], double r, int level, int n)
+double MeasuredPixelError(const Projector& pr, const double c[3], double r, int level, int n,
+  double vertexScale)
 {
   const UnitSphere& s = sortlast::GetUnitIcosphere(level);
   double worst = 0;
@@ -131,7 +132,7 @@ double MeasuredPixelError(const Projector& pr, const double c[3], double r, int 
         for (int k = 0; k < 3; ++k)
         {
           q[k] = c[k] + r * p[k] / l;
-          p[k] = c[k] + r * p[k];
+          p[k] = c[k] + r * vertexScale * p[k];
         }
         double sp[2], sq[2];
         pr.Project(p, sp);
@@ -268,6 +269,37 @@ int main()
   SL_CHECK_NEAR(sortlast::IcosphereError(2), 0.0178, 0.0002);
   SL_CHECK_NEAR(sortlast::IcosphereError(3), 0.00453, 0.00005);
 
+  // Balanced placement: points at s = 2/(2-e); the measured two-sided max
+  // distance | |p| - 1 | (sampled points, corners included) is e/(2-e).
+  for (int l = 0; l <= 4; ++l)
+  {
+    const UnitSphere& s = sortlast::GetUnitIcosphere(l);
+    const double sc = sortlast::SphereVertexScale(l, sortlast::SpherePlacement::Balanced);
+    const int n = l <= 2 ? 48 : 12;
+    double measured = 0, lmax = 0;
+    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+    {
+      const double* a = &s.Points[3 * s.Triangles[3 * t]];
+      const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+      const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+      lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n - i; ++j)
+        {
+          const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
+          const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
+            sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
+          measured = std::max(measured, std::fabs(Norm(p) - 1));
+        }
+    }
+    const double e = sortlast::SphereError(l, sortlast::SpherePlacement::Balanced);
+    SL_CHECK(measured <= e + 1e-13);
+    SL_CHECK(e - measured <= sc * 0.5 * lmax / (double(n) * n) + 1e-13);
+    SL_CHECK(e < 0.56 * sortlast::SphereError(l, sortlast::SpherePlacement::Inscribed));
+    SL_CHECK(sortlast::SphereError(l, sortlast::SpherePlacement::Inscribed) == s.MaxError);
+    std::printf("balanced level %d: error %.6g (inscribed %.6g), measured %.6g\n", l, e, s.MaxError, measured);
+  }
+
   // World tolerance: the chosen level meets it, the one below does not.
   {
     std::mt19937 g(5);
@@ -276,19 +308,20 @@ int main()
     for (int trial = 0; trial < 2000; ++trial)
     {
       const double r = std::pow(10.0, lr(g)), tol = std::pow(10.0, lt(g));
+      const auto pl = trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
       bool met = false;
-      const int l = sortlast::LevelForWorldTolerance(r, tol, 6, &met);
+      const int l = sortlast::LevelForWorldTolerance(r, tol, 6, &met, pl);
       SL_CHECK(l >= 0 && l <= 6);
       if (met)
       {
-        SL_CHECK(r * sortlast::IcosphereError(l) <= tol);
+        SL_CHECK(r * sortlast::SphereError(l, pl) <= tol);
         if (l > 0)
-          SL_CHECK(r * sortlast::IcosphereError(l - 1) > tol);
+          SL_CHECK(r * sortlast::SphereError(l - 1, pl) > tol);
       }
       else
       {
         ++notMet;
-        SL_CHECK(l == 6 && r * sortlast::IcosphereError(6) > tol);
+        SL_CHECK(l == 6 && r * sortlast::SphereError(6, pl) > tol);
       }
     }
     SL_CHECK(notMet > 0);
@@ -353,12 +386,15 @@ int main()
         c[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
       const double r = std::pow(10.0, lr(g));
       const double tol = std::pow(10.0, lp(g));
+      const auto placement =
+        trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
       bool met = false;
-      const int l = sortlast::LevelForPixelTolerance(cam, c, r, tol, 6, &met);
+      const int l = sortlast::LevelForPixelTolerance(cam, c, r, tol, 6, &met, placement);
       if (!met)
         continue;
       levelsSeen[l]++;
-      const double measured = MeasuredPixelError(pr, c, r, l, l <= 3 ? 6 : 2);
+      const double measured = MeasuredPixelError(
+        pr, c, r, l, l <= 3 ? 6 : 2, sortlast::SphereVertexScale(l, placement));
       SL_CHECK(measured <= tol * (1 + 1e-9));
       tightest = std::max(tightest, measured / tol);
       ++checked;

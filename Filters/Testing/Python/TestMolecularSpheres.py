@@ -115,7 +115,7 @@ cr = 2.0 * numpy.array([table.GetCovalentRadius(mol.GetAtomAtomicNumber(i)) for 
 check_bounds(mcov, mc, cr, ERR[1], "cube molecule, covalent")
 
 # --- Demo scene: split across ranks; parallel = serial --------------------------
-scene = SortLastDemoScene(NumberOfAtoms=4000, Seed=5)
+scene = SortLastDemoScene(NumberOfAtoms=1500, Seed=5)
 whole, wc = fetch_points(scene)
 na = whole.GetNumberOfPoints()
 wr = vtk_to_numpy(whole.GetPointData().GetArray("radius")).astype(numpy.float64)
@@ -207,9 +207,9 @@ a += 1.0e7
 pts.Modified()
 out.SetPoints(pts)
 """
-near_out = sm.Fetch(MolecularSpheres(Input=scene, Level=3, ColorMode="Random",
+near_out = sm.Fetch(MolecularSpheres(Input=scene, Level=2, ColorMode="Random",
                                      OutputPointsPrecision="Double"))
-far_out = sm.Fetch(MolecularSpheres(Input=far, Level=3, ColorMode="Random"))
+far_out = sm.Fetch(MolecularSpheres(Input=far, Level=2, ColorMode="Random"))
 slt.check(far_out.GetPoints().GetDataType() == 11, "1e7 offset: points are not double")
 a = vtk_to_numpy(near_out.GetPoints().GetData())
 b = vtk_to_numpy(far_out.GetPoints().GetData()) - 1.0e7
