@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace sortlast
@@ -59,9 +60,51 @@ void PrepareLighting(const RasterScene& scene, RasterLighting& lighting);
 
 void PrepareShadeMaterial(const RasterMesh& mesh, RasterShadeMaterial& m);
 
+/// x^p for x in (0, 1], p >= 0 (specular terms): exp2(p log2 x) with
+/// polynomial log2 / exp2 (relative error ~1e-5, far below an 8-bit level),
+/// no libm call. x <= 0 gives 0 (p > 0) or 1 (p == 0).
 inline float RasterPow(float x, float p)
 {
-  return std::pow(x, p);
+  if (!(x > 0.0f))
+  {
+    return p == 0.0f ? 1.0f : 0.0f;
+  }
+  // log2: x = m 2^e, m in [1, 2)
+  std::uint32_t bits;
+  std::memcpy(&bits, &x, 4);
+  const int e = static_cast<int>((bits >> 23) & 0xff) - 127;
+  bits = (bits & 0x007fffffu) | 0x3f800000u;
+  float m;
+  std::memcpy(&m, &bits, 4);
+  // log2(m) on [1, 2) via t = (m - 1) / (m + 1): log2 m = 2/ln2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9)
+  const float t = (m - 1.0f) / (m + 1.0f);
+  const float t2 = t * t;
+  const float lg = static_cast<float>(e) +
+    t * (2.8853900817779268f +
+          t2 * (0.9617966939259756f + t2 * (0.5770780163555854f + t2 * (0.4121985831111324f +
+                                                                        t2 * 0.3205988979753252f))));
+  float y = p * lg;
+  if (y < -126.0f)
+  {
+    return 0.0f;
+  }
+  if (y > 0.0f)
+  {
+    y = 0.0f; // x <= 1 in every use; guard against rounding above 1
+  }
+  // exp2(y) = 2^i 2^f, i = floor(y), f in [0, 1)
+  float fi = static_cast<float>(static_cast<int>(y)); // trunc; floor for y <= 0 below
+  fi = fi > y ? fi - 1.0f : fi;
+  const float f = y - fi;
+  const float ef = 1.0f +
+    f * (0.6931471805599453f +
+          f * (0.2402265069591007f +
+                f * (0.0555041086648216f + f * (0.0096181291076285f + f * (0.0013333558146428f +
+                                                                      f * 0.0001540353039338f)))));
+  const std::uint32_t eb = static_cast<std::uint32_t>(static_cast<int>(fi) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &eb, 4);
+  return ef * scale;
 }
 
 inline std::uint32_t PackColor(float r, float g, float b, float a)

@@ -8,9 +8,11 @@
 //    dropped (counted) without touching pixels;
 //  - a scene 1e7 from the origin (double points; float points + a modeling
 //    matrix translation) within a pixel of the same scene at the origin;
-//  - Phong lighting of a sphere vs the analytic sphere (normal at the ray hit).
+//  - Phong lighting of a sphere vs the analytic sphere (normal at the ray hit);
+//  - the specular power approximation vs std::pow.
 #include "TestRasterCommon.h"
 #include "slCheck.h"
+#include "slRasterShade.h"
 
 #include <cstdio>
 #include <limits>
@@ -512,10 +514,27 @@ void TestPhongSphere()
     }
   }
 }
+void TestPow()
+{
+  // The specular power approximation vs std::pow (double).
+  double maxAbs = 0;
+  for (int i = 0; i <= 20000; ++i)
+  {
+    const float x = i / 20000.0f;
+    for (float p : { 0.0f, 0.5f, 1.0f, 7.0f, 30.0f, 128.0f })
+    {
+      const double ref = (x == 0 && p == 0) ? 1.0 : std::pow(double(x), double(p));
+      maxAbs = std::max(maxAbs, std::fabs(ref - RasterPow(x, p)));
+    }
+  }
+  std::printf("RasterPow: max |error| %.3g\n", maxAbs);
+  SL_CHECK(maxAbs < 2e-4);
+}
 } // namespace
 
 int main()
 {
+  TestPow();
   TestNearPlane();
   TestGuardBand();
   TestDepthOrdering();
