@@ -277,7 +277,8 @@ int vtkSortLastIsosurface::RequestData(
     grid.RegionMax[d] = hi - extent[2 * d];
   }
 
-  // index (block) -> world: origin + D diag(spacing) (extent_lo + index).
+  // index (block) -> world: origin + D diag(spacing) (extent_lo + index),
+  // the offset added in the core so that pieces agree bit for bit on seams.
   double origin[3], spacing[3];
   input->GetOrigin(origin);
   input->GetSpacing(spacing);
@@ -285,14 +286,10 @@ int vtkSortLastIsosurface::RequestData(
   double minSpacing = VTK_DOUBLE_MAX;
   for (int r = 0; r < 3; ++r)
   {
-    double t = origin[r];
     for (int c = 0; c < 3; ++c)
-    {
-      const double m = D[3 * r + c] * spacing[c];
-      grid.IndexToWorld[4 * r + c] = m;
-      t += m * extent[2 * c];
-    }
-    grid.IndexToWorld[4 * r + 3] = t;
+      grid.IndexToWorld[4 * r + c] = D[3 * r + c] * spacing[c];
+    grid.IndexToWorld[4 * r + 3] = origin[r];
+    grid.IndexOffset[r] = extent[2 * r];
     minSpacing = std::min(minSpacing, std::fabs(spacing[r]));
   }
   // Automatic precision: float while its rounding (2^-24 of the largest
@@ -300,9 +297,9 @@ int vtkSortLastIsosurface::RequestData(
   double maxAbs = 0;
   for (int corner = 0; corner < 8; ++corner)
   {
-    const double idx[3] = { static_cast<double>((corner & 1) ? grid.Dims[0] - 1 : 0),
-      static_cast<double>((corner & 2) ? grid.Dims[1] - 1 : 0),
-      static_cast<double>((corner & 4) ? grid.Dims[2] - 1 : 0) };
+    // Over the whole extent, so that every piece makes the same choice.
+    const double idx[3] = { static_cast<double>(whole[(corner & 1) ? 1 : 0]),
+      static_cast<double>(whole[(corner & 2) ? 3 : 2]), static_cast<double>(whole[(corner & 4) ? 5 : 4]) };
     for (int r = 0; r < 3; ++r)
       maxAbs = std::max(maxAbs,
         std::fabs(grid.IndexToWorld[4 * r] * idx[0] + grid.IndexToWorld[4 * r + 1] * idx[1] +

@@ -74,11 +74,11 @@
           the surface (linearly along the cut edge).</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="OutputPointsPrecision" command="SetOutputPointsPrecision"
-        number_of_elements="1" default_values="0" panel_visibility="advanced">
+        number_of_elements="1" default_values="2" panel_visibility="advanced">
         <EnumerationDomain name="enum">
-          <Entry value="0" text="Automatic"/>
-          <Entry value="1" text="Single"/>
-          <Entry value="2" text="Double"/>
+          <Entry value="2" text="Automatic"/>
+          <Entry value="0" text="Single"/>
+          <Entry value="1" text="Double"/>
         </EnumerationDomain>
         <Documentation>Automatic: float points while float keeps 1/4096 of
           the spacing over the data's extent, double points otherwise (e.g.

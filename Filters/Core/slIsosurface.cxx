@@ -384,7 +384,8 @@ public:
     const double s1 = static_cast<double>(this->Base[off + this->L.S[axis]]);
     double t = (this->Iso - s0) / (s1 - s0);
     t = std::min(std::max(t, IsoEdgeMargin), 1.0 - IsoEdgeMargin);
-    double p[3] = { static_cast<double>(x), static_cast<double>(y), static_cast<double>(z) };
+    double p[3] = { static_cast<double>(x + this->Grid->IndexOffset[0]),
+      static_cast<double>(y + this->Grid->IndexOffset[1]), static_cast<double>(z + this->Grid->IndexOffset[2]) };
     p[axis] += t;
     const double* m = this->A;
     const double w0 = m[0] * p[0] + m[1] * p[1] + m[2] * p[2] + m[3];

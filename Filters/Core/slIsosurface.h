@@ -85,8 +85,11 @@ struct IsoGrid
   /// of the block only feeds gradients. A negative RegionMax[d] means Dims[d]-1.
   int RegionMin[3] = { 0, 0, 0 };
   int RegionMax[3] = { -1, -1, -1 };
-  /// world = M * (i, j, k, 1), row major 3x4, (i, j, k) block indices.
+  /// world = M * (i + o0, j + o1, k + o2, 1), row major 3x4, (i, j, k) block
+  /// indices, o = IndexOffset. Give pieces of one image the same M and their
+  /// extent's start as offset: points on a shared plane are then bitwise equal.
   double IndexToWorld[12] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0 };
+  int IndexOffset[3] = { 0, 0, 0 };
 };
 
 /// Point p lies on the edge from sample A to sample B (tuple indices in the

@@ -8,3 +8,15 @@ foreach (np 1 2 3 4)
   sortlast_add_pvbatch_test(NAME MolecularSpheres SCRIPT ${py}/TestMolecularSpheres.py NP ${np}
     TIMEOUT 240)
 endforeach ()
+
+# Marching Cubes Isosurface: parallel union = serial surface (closed, no seam
+# duplicates, crossed-edge count, seam normals), vs Contour, all scalar types,
+# STDThread = Sequential, origin 1e7, non-image input.
+foreach (np 1 2 3 4)
+  set(labels slow)
+  if (np EQUAL 1)
+    set(labels quick)
+  endif ()
+  sortlast_add_pvbatch_test(NAME MarchingCubesIsosurface SCRIPT ${py}/TestMarchingCubesIsosurface.py
+    NP ${np} LABELS ${labels} TIMEOUT 180)
+endforeach ()
