@@ -3,7 +3,7 @@
 // + specular, per shading mode and thread count. Prints stage times and
 // fragment statistics. Used to tune the core; the real benchmark with the
 // llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh.
-//   rasterizer_core_bench [threads] [frames] [shading 0|1|2]
+//   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus]
 #include "slDemoScene.h"
 #include "slRasterizer.h"
 
@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 using namespace sortlast;
@@ -95,6 +96,39 @@ int main(int argc, char** argv)
       C.insert(C.end(), { std::uint8_t(100 + atoms.AtomicNumber[a] * 9), 150, 200, 255 });
     for (std::uint32_t v : st)
       T.push_back(base + v);
+  }
+  if (argc > 4 && std::string(argv[4]) == "torus")
+  {
+    // 2M small triangles: a 1024 x 1024 parametric torus grid
+    P.clear();
+    N.clear();
+    T.clear();
+    C.clear();
+    const int nu = 1024, nv = 1024;
+    const double R = 20, r0 = 7;
+    for (int j = 0; j < nv; ++j)
+      for (int i = 0; i < nu; ++i)
+      {
+        const double u = 2 * M_PI * i / nu, v = 2 * M_PI * j / nv;
+        const double n[3] = { std::cos(u) * std::cos(v), std::sin(u) * std::cos(v), std::sin(v) };
+        const double p[3] = { (R + r0 * std::cos(v)) * std::cos(u), (R + r0 * std::cos(v)) * std::sin(u),
+          r0 * std::sin(v) };
+        for (int k = 0; k < 3; ++k)
+        {
+          P.push_back(float(p[k]));
+          N.push_back(float(n[k]));
+          lo[k] = std::min(lo[k], p[k]);
+          hi[k] = std::max(hi[k], p[k]);
+        }
+        C.insert(C.end(), { 200, 180, 120, 255 });
+      }
+    for (int j = 0; j < nv; ++j)
+      for (int i = 0; i < nu; ++i)
+      {
+        const std::uint32_t a = j * nu + i, b = j * nu + (i + 1) % nu, c = ((j + 1) % nv) * nu + i,
+                            d = ((j + 1) % nv) * nu + (i + 1) % nu;
+        T.insert(T.end(), { a, b, d, a, d, c });
+      }
   }
   RasterScene scene;
   scene.Width = scene.Height = 1024;

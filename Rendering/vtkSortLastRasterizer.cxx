@@ -520,7 +520,8 @@ bool vtkSortLastRasterizer::Render(
       ++this->NumberOfSkippedProps;
       continue;
     }
-    if (vtkAlgorithm* up = mapper->GetInputAlgorithm())
+    vtkAlgorithm* up = mapper->GetStatic() ? nullptr : mapper->GetInputAlgorithm();
+    if (up) // as vtkPolyDataMapper::Render does (Static mappers are not updated)
     {
       if (auto* pdm = vtkPolyDataMapper::SafeDownCast(mapper))
       {

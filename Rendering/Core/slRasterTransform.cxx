@@ -257,6 +257,7 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
   const double gx = RasterGuardBandPixels / std::max(1, width);
   const double gy = RasterGuardBandPixels / std::max(1, height);
   (void)perspective;
+  const bool affineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
   for (std::size_t i = begin; i < end; ++i)
   {
     const std::size_t o = frame.VertexBase + i;
@@ -308,7 +309,7 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
       ClipToWindow(cx, cy, cz, cw, width, height, out.Fixed[2 * o], out.Fixed[2 * o + 1],
         out.WindowZ[o], out.InvW[o]);
     }
-    const double iew = (ew != 0) ? 1.0 / ew : 0.0;
+    const double iew = affineMV ? 1.0 : ((ew != 0) ? 1.0 / ew : 0.0);
     float* ep = &out.EyePosition[3 * o];
     ep[0] = static_cast<float>(ex * iew);
     ep[1] = static_cast<float>(ey * iew);

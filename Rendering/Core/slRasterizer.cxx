@@ -203,7 +203,7 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
       tri.Rgba[k] = rgba[order[k]];
     }
     tri.Extra = back ? BackFlag : 0u;
-    if (this->Shading == RasterShading::Phong)
+    if (this->Shading == RasterShading::Phong && td.Phong.size() < LocalMask)
     {
       PhongRecord rec;
       for (int k = 0; k < 3; ++k)

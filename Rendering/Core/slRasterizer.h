@@ -7,11 +7,14 @@
 //              whole-mesh trivial reject                       (parallel over vertex chunks)
 //   shade      slRasterShade: per-vertex lighting (Gouraud)     (parallel over vertex chunks)
 //   setup      slRasterClip + slRasterSetup: per-triangle reject, clip, cull,
-//              setup, binning into horizontal bands of BandHeight rows
-//                                                              (parallel: contiguous triangle ranges)
-//   raster     edge functions in int64 on the 8-bit fixed-point grid, top-left
-//              fill rule, z-buffer (GL_LEQUAL, like VTK), perspective-correct
-//              colour interpolation                            (parallel over bands)
+//              setup (winding, bounding box, depth plane), binning by value into horizontal
+//              bands of BandHeight rows                        (parallel: contiguous triangle ranges)
+//   raster     edge functions in int64 on the 8-bit fixed-point grid (boxes
+//              up to 8 x 8 px with vertices within 16 px: 32-bit SSE2 lanes),
+//              coverage as 64-bit masks then one step per covered pixel,
+//              top-left fill rule, z-buffer (GL_LEQUAL, like VTK), colour
+//              interpolation perspective-correct (screen-linear when 1/w
+//              varies by < 0.5 % over the triangle)       (parallel over bands)
 //   shade      Phong only: a deferred pass lights each covered pixel from the
 //              visibility buffer (triangle id + barycentrics) (parallel over bands)
 // Threads are std::thread, NumberOfThreads (0 = all cores). The output does
@@ -22,6 +25,9 @@
 // Flat shading lights each triangle once at its centroid with its face
 // normal; a mesh without normals is drawn that way in every mode (VTK's
 // OpenGL mapper likewise uses face normals when it has none).
+//
+// Phong keeps one attribute record per triangle and thread, at most 2^26 per
+// thread (67M); triangles beyond that keep their unlit base colour.
 //
 // Does not: translucency or blending (alpha is written, not blended), lines,
 // points, textures, anti-aliasing, the background (uncovered pixels stay
