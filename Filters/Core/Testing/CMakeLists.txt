@@ -13,3 +13,6 @@ sortlast_add_core_test(NAME TestIsosurface
 # Benchmark driver for Benchmarks/isosurface_benchmark.sh (not a test).
 add_executable(isosurface_core_bench ${CMAKE_SOURCE_DIR}/Benchmarks/isosurface_core_bench.cxx)
 target_link_libraries(isosurface_core_bench PRIVATE SortLastFiltersCore)
+sortlast_add_core_test(NAME TestIsosurfaceAccuracy
+  SOURCES TestIsosurfaceAccuracy.cxx
+  LIBRARIES SortLastFiltersCore)
