@@ -69,6 +69,8 @@ struct Converted
   std::vector<float> NormalStore;
   std::vector<float> PointsFloatStore;
   std::vector<double> PointsDoubleStore;
+  std::vector<float> ColorCoordinates; // InterpolateScalarsBeforeMapping: table coordinate per point
+  std::vector<std::uint8_t> ColorTable;
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
 };
 
@@ -286,6 +288,13 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
       const float* t = tcoords->GetPointer(0);
       const int nc = tcoords->GetNumberOfComponents();
       c.ColorStore.resize(4 * c.NumberOfPoints);
+      // For Phong, a 1D table (texture row 0, then the NaN colour) and a
+      // coordinate per point, interpolated per pixel like VTK's texture.
+      const int nt = dims[0];
+      c.ColorTable.assign(texels, texels + 4 * nt);
+      const unsigned char* nanTexel = texels + 4 * static_cast<std::size_t>(dims[1] - 1) * nt;
+      c.ColorTable.insert(c.ColorTable.end(), nanTexel, nanTexel + 4);
+      c.ColorCoordinates.resize(c.NumberOfPoints);
       for (vtkIdType i = 0; i < np; ++i)
       {
         const float u = t[nc * i];
@@ -296,6 +305,7 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
         {
           row = dims[1] - 1;
         }
+        c.ColorCoordinates[i] = row ? (nt + 0.5f) / (nt + 1) : std::min(1.0f, std::max(0.0f, u)) * nt / (nt + 1);
         const unsigned char* px = texels + 4 * (static_cast<std::size_t>(row) * dims[0] + col);
         std::copy(px, px + 4, &c.ColorStore[4 * i]);
       }
@@ -592,6 +602,12 @@ bool vtkSortLastRasterizer::Render(
       m.NumberOfTriangles = c.Triangles.size() / 3;
       m.Normals = c.Normals;
       m.Colors = c.Colors;
+      if (!c.ColorCoordinates.empty() && c.ColorCoordinates.size() == c.NumberOfPoints)
+      {
+        m.ColorCoordinates = c.ColorCoordinates.data();
+        m.ColorTable = c.ColorTable.data();
+        m.ColorTableSize = static_cast<int>(c.ColorTable.size() / 4);
+      }
       std::copy(matrix, matrix + 16, m.Matrix);
       m.Material = mat;
       m.HasBounds = true;

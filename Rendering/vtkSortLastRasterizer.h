@@ -27,9 +27,9 @@
  *   scalar mode, colour mode, range), once per leaf per change; point colours
  *   are interpolated, cell colours are per triangle. With
  *   InterpolateScalarsBeforeMapping (ParaView's default) VTK maps to a colour
- *   texture instead; each point's colour is then looked up in that texture
- *   (nearest texel) and the colours, not the texture coordinates, are
- *   interpolated across triangles;
+ *   texture instead: PHONG then interpolates the texture coordinate per pixel
+ *   and looks the colour up (nearest texel), as VTK does; FLAT and GOURAUD
+ *   look each point's colour up and interpolate colours;
  * - point normals if the input has them; otherwise face normals (what VTK's
  *   OpenGL mapper does without normals), or, with ComputePointNormals on,
  *   smooth area-weighted point normals computed here;

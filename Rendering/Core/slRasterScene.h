@@ -68,6 +68,14 @@ struct RasterMesh
   // Optional per-point colours, RGBA8 (4 bytes per point); else Color.
   const std::uint8_t* Colors = nullptr;
   std::uint8_t Color[4] = { 255, 255, 255, 255 };
+  // Optional colour-table coordinates (VTK's InterpolateScalarsBeforeMapping):
+  // one float per point in [0, 1] into ColorTable (ColorTableSize RGBA8
+  // entries, nearest entry). Phong interpolates the coordinate per pixel and
+  // looks the colour up there (what VTK's colour texture does); Gouraud and
+  // flat use Colors, which the caller fills with the per-point lookups.
+  const float* ColorCoordinates = nullptr;
+  const std::uint8_t* ColorTable = nullptr;
+  int ColorTableSize = 0;
   // Modeling matrix, row-major (vtkMatrix4x4::Element order), p' = M p.
   double Matrix[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
   RasterMaterial Material;

@@ -53,6 +53,7 @@ struct PhongRecord
 {
   float N[3][3];
   float P[3][3];
+  float U[3]; // colour-table coordinates (meshes with a ColorTable)
   std::uint32_t Mesh;
 };
 
@@ -122,7 +123,7 @@ struct Rasterizer::Internals
   void SetupRange(int t, std::size_t gbegin, std::size_t gend);
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
     const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
-    const float* const p[3]);
+    const float* const p[3], const float* u);
   void RasterBand(int band);
   void ShadeBand(int band);
   template <int Mode, bool Count>
@@ -138,7 +139,7 @@ Rasterizer::~Rasterizer() = default;
 
 void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3],
   const std::int32_t fy[3], const float z[3], const float iw[3], const std::uint32_t rgba[3],
-  const float* const n[3], const float* const p[3])
+  const float* const n[3], const float* const p[3], const float* u)
 {
   ThreadData& td = this->Threads[t];
   const RasterMesh& m = this->Scene->Meshes[mesh];
@@ -214,6 +215,10 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
           rec.P[k][j] = p[order[k]][j];
         }
       }
+      for (int k = 0; k < 3; ++k)
+      {
+        rec.U[k] = u ? u[order[k]] : 0.0f;
+      }
       rec.Mesh = static_cast<std::uint32_t>(mesh) | (back ? BackFlag : 0u);
       tri.Extra |= PhongFlag | (static_cast<std::uint32_t>(td.Phong.size()) & LocalMask);
       td.Phong.push_back(rec);
@@ -256,6 +261,9 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     const std::uint32_t np = static_cast<std::uint32_t>(
       std::min<std::size_t>(mesh.NumberOfPoints, 0xffffffffu));
     const std::size_t vb = fr.VertexBase;
+    const float* cu = (this->Shading == RasterShading::Phong && mesh.ColorTable && mesh.ColorTableSize > 0)
+      ? mesh.ColorCoordinates
+      : nullptr;
     for (std::size_t ti = b - mb; ti < e - mb; ++ti)
     {
       const std::uint32_t* ix = mesh.Triangles + 3 * ti;
@@ -293,7 +301,14 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           V.Fixed[2 * v[2] + 1] };
         const float z[3] = { V.WindowZ[v[0]], V.WindowZ[v[1]], V.WindowZ[v[2]] };
         const float iw[3] = { V.InvW[v[0]], V.InvW[v[1]], V.InvW[v[2]] };
-        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p);
+        float u[3] = { 0, 0, 0 };
+        if (cu)
+        {
+          u[0] = cu[ix[0]];
+          u[1] = cu[ix[1]];
+          u[2] = cu[ix[2]];
+        }
+        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p, cu ? u : nullptr);
         continue;
       }
       // Slow path: clip against near / far / w / guard band.
@@ -312,7 +327,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       std::int32_t px[RasterMaxClipVertices], py[RasterMaxClipVertices];
       float pz[RasterMaxClipVertices], piw[RasterMaxClipVertices];
       std::uint32_t pc[RasterMaxClipVertices];
-      float pn[RasterMaxClipVertices][3], pe[RasterMaxClipVertices][3];
+      float pn[RasterMaxClipVertices][3], pe[RasterMaxClipVertices][3], pu[RasterMaxClipVertices];
       float cf[3][4];
       for (int k = 0; k < 3; ++k)
       {
@@ -348,12 +363,14 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           pn[i][j] = static_cast<float>(cv.B[0] * n[0][j] + cv.B[1] * n[1][j] + cv.B[2] * n[2][j]);
           pe[i][j] = static_cast<float>(cv.B[0] * p[0][j] + cv.B[1] * p[1][j] + cv.B[2] * p[2][j]);
         }
+        pu[i] = cu ? static_cast<float>(cv.B[0] * cu[ix[0]] + cv.B[1] * cu[ix[1]] + cv.B[2] * cu[ix[2]])
+                   : 0.0f;
       }
       for (int i = 1; i + 1 < cn; ++i)
       {
         const int s[3] = { 0, i, i + 1 };
         std::int32_t fx[3], fy[3];
-        float z[3], iw[3];
+        float z[3], iw[3], uu[3];
         const float* nn[3];
         const float* pp[3];
         std::uint32_t cc[3];
@@ -365,10 +382,11 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           iw[k] = piw[s[k]];
           cc[k] = pc[s[k]];
           nn[k] = pn[s[k]];
+          uu[k] = pu[s[k]];
           // Flat shading uses the original face (centroid and normal).
           pp[k] = flat ? p[k] : pe[s[k]];
         }
-        this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp);
+        this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp, cu ? uu : nullptr);
       }
     }
   }
@@ -650,9 +668,19 @@ void Rasterizer::Internals::ShadeBand(int band)
     }
     const float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
     float il = l2 > 0 ? 1.0f / std::sqrt(l2) : 0.0f;
-    // The raster pass left the interpolated base colour in the pixel.
+    // The raster pass left the interpolated base colour in the pixel; with a
+    // colour table the interpolated coordinate picks the colour instead.
     std::uint32_t base;
     std::memcpy(&base, color + 4 * i, 4);
+    const RasterMesh& mesh = this->Scene->Meshes[rec.Mesh & ~BackFlag];
+    if (mesh.ColorTable && mesh.ColorTableSize > 0 && mesh.ColorCoordinates)
+    {
+      const float u = b0 * rec.U[0] + b1 * rec.U[1] + b2 * rec.U[2];
+      const int n = mesh.ColorTableSize;
+      int k = static_cast<int>(u * n);
+      k = u < 0 ? 0 : (k >= n ? n - 1 : k);
+      std::memcpy(&base, mesh.ColorTable + 4 * k, 4);
+    }
     // Two-sided lighting: a back face (clockwise in the window) gets -n.
     if (rec.Mesh & BackFlag)
     {

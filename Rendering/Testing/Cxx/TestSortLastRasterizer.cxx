@@ -6,11 +6,12 @@
 // compare: a scene of lit spheres, scalar-coloured surfaces (point scalars as
 //   colours and through VTK's colour texture, cell scalars; lookup tables) and a
 //   composite (multiblock) input, with
-//   the automatic headlight and with a vtkLightKit, perspective and parallel.
+//   the automatic headlight and with a vtkLightKit, perspective and parallel,
+//   and a variant whose coarse cone is coloured through VTK's texture.
 //   VTK renders it; the rasterizer renders the same vtkRenderer; per shading
 //   mode the per-pixel RGB difference over pixels both cover (mean, 99th
 //   percentile, max, in 8-bit levels), coverage disagreement and depth
-//   difference are printed. Asserted: Phong mean <= 1.5 and p99 <= 12,
+//   difference are printed. Asserted: Phong mean <= 0.25, p99 <= 2, max <= 8,
 //   Gouraud mean <= 3 and p99 <= 60 (specular highlights lit per vertex on
 //   40-64 segment spheres), flat mean <= 10, coverage disagreement <= 1.5 % of the
 //   covered pixels, depth |difference| p99 <= 1e-4. (VTK's OpenGL2 mapper
@@ -94,7 +95,7 @@ vtkSmartPointer<vtkActor> SphereActor(double x, double y, double z, double r, co
 
 // The shared scene: spheres, an elevation-coloured cone (point scalars),
 // a plane with cell scalars, and a multiblock of two spheres.
-void BuildScene(vtkRenderer* ren)
+void BuildScene(vtkRenderer* ren, bool textureCone = false)
 {
   const double red[3] = { 0.9, 0.3, 0.2 }, green[3] = { 0.3, 0.85, 0.35 },
                blue[3] = { 0.3, 0.45, 0.95 };
@@ -122,6 +123,9 @@ void BuildScene(vtkRenderer* ren)
   cm->SetInputConnection(elev->GetOutputPort());
   cm->SetLookupTable(lut);
   cm->SetScalarRange(0, 1);
+  // Coarse (apex + base ring): VTK interpolates the scalar through its colour
+  // texture, so only Phong's per-pixel table lookup matches it.
+  cm->SetInterpolateScalarsBeforeMapping(textureCone);
   vtkNew<vtkActor> ca;
   ca->SetMapper(cm);
   ca->GetProperty()->SetSpecular(0.2);
@@ -268,9 +272,11 @@ int TestCompare(const std::string& temp)
     const char* Name;
     bool LightKit;
     bool Parallel;
+    bool TextureCone;
   };
-  const Variant variants[] = { { "headlight", false, false }, { "lightkit", true, false },
-    { "lightkit-parallel", true, true } };
+  const Variant variants[] = { { "headlight", false, false, false },
+    { "lightkit", true, false, false }, { "lightkit-parallel", true, true, false },
+    { "texture-cone", false, false, true } };
   for (const Variant& v : variants)
   {
     vtkNew<vtkRenderer> ren;
@@ -280,7 +286,7 @@ int TestCompare(const std::string& temp)
     win->SetMultiSamples(0);
     win->SetSize(W, H);
     win->AddRenderer(ren);
-    BuildScene(ren);
+    BuildScene(ren, v.TextureCone);
     if (v.LightKit)
     {
       vtkNew<vtkLightKit> kit;
@@ -327,13 +333,16 @@ int TestCompare(const std::string& temp)
       CHECK(d.DepthP99 <= 1e-4);
       if (mode == 2)
       {
-        CHECK(d.Mean <= 1.5 && d.P99 <= 12);
+        CHECK(d.Mean <= 0.25 && d.P99 <= 2 && d.Max <= 8);
       }
-      if (mode == 1)
+      // texture-cone: VTK interpolates the cone's scalar between apex and base
+      // through its colour texture; only Phong does that per pixel, Gouraud and
+      // flat interpolate colours (reported, not asserted).
+      if (mode == 1 && !v.TextureCone)
       {
         CHECK(d.Mean <= 3 && d.P99 <= 60);
       }
-      if (mode == 0)
+      if (mode == 0 && !v.TextureCone)
       {
         CHECK(d.Mean <= 10);
       }
