@@ -332,11 +332,11 @@ int main(int argc, char* argv[])
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
   sortlast::ImageRGBAZ ours; // rank 0: the composite of the first variant
-  const char* names[] = { "pairwise-tree", "binary-swap", "dynamic-pairing" };
+  const char* names[] = { "pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send" };
   // Buffers for the limit.
   std::vector<std::uint64_t> sendBuf, recvBuf, dstBuf;
 
-  for (int algorithm = 0; algorithm < 3; ++algorithm)
+  for (int algorithm = 0; algorithm < 4; ++algorithm)
   {
     for (int sparse = 0; sparse < 2; ++sparse)
     {

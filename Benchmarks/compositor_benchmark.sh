@@ -90,7 +90,7 @@ for (scene, size, P) in configs:
         md.append("| IceT (%s) | sparse | %.2f | | | %d | 1.00 | %d | IceT diff: %d px |" % (
             "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
             icet["ms"], icet["bytes_max_rank"], icet["msgs_max_rank"], icet["pixels_differing_from_ours"]))
-    for m in ("pairwise-tree", "binary-swap", "dynamic-pairing"):
+    for m in ("pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send"):
         f = next((r for r in ours if r["method"] == m and not r["sparse"]), None)
         s = next((r for r in ours if r["method"] == m and r["sparse"]), None)
         if f and s and s["bytes_max_rank"]:

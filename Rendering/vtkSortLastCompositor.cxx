@@ -106,7 +106,7 @@ private:
 
 struct vtkSortLastCompositor::Internals
 {
-  std::unique_ptr<sortlast::Compositor> Algorithms[3];
+  std::unique_ptr<sortlast::Compositor> Algorithms[4];
   sortlast::CompositeStats Stats;
 };
 
@@ -190,7 +190,7 @@ void vtkSortLastCompositor::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "Controller: " << this->Controller << "\n";
-  static const char* names[] = { "PAIRWISE_TREE", "BINARY_SWAP", "DYNAMIC_PAIRING" };
+  static const char* names[] = { "PAIRWISE_TREE", "BINARY_SWAP", "DYNAMIC_PAIRING", "DIRECT_SEND" };
   os << indent << "Algorithm: " << names[this->Algorithm] << "\n";
   os << indent << "Sparse: " << (this->Sparse ? "on" : "off") << "\n";
   os << indent << "BackgroundColor: " << int(this->BackgroundColor[0]) << " "

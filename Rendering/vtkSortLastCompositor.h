@@ -22,7 +22,9 @@
  *
  * Algorithm (per frame): PAIRWISE_TREE (binomial tree, the seed's scheme),
  * BINARY_SWAP (with fold for non-powers of two, then gather), DYNAMIC_PAIRING
- * (ranks paired by rank 0 in the order they arrive). Sparse (per frame):
+ * (ranks paired by rank 0 in the order they arrive), DIRECT_SEND (every rank
+ * sends each other rank its share of its own image in one all-to-all round:
+ * fewest bytes when ranks overlap little, P - 1 messages). Sparse (per frame):
  * send only the active pixels (bounding rectangle + runs) instead of whole
  * spans. Cost formulas in the core headers.
  *
@@ -64,7 +66,8 @@ public:
   {
     PAIRWISE_TREE = 0,
     BINARY_SWAP = 1,
-    DYNAMIC_PAIRING = 2
+    DYNAMIC_PAIRING = 2,
+    DIRECT_SEND = 3 // addition to the contract: one all-to-all round (radix-k, k = P)
   };
 
   /// First of the 16 message tags used (see the class comment).
@@ -81,7 +84,7 @@ public:
   ///@{
   /// Compositing algorithm (default PAIRWISE_TREE). May change per frame,
   /// but every rank must use the same one in a given frame.
-  vtkSetClampMacro(Algorithm, int, PAIRWISE_TREE, DYNAMIC_PAIRING);
+  vtkSetClampMacro(Algorithm, int, PAIRWISE_TREE, DIRECT_SEND);
   vtkGetMacro(Algorithm, int);
   ///@}
 
@@ -113,8 +116,10 @@ public:
 
   ///@{
   /// Milliseconds of the last Composite() per stage: the collective size
-  /// check, image -> internal keys, sparse encoding, inside send/receive
-  /// (includes waiting for other ranks), merging/decoding, keys -> image.
+  /// check, the active-rectangle scan (sparse; at one process: background
+  /// normalisation), sparse encoding, inside send/receive (includes waiting
+  /// for other ranks), merging/decoding (in place), and a store stage that is
+  /// 0 (the last merge writes the result).
   double GetCheckTime() const;
   double GetLoadTime() const;
   double GetEncodeTime() const;

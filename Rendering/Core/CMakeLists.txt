@@ -8,6 +8,7 @@ set(sortlast_rendering_core_sources
   slCompositePairwiseTree.cxx
   slCompositeBinarySwap.cxx
   slCompositeDynamicPairing.cxx
+  slCompositeDirectSend.cxx
   slSparseImage.cxx
   slZMerge.cxx
   slRasterTransform.cxx

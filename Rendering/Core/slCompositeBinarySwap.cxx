@@ -53,7 +53,17 @@ bool CompositeBinarySwap::Run()
     ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N, SparseDecode::Merge) && ok;
   }
 
-  // Swap halves.
+  // Swap halves (sparse: of the interlaced row order).
+  if (this->Options->Sparse && p2 > 1 && this->Height > 1)
+  {
+    if (this->InterlaceHeight != this->Height || this->InterlaceP2 != p2)
+    {
+      this->Interlace = InterlacedRowMap(this->Height, p2);
+      this->InterlaceHeight = this->Height;
+      this->InterlaceP2 = p2;
+    }
+    this->RowMap = this->Interlace.data();
+  }
   std::size_t lo = 0, hi = this->N;
   for (int bit = p2 / 2; bit >= 1; bit /= 2)
   {

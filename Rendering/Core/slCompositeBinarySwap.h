@@ -12,7 +12,10 @@
 //
 // Spans are contiguous pixel ranges of the row-major image, not rectangles,
 // so any W x H (1 x 1, 997 x 1, W*H not divisible by P) works; spans may be
-// empty (0-byte messages) when N < P.
+// empty (0-byte messages) when N < P. In sparse mode the spans are taken in
+// an interlaced row order (slSparseImage.h InterlacedRowMap, IceT's idea):
+// each final span holds every P2-th row, so a scene in the middle of the view
+// does not pile its active pixels onto a few ranks.
 //
 // Cost (full mode, S = image bytes): (1 - 1/P2) S sent per swapping rank in
 // log2 P2 messages, + S/P2 in the gather; the fold adds S for each extra rank.
@@ -38,6 +41,11 @@ public:
 
 protected:
   bool Run() override;
+
+private:
+  std::vector<std::int32_t> Interlace;
+  int InterlaceHeight = -1;
+  int InterlaceP2 = 0;
 };
 
 } // namespace sortlast

@@ -1,6 +1,7 @@
 #include "slCompositor.h"
 
 #include "slCompositeBinarySwap.h"
+#include "slCompositeDirectSend.h"
 #include "slCompositeDynamicPairing.h"
 #include "slCompositePairwiseTree.h"
 
@@ -45,6 +46,7 @@ bool Compositor::Composite(
       image.Color.size() == 4 * this->N && image.Depth.size() == this->N;
     this->Color = image.Color.data();
     this->Depth = image.Depth.data();
+    this->RowMap = nullptr;
 
     if (comm.Size() <= 1)
     {
@@ -172,7 +174,7 @@ bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
   {
     StageTimer t(this->Stats.EncodeMs);
     bytes = EncodeSparse(this->Color, this->Depth, this->Width, begin, end, this->Rect,
-      this->SendBuffer, this->RunsScratch);
+      this->SendBuffer, this->RunsScratch, this->RowMap);
   }
   return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
 }
@@ -180,10 +182,9 @@ bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
 bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode)
 {
   StageTimer t(this->Stats.MergeMs);
-  const std::size_t n = end - begin;
   PixelRect r;
-  const bool ok = DecodeSparse(this->ReceiveBuffer.data(), bytes, this->Color + 4 * begin,
-    this->Depth + begin, n, mode, this->Options->Background, &r);
+  const bool ok = DecodeSparse(this->ReceiveBuffer.data(), bytes, this->Color, this->Depth,
+    this->Width, begin, end, mode, this->Options->Background, &r, this->RowMap);
   if (ok)
   {
     this->Rect = UnionRect(this->Rect, r);
@@ -272,7 +273,7 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
   {
     StageTimer t(this->Stats.EncodeMs);
     bytes = EncodeSparse(this->Color, this->Depth, this->Width, sendBegin, sendEnd, this->Rect,
-      this->SendBuffer, this->RunsScratch);
+      this->SendBuffer, this->RunsScratch, this->RowMap);
   }
   const std::size_t capacity = SparseBound(nk);
   if (this->ReceiveBuffer.size() < capacity / 8)
@@ -293,6 +294,8 @@ std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm)
       return std::make_unique<CompositeBinarySwap>();
     case CompositeAlgorithm::DynamicPairing:
       return std::make_unique<CompositeDynamicPairing>();
+    case CompositeAlgorithm::DirectSend:
+      return std::make_unique<CompositeDirectSend>();
   }
   return nullptr;
 }
@@ -307,6 +310,8 @@ const char* CompositeAlgorithmName(CompositeAlgorithm algorithm)
       return "binary-swap";
     case CompositeAlgorithm::DynamicPairing:
       return "dynamic-pairing";
+    case CompositeAlgorithm::DirectSend:
+      return "direct-send";
   }
   return "unknown";
 }

@@ -21,7 +21,8 @@
 // image is unchanged.
 //
 // Sparse (per frame, Options.Sparse): spans travel as slSparseImage.h
-// encodings (bounding rectangle + runs of active pixels) instead of raw keys.
+// encodings (bounding rectangle + runs of active pixels) instead of whole colour
+// + depth spans.
 // The result is identical; only the bytes moved differ.
 //
 // Statistics (this rank, last frame): bytes and messages sent / received
@@ -51,6 +52,7 @@ enum class CompositeAlgorithm : int
   PairwiseTree = 0,   // slCompositePairwiseTree.h
   BinarySwap = 1,     // slCompositeBinarySwap.h
   DynamicPairing = 2, // slCompositeDynamicPairing.h
+  DirectSend = 3,     // slCompositeDirectSend.h
 };
 
 struct CompositeOptions
@@ -143,6 +145,9 @@ protected:
   std::uint8_t* Color = nullptr;
   float* Depth = nullptr;
   PixelRect Rect;
+  /// Sparse spans only: when set, span indices are virtual (slSparseImage.h
+  /// rowMap: virtual row v = real row RowMap[v]); null = real pixel indices.
+  const std::int32_t* RowMap = nullptr;
   std::vector<PixelKey> SendBuffer;
   std::vector<PixelKey> ReceiveBuffer;
   std::vector<std::uint32_t> ReceiveColor;

@@ -85,6 +85,43 @@ inline std::size_t LastActiveEnd(const float* z, std::size_t n)
 }
 } // namespace
 
+std::vector<std::int32_t> InterlacedRowMap(int h, int p2)
+{
+  int bits = 0;
+  while ((1 << bits) < p2)
+  {
+    ++bits;
+  }
+  auto reversed = [bits](int v) {
+    int r = 0;
+    for (int i = 0; i < bits; ++i)
+    {
+      r |= ((v >> i) & 1) << (bits - 1 - i);
+    }
+    return r;
+  };
+  std::vector<std::int32_t> map(static_cast<std::size_t>(std::max(h, 0)));
+  std::size_t k = 0;
+  for (int cls = 0; cls < (1 << bits); ++cls)
+  {
+    const int residue = [&] {
+      for (int r = 0; r < (1 << bits); ++r)
+      {
+        if (reversed(r) == cls)
+        {
+          return r;
+        }
+      }
+      return 0;
+    }();
+    for (int row = residue; row < h; row += (1 << bits))
+    {
+      map[k++] = row;
+    }
+  }
+  return map;
+}
+
 PixelRect UnionRect(const PixelRect& a, const PixelRect& b)
 {
   if (a.Empty())
@@ -194,7 +231,7 @@ void WriteHeader(PixelKey* out, const SparseHeader& h)
 
 std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
-  std::vector<std::uint32_t>& scratchRuns)
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap)
 {
   const std::size_t n = end > begin ? end - begin : 0;
   const std::size_t words = SparseBound(n) / 8;
@@ -205,7 +242,43 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   scratchRuns.clear();
   RunBuilder b{ scratchRuns, out.data() + 4 };
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
-  if (n > 0)
+  if (n > 0 && rowMap && !rect.Empty())
+  {
+    // Virtual rows: virtual pixel v lies in real row rowMap[v / w].
+    const std::size_t x0 = static_cast<std::size_t>(std::max(rect.X0, 0));
+    const std::size_t x1 = std::min(static_cast<std::size_t>(std::max(rect.X1, 0)), w);
+    std::size_t p = begin;
+    while (p < end)
+    {
+      const std::size_t vy = p / w;
+      const std::size_t rowStart = vy * w;
+      const std::size_t segEnd = std::min(rowStart + w, end);
+      const std::int32_t y = rowMap[vy];
+      if (y < rect.Y0 || y >= rect.Y1)
+      {
+        b.Inactive(segEnd - p);
+      }
+      else
+      {
+        const std::size_t a = std::min(std::max(rowStart + x0, p), segEnd);
+        const std::size_t c = std::max(std::min(rowStart + x1, segEnd), a);
+        if (a > p)
+        {
+          b.Inactive(a - p);
+        }
+        if (c > a)
+        {
+          b.Scan(color, depth, static_cast<std::size_t>(y) * w + (a - rowStart), c - a);
+        }
+        if (segEnd > c)
+        {
+          b.Inactive(segEnd - c);
+        }
+      }
+      p = segEnd;
+    }
+  }
+  else if (n > 0)
   {
     if (rect.Empty())
     {
@@ -271,7 +344,9 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
     PixelKey* o = out.data() + 4;
     for (std::size_t i = 0; i < n; ++i)
     {
-      o[i] = MakeKey(depth[begin + i], color + 4 * (begin + i));
+      const std::size_t v = begin + i;
+      const std::size_t r = rowMap ? static_cast<std::size_t>(rowMap[v / w]) * w + v % w : v;
+      o[i] = MakeKey(depth[r], color + 4 * r);
     }
     return SparseBound(n);
   }
@@ -286,9 +361,37 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   return sizeof(SparseHeader) + 8 * (b.NumberOfActive + pairs);
 }
 
-bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
-  std::size_t pixels, SparseDecode mode, const std::uint8_t* background, PixelRect* rect)
+namespace
 {
+// Calls f(real offset, length) for the real pieces of virtual pixels [v, v + len).
+template <typename F>
+inline void ForSegments(const std::int32_t* rowMap, std::size_t w, std::size_t v, std::size_t len, F&& f)
+{
+  if (!rowMap)
+  {
+    if (len)
+    {
+      f(v, len);
+    }
+    return;
+  }
+  while (len)
+  {
+    const std::size_t vy = v / w, off = v % w;
+    const std::size_t l = std::min(len, w - off);
+    f(static_cast<std::size_t>(rowMap[vy]) * w + off, l);
+    v += l;
+    len -= l;
+  }
+}
+} // namespace
+
+bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
+  int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
+  PixelRect* rect, const std::int32_t* rowMap)
+{
+  const std::size_t pixels = end > begin ? end - begin : 0;
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
   if (bytes < sizeof(SparseHeader) || (mode != SparseDecode::Merge && !background))
   {
     return false;
@@ -307,14 +410,18 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
     {
       return false;
     }
-    if (mode == SparseDecode::Copy)
-    {
-      WriteKeysToImage(color, depth, keys, pixels, background);
-    }
-    else
-    {
-      MergeKeysIntoImage(color, depth, keys, pixels, finalBg);
-    }
+    const PixelKey* k = keys;
+    ForSegments(rowMap, w, begin, pixels, [&](std::size_t r, std::size_t l) {
+      if (mode == SparseDecode::Copy)
+      {
+        WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
+      }
+      else
+      {
+        MergeKeysIntoImage(color + 4 * r, depth + r, k, l, finalBg);
+      }
+      k += l;
+    });
   }
   else if (h.Format == SparseHeader::Sparse)
   {
@@ -334,23 +441,32 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       {
         return false;
       }
-      if (mode == SparseDecode::Copy)
+      if (mode != SparseDecode::Merge)
       {
-        FillBackground(color + 4 * pos, depth + pos, ia[0], background);
-      }
-      else if (mode == SparseDecode::MergeFinal)
-      {
-        CanonicalizeBackground(color + 4 * pos, depth + pos, ia[0], background);
+        ForSegments(rowMap, w, begin + pos, ia[0], [&](std::size_t r, std::size_t l) {
+          if (mode == SparseDecode::Copy)
+          {
+            FillBackground(color + 4 * r, depth + r, l, background);
+          }
+          else
+          {
+            CanonicalizeBackground(color + 4 * r, depth + r, l, background);
+          }
+        });
       }
       pos += ia[0];
-      if (mode == SparseDecode::Copy)
-      {
-        WriteKeysToImage(color + 4 * pos, depth + pos, keys + used, ia[1], background);
-      }
-      else
-      {
-        MergeKeysIntoImage(color + 4 * pos, depth + pos, keys + used, ia[1], nullptr);
-      }
+      const PixelKey* k = keys + used;
+      ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
+        if (mode == SparseDecode::Copy)
+        {
+          WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
+        }
+        else
+        {
+          MergeKeysIntoImage(color + 4 * r, depth + r, k, l, nullptr);
+        }
+        k += l;
+      });
       pos += ia[1];
       used += ia[1];
     }

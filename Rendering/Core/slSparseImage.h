@@ -72,9 +72,17 @@ inline std::size_t SparseBound(std::size_t pixels)
 /// and depth arrays of the whole image) whose active pixels all lie in `rect`
 /// into `out` (resized to at least SparseBound(end - begin) bytes). Active
 /// pixels are stored as their slZMerge.h keys. Returns the size in bytes.
+/// With `rowMap`, [begin, end) are VIRTUAL pixel indices: virtual row v is
+/// real row rowMap[v] (a permutation of the rows; used to interlace spans).
 std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
-  std::vector<std::uint32_t>& scratchRuns);
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap = nullptr);
+
+/// Row order that interlaces an image of h rows for p2 (a power of two) final
+/// spans: rows sorted by (bit-reversed (row mod p2), row / p2), so contiguous
+/// halves, quarters, ... of the virtual image each take rows from all over
+/// the real one (IceT's image interlacing idea, by rows). rowMap[v] = real row.
+std::vector<std::int32_t> InterlacedRowMap(int h, int p2);
 
 enum class SparseDecode
 {
@@ -83,13 +91,15 @@ enum class SparseDecode
   Copy        // overwrite: active pixels exactly, inactive ones as the background
 };
 
-/// Decodes an encoded span into the destination arrays (already offset to
-/// the span's first pixel; `pixels` long). `background` is needed for
-/// MergeFinal and Copy. On success *rect (if given) is the sender's rectangle.
-/// False (destination partly written) if the data is malformed or its pixel
-/// count is not `pixels`.
+/// Decodes the encoding of pixels [begin, end) (virtual ones with `rowMap`,
+/// as for EncodeSparse) into an image `width` wide whose whole colour / depth
+/// arrays are given. `background` is needed for MergeFinal and Copy. On
+/// success *rect (if given) is the sender's rectangle. False (destination
+/// partly written) if the data is malformed or its pixel count is not
+/// end - begin.
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
-  std::size_t pixels, SparseDecode mode, const std::uint8_t* background, PixelRect* rect = nullptr);
+  int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
+  PixelRect* rect = nullptr, const std::int32_t* rowMap = nullptr);
 
 } // namespace sortlast
 

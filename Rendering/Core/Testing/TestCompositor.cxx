@@ -33,7 +33,8 @@ namespace
 {
 
 const CompositeAlgorithm Algorithms[] = { CompositeAlgorithm::PairwiseTree,
-  CompositeAlgorithm::BinarySwap, CompositeAlgorithm::DynamicPairing };
+  CompositeAlgorithm::BinarySwap, CompositeAlgorithm::DynamicPairing,
+  CompositeAlgorithm::DirectSend };
 
 struct Case
 {
@@ -319,7 +320,7 @@ void TestSparseCodec()
         dec.C.assign(4 * m, 99);
         dec.Z.assign(m, 0.25f);
         PixelRect got;
-        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), m, SparseDecode::Copy, bg, &got));
+        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), w, 0, m, SparseDecode::Copy, bg, &got));
         SoA want;
         want.C.assign(im.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), im.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
         want.Z.assign(im.Z.begin() + static_cast<std::ptrdiff_t>(b), im.Z.begin() + static_cast<std::ptrdiff_t>(e));
@@ -333,14 +334,14 @@ void TestSparseCodec()
           x.C.assign(other.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), other.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
           x.Z.assign(other.Z.begin() + static_cast<std::ptrdiff_t>(b), other.Z.begin() + static_cast<std::ptrdiff_t>(e));
           y = x;
-          SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), m,
+          SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), w, 0, m,
             fin ? SparseDecode::MergeFinal : SparseDecode::Merge, bg));
           RefMerge(y.C.data(), y.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m, fin ? bg : nullptr);
           SL_CHECK(x == y);
         }
         // Malformed input is refused, not read past.
-        SL_CHECK(!DecodeSparse(enc.data(), bytes - 8, dec.C.data(), dec.Z.data(), m, SparseDecode::Merge, bg));
-        SL_CHECK(!DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), m + 1, SparseDecode::Merge, bg));
+        SL_CHECK(!DecodeSparse(enc.data(), bytes - 8, dec.C.data(), dec.Z.data(), w, 0, m, SparseDecode::Merge, bg));
+        SL_CHECK(!DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), w, 0, m + 1, SparseDecode::Merge, bg));
       }
       if (density == 0)
       {
@@ -359,19 +360,75 @@ void TestSparseCodec()
         const std::size_t bytes = EncodeSparse(alt.C.data(), alt.Z.data(), w, 0, n, full, enc, runs);
         SL_CHECK(bytes == SparseBound(n));
         SoA dec = other;
-        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), n, SparseDecode::Copy, bg));
+        SL_CHECK(DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), w, 0, n, SparseDecode::Copy, bg));
         CanonicalizeBackground(alt.C.data(), alt.Z.data(), n, bg);
         SL_CHECK(dec == alt);
       }
     }
   }
+  // Interlaced row order: a permutation; virtual spans encode / decode to the
+  // mapped real pixels and touch nothing else.
+  for (int h : { 1, 2, 7, 64, 503 })
+  {
+    for (int p2 : { 1, 2, 4, 8 })
+    {
+      const std::vector<std::int32_t> map = InterlacedRowMap(h, p2);
+      std::vector<std::int32_t> sorted = map;
+      std::sort(sorted.begin(), sorted.end());
+      bool perm = static_cast<int>(map.size()) == h;
+      for (int i = 0; perm && i < h; ++i)
+      {
+        perm = sorted[static_cast<std::size_t>(i)] == i;
+      }
+      SL_CHECK(perm);
+      if (h >= 2 * p2 && p2 >= 2)
+      {
+        SL_CHECK(map[static_cast<std::size_t>(h / 2 - 1)] % 2 == 0 && map[static_cast<std::size_t>(h - 1)] % 2 == 1);
+      }
+      const int w = 13;
+      const std::size_t n = static_cast<std::size_t>(w) * h;
+      SoA im = RandomImage(g, w, h, 4), other = RandomImage(g, w, h, 4);
+      const PixelRect exact = ActiveRect(im.Z.data(), w, h);
+      for (int trial = 0; trial < 4; ++trial)
+      {
+        std::size_t b = g() % (n + 1), e = g() % (n + 1);
+        if (b > e)
+        {
+          std::swap(b, e);
+        }
+        const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, exact, enc, runs, map.data());
+        for (int mode = 0; mode < 3; ++mode)
+        {
+          SoA x = other, y = other;
+          const SparseDecode dm = mode == 0 ? SparseDecode::Merge : (mode == 1 ? SparseDecode::MergeFinal : SparseDecode::Copy);
+          SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), w, b, e, dm, bg, nullptr, map.data()));
+          for (std::size_t v = b; v < e; ++v)
+          {
+            const std::size_t r = static_cast<std::size_t>(map[v / w]) * w + v % w;
+            if (mode == 2)
+            {
+              std::memcpy(&y.C[4 * r], &im.C[4 * r], 4);
+              y.Z[r] = im.Z[r];
+              CanonicalizeBackground(&y.C[4 * r], &y.Z[r], 1, bg);
+            }
+            else
+            {
+              RefMerge(&y.C[4 * r], &y.Z[r], &im.C[4 * r], &im.Z[r], 1, mode == 1 ? bg : nullptr);
+            }
+          }
+          SL_CHECK(x == y);
+        }
+      }
+    }
+  }
+
   // Corrupt run counts.
   SoA im = RandomImage(g, 10, 10, 1);
   const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), 10, 0, 100, PixelRect{ 0, 0, 10, 10 }, enc, runs);
   std::vector<PixelKey> bad(enc.begin(), enc.end());
   std::uint32_t huge[2] = { 0xffffffffu, 0xffffffffu };
   std::memcpy(reinterpret_cast<unsigned char*>(bad.data()) + bytes - 8, huge, 8);
-  SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 100, SparseDecode::Merge, bg));
+  SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 10, 0, 100, SparseDecode::Merge, bg));
 }
 
 void TestSizes()

@@ -78,7 +78,7 @@ int TestSortLastCompositor(int argc, char* argv[])
       sortlast::ImageRGBAZ reference;
       sortlast::test::ReferenceComposite(all, bg, reference);
 
-      for (int algorithm = 0; algorithm < 3; ++algorithm)
+      for (int algorithm = 0; algorithm < 4; ++algorithm)
       {
         for (int sparse = 0; sparse < 2; ++sparse)
         {
@@ -124,7 +124,7 @@ int TestSortLastCompositor(int argc, char* argv[])
     {
       continue;
     }
-    for (int algorithm = 0; algorithm < 3; ++algorithm)
+    for (int algorithm = 0; algorithm < 4; ++algorithm)
     {
       for (int sparse = 0; sparse < 2; ++sparse)
       {
