@@ -271,6 +271,23 @@ int main(int argc, char* argv[])
       med = f;
     }
   }
+  // the other shading modes, same frames
+  double modeMs[3] = { 0, oursMed, 0 };
+  for (int mode : { 0, 2 })
+  {
+    r->SetShadingMode(mode);
+    r->Render(ren, size, size, im);
+    std::vector<double> t;
+    for (int f = 0; f < frames; ++f)
+    {
+      t0 = Clock::now();
+      r->Render(ren, size, size, im);
+      t.push_back(Ms(t0, Clock::now()));
+    }
+    modeMs[mode] = Median(t);
+  }
+  r->SetShadingMode(1);
+  r->Render(ren, size, size, im);
   // coverage agreement with OpenGL (sanity: same scene drawn)
   std::size_t covGL = 0, disagree = 0;
   for (std::size_t i = 0; i < glz.size(); ++i)
@@ -286,10 +303,11 @@ int main(int argc, char* argv[])
               "\"llvmpipe_first_ms\": %.2f, \"llvmpipe_ms\": %.2f, \"ours_first_ms\": %.2f, "
               "\"ours_ms\": %.2f, \"convert_ms\": %.3f, \"transform_ms\": %.3f, \"shade_ms\": %.3f, "
               "\"setup_ms\": %.3f, \"raster_ms\": %.3f, \"covered_px\": %zu, \"coverage_disagree_px\": "
-              "%zu}\n",
+              "%zu, \"ours_flat_ms\": %.2f, \"ours_phong_ms\": %.2f}\n",
     scene.c_str(), threads, size, tris, points,
     static_cast<long long>(r->GetNumberOfRasterizedTriangles()),
     static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, buildMs, glFirst, Median(gl),
-    oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree);
+    oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree,
+    modeMs[0], modeMs[2]);
   return 0;
 }

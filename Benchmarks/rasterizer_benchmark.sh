@@ -20,7 +20,8 @@ out="$here/Benchmarks/results"; mkdir -p "$out"
 tmp="$(mktemp -d)"
 for scene in molecules isosurface; do
   for t in 1 2; do
-    echo "== $scene, $t thread(s)" >&2
+    echo "== $scene, $t thread(s); load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+    cut -d' ' -f1 /proc/loadavg > "$tmp/$scene-$t.load"
     LP_NUM_THREADS=$t python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
       "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$tmp/$scene-$t.json" >&2
   done
@@ -33,7 +34,10 @@ for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
     for line in open(f):
         line = line.strip()
         if line.startswith("{"):
-            rows.append(json.loads(line))
+            r = json.loads(line)
+            lf = f[:-5] + ".load"
+            r["load_average_before"] = float(open(lf).read()) if os.path.exists(lf) else None
+            rows.append(r)
 # Machine limits (../shared/notes/platform.md): ~18 GB/s read on one thread,
 # 23-29 GB/s on two; scalar setup ~23 ns/triangle; setup + raster + z + Gouraud
 # of 2-3 px triangles 60-76 ns (13-16 Mtri/s per core) before transform/lighting.
@@ -59,15 +63,21 @@ L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkR
          "lights for both; 1024x1024; steady-state frames (median); LP_NUM_THREADS = our threads. "
          "Ours = the whole vtkSortLastRasterizer::Render (scene read from the cache, transform, "
          "per-vertex shade, setup/clip/bin, raster). llvmpipe = vtkRenderWindow::Render + "
-         "WaitForCompletion (VTK's mapper at -O0 + Mesa).\n")
-L.append("| scene | threads | triangles | llvmpipe ms | ours ms | ours/llvmpipe | Mtri/s/core | "
-         "transform | shade | setup | raster | convert | bandwidth floor ms | coverage disagree px |")
-L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+         "WaitForCompletion (VTK's mapper at -O0 + Mesa). The machine is shared (other engineers "
+         "build and benchmark): the 1-minute load average before each run is in the last column; "
+         "absolute times are inflated by it, the ratio is measured side by side in one process.\n")
+L.append("| scene | threads | triangles | llvmpipe ms | ours ms (Gouraud) | flat | Phong | ours/llvmpipe | Mtri/s/core | "
+         "transform | shade | setup | raster | convert | bandwidth floor ms | coverage disagree px | load |")
+L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['triangles']:.0f} | {r['llvmpipe_ms']:.1f} | "
-             f"{r['ours_ms']:.1f} | {r['ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_s_per_core']:.1f} | "
+             f"{r['ours_ms']:.1f} | {r['ours_flat_ms']:.1f} | {r['ours_phong_ms']:.1f} | {r['ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_s_per_core']:.1f} | "
              f"{r['transform_ms']:.1f} | {r['shade_ms']:.1f} | {r['setup_ms']:.1f} | {r['raster_ms']:.1f} | "
-             f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} |")
+             f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} | "
+             f"{r['load_average_before']} |")
+L.append("")
+L.append("Stage columns are the Gouraud frame's (ms). LP_NUM_THREADS=1 still gives llvmpipe its "
+         "calling thread (vertex work, setup) plus one rasterizer thread.")
 L.append("")
 L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")
 for r in rows:
