@@ -40,6 +40,8 @@ int main(int argc, char** argv)
     return 1;
   }
   std::fclose(f);
+  struct rusage loaded;
+  getrusage(RUSAGE_SELF, &loaded);
 
   sortlast::IsoGrid g;
   g.Samples = v.data();
@@ -116,9 +118,9 @@ int main(int argc, char** argv)
     if (directed.find(r) == directed.end())
       ++boundary;
   }
-  std::printf("{\"ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, "
+  std::printf("{\"ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, \"loaded_rss_kib\": %ld, "
               "\"boundary_edges\": %lld, \"nonmanifold_edges\": %lld}\n",
-    best, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss,
+    best, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss, loaded.ru_maxrss,
     static_cast<long long>(boundary), static_cast<long long>(nonManifold));
   return 0;
 }
