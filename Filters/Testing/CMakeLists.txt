@@ -20,3 +20,8 @@ foreach (np 1 2 3 4)
   sortlast_add_pvbatch_test(NAME MarchingCubesIsosurface SCRIPT ${py}/TestMarchingCubesIsosurface.py
     NP ${np} LABELS ${labels} TIMEOUT 180)
 endforeach ()
+
+# vtkSortLastIsosurface in a plain VTK pipeline: vs vtkFlyingEdges3D, pieces
+# 1..7 = serial, direction matrix, attributes, non-image input.
+sortlast_add_cxx_test(NAME TestSortLastIsosurface SOURCES ${cxx}/TestSortLastIsosurface.cxx
+  LIBRARIES SortLast::Filters VTK::FiltersCore VTK::ImagingCore VTK::CommonMath LABELS quick TIMEOUT 120)
