@@ -141,6 +141,7 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
     Multiply4(V, M, MV);
   }
   std::copy(camera.Projection, camera.Projection + 16, frame.Projection);
+  Multiply4(frame.Projection, frame.ModelView, frame.ClipMatrix);
 
   const double A[9] = { MV[0], MV[1], MV[2], MV[4], MV[5], MV[6], MV[8], MV[9], MV[10] };
   double inv[9];
@@ -225,21 +226,16 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
 
 void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::size_t i, double clip[4])
 {
-  const double* MV = frame.ModelView;
-  const double* P = frame.Projection;
+  const double* C = frame.ClipMatrix;
   double p[3];
   for (int k = 0; k < 3; ++k)
   {
     p[k] = mesh.PointsDouble ? mesh.PointsDouble[3 * i + k] : static_cast<double>(mesh.PointsFloat[3 * i + k]);
   }
-  double e[4];
+  // Same expression as TransformVertices, so both paths agree bit for bit.
   for (int r = 0; r < 4; ++r)
   {
-    e[r] = MV[4 * r] * p[0] + MV[4 * r + 1] * p[1] + MV[4 * r + 2] * p[2] + MV[4 * r + 3];
-  }
-  for (int r = 0; r < 4; ++r)
-  {
-    clip[r] = P[4 * r] * e[0] + P[4 * r + 1] * e[1] + P[4 * r + 2] * e[2] + P[4 * r + 3] * e[3];
+    clip[r] = C[4 * r] * p[0] + C[4 * r + 1] * p[1] + C[4 * r + 2] * p[2] + C[4 * r + 3];
   }
 }
 
@@ -247,16 +243,14 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
   std::size_t begin, std::size_t end, RasterVertices& out)
 {
   const double* MV = frame.ModelView;
-  const double* P = frame.Projection;
+  const double* C = frame.ClipMatrix;
   const float* NM = frame.NormalMatrix;
-  const bool perspective = !(P[12] == 0 && P[13] == 0 && P[14] == 0);
   const std::uint32_t constant = static_cast<std::uint32_t>(mesh.Color[0]) |
     (static_cast<std::uint32_t>(mesh.Color[1]) << 8) |
     (static_cast<std::uint32_t>(mesh.Color[2]) << 16) |
     (static_cast<std::uint32_t>(mesh.Color[3]) << 24);
   const double gx = RasterGuardBandPixels / std::max(1, width);
   const double gy = RasterGuardBandPixels / std::max(1, height);
-  (void)perspective;
   const bool affineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
   for (std::size_t i = begin; i < end; ++i)
   {
@@ -277,11 +271,11 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
     const double ex = MV[0] * p0 + MV[1] * p1 + MV[2] * p2 + MV[3];
     const double ey = MV[4] * p0 + MV[5] * p1 + MV[6] * p2 + MV[7];
     const double ez = MV[8] * p0 + MV[9] * p1 + MV[10] * p2 + MV[11];
-    const double ew = MV[12] * p0 + MV[13] * p1 + MV[14] * p2 + MV[15];
-    const double cx = P[0] * ex + P[1] * ey + P[2] * ez + P[3] * ew;
-    const double cy = P[4] * ex + P[5] * ey + P[6] * ez + P[7] * ew;
-    const double cz = P[8] * ex + P[9] * ey + P[10] * ez + P[11] * ew;
-    const double cw = P[12] * ex + P[13] * ey + P[14] * ez + P[15] * ew;
+    const double ew = affineMV ? 1.0 : MV[12] * p0 + MV[13] * p1 + MV[14] * p2 + MV[15];
+    const double cx = C[0] * p0 + C[1] * p1 + C[2] * p2 + C[3];
+    const double cy = C[4] * p0 + C[5] * p1 + C[6] * p2 + C[7];
+    const double cz = C[8] * p0 + C[9] * p1 + C[10] * p2 + C[11];
+    const double cw = C[12] * p0 + C[13] * p1 + C[14] * p2 + C[15];
     std::uint16_t oc;
     if (!(std::fabs(cx) + std::fabs(cy) + std::fabs(cz) + std::fabs(cw) <
           std::numeric_limits<double>::infinity()))

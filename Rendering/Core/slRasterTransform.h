@@ -61,6 +61,7 @@ struct RasterMeshFrame
 {
   double ModelView[16];  // row-major, relative to the camera
   double Projection[16]; // the camera's
+  double ClipMatrix[16]; // Projection * ModelView (composed in double)
   float NormalMatrix[9]; // inverse transpose of ModelView's 3x3
   std::size_t VertexBase = 0;
   std::size_t TriangleBase = 0;

@@ -414,6 +414,17 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   }
   const float invA = tri.InvArea;
   const float dzdx = tri.DzDx;
+#if defined(__SSE2__)
+  auto unpack = [](std::uint32_t c) {
+    const __m128i z = _mm_setzero_si128();
+    const __m128i b = _mm_cvtsi32_si128(static_cast<int>(c));
+    return _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(b, z), z));
+  };
+  const __m128 u0 = unpack(tri.Rgba[0]);
+  const __m128 vd1 = _mm_sub_ps(unpack(tri.Rgba[1]), u0), vd2 = _mm_sub_ps(unpack(tri.Rgba[2]), u0);
+  const __m128 vc0 = _mm_add_ps(u0, _mm_set1_ps(0.5f));
+  const __m128 v255 = _mm_set1_ps(255.0f);
+#else
   float c0[4] = { 0, 0, 0, 0 }, d1[4] = { 0, 0, 0, 0 }, d2[4] = { 0, 0, 0, 0 };
   if (Mode != 0)
   {
@@ -428,9 +439,6 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       c0[j] += 0.5f;
     }
   }
-#if defined(__SSE2__)
-  const __m128 vc0 = _mm_loadu_ps(c0), vd1 = _mm_loadu_ps(d1), vd2 = _mm_loadu_ps(d2);
-  const __m128 v255 = _mm_set1_ps(255.0f);
 #endif
   const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
   const std::uint32_t vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
@@ -496,6 +504,15 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     }
   };
 
+  if (x0 == x1 && y0 == y1)
+  {
+    // One pixel centre in the box (most sub-pixel triangles)
+    if ((e[0] | e[1] | e[2]) >= 0)
+    {
+      fragment(x0, y0, e[1], e[2]);
+    }
+    return;
+  }
   if (x1 - x0 < 8 && y1 - y0 < 8)
   {
     // Small triangle: one 64-bit coverage mask for the whole box (8 bits a
