@@ -443,6 +443,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
   const std::uint32_t vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
   const int W = this->Width;
+  const bool phongFrame = this->Shading == RasterShading::Phong;
   std::uint8_t* color = this->Image->Color.data();
   float* depth = this->Image->Depth.data();
   // Screen-linear colours when 1/w varies by under 0.5 % over the triangle
@@ -464,6 +465,10 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       return;
     }
     depth[i] = z;
+    if (Mode != 2 && phongFrame)
+    {
+      this->Visibility[i] = 0; // a lit-already triangle now owns the pixel
+    }
     if (Mode == 0)
     {
       std::memcpy(color + 4 * i, &tri.Rgba[0], 4);

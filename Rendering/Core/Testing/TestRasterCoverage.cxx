@@ -334,6 +334,52 @@ void TestThreadsAndSizes()
       }
     }
   }
+  // Phong with a mesh without normals (lit per triangle) drawn over a Phong
+  // mesh: the front mesh's pixels must keep its own colour (same as Gouraud,
+  // where both modes light it the same way).
+  {
+    RasterScene q;
+    rtest::PixelCamera(q, 40, 30);
+    q.Lights.push_back(RasterLight());
+    const std::vector<double> pts = { 2, 2, -0.5, 38, 2, -0.5, 38, 28, -0.5, 2, 28, -0.5, // back
+      10, 5, 0.5, 30, 5, 0.5, 30, 25, 0.5, 10, 25, 0.5 };                                 // front
+    const std::vector<float> nrm(12, 0.0f);
+    std::vector<float> n2(nrm);
+    for (int v = 0; v < 4; ++v)
+    {
+      n2[3 * v + 2] = 1.0f;
+    }
+    const std::vector<std::uint32_t> tb = { 0, 1, 2, 0, 2, 3 }, tf = { 4, 5, 6, 4, 6, 7 };
+    RasterMesh back, front;
+    back.PointsDouble = pts.data();
+    back.NumberOfPoints = 8;
+    back.Triangles = tb.data();
+    back.NumberOfTriangles = 2;
+    back.Normals = nullptr;
+    std::vector<float> nAll(24, 0.0f);
+    for (int v = 0; v < 8; ++v)
+    {
+      nAll[3 * v + 2] = 1.0f;
+    }
+    back.Normals = nAll.data();
+    back.Material.DiffuseColor[1] = 0.2;
+    front = back;
+    front.Normals = nullptr; // face normals: lit per triangle in every mode
+    front.Triangles = tf.data();
+    front.Material.DiffuseColor[0] = 0.3;
+    q.Meshes.push_back(back);
+    q.Meshes.push_back(front);
+    ImageRGBAZ g, p;
+    RasterOptions o;
+    Rasterizer r;
+    o.Shading = RasterShading::Gouraud;
+    SL_CHECK(r.Render(q, o, g));
+    o.Shading = RasterShading::Phong;
+    SL_CHECK(r.Render(q, o, p));
+    const std::size_t i = 15 * 40 + 20; // inside the front quad
+    SL_CHECK(std::equal(g.Color.begin() + 4 * i, g.Color.begin() + 4 * i + 4, p.Color.begin() + 4 * i));
+    SL_CHECK(g.Color[4 * i] != g.Color[4 * (3 * 40 + 3)]); // and differs from the back quad
+  }
   // 1x1 and 0x0
   Rasterizer r;
   ImageRGBAZ im;
