@@ -614,6 +614,7 @@ bool vtkSortLastRasterizer::Render(
       std::copy(c.Bounds, c.Bounds + 6, m.Bounds);
       m.BackfaceCulling = p->GetBackfaceCulling() != 0;
       m.FrontfaceCulling = p->GetFrontfaceCulling() != 0;
+      m.Lighting = p->GetLighting();
       scene.Meshes.push_back(m);
     }
   }

@@ -21,8 +21,8 @@
  *   strips; vertices and lines are not drawn;
  * - the actor's matrix (position, orientation, scale, user matrix);
  * - vtkProperty ambient / diffuse / specular / specular power / colours /
- *   opacity / back- and front-face culling; Interpolation FLAT draws that
- *   actor with face normals;
+ *   opacity / back- and front-face culling / Lighting (off: unlit ambient +
+ *   diffuse colour); Interpolation FLAT draws that actor with face normals;
  * - scalar colouring: the mapper's vtkMapper::MapScalars (its lookup table,
  *   scalar mode, colour mode, range), once per leaf per change; point colours
  *   are interpolated, cell colours are per triangle. With

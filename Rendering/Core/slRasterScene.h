@@ -85,6 +85,8 @@ struct RasterMesh
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
   bool BackfaceCulling = false;
   bool FrontfaceCulling = false;
+  // vtkProperty::Lighting: false draws ambient + diffuse colour, unlit.
+  bool Lighting = true;
 };
 
 struct RasterCamera

@@ -98,6 +98,11 @@ struct Rasterizer::Internals
   std::vector<RasterShadeMaterial> Materials;
   std::vector<char> UseFlat; // per mesh: lit per triangle
   RasterLighting Lighting;
+  RasterLighting Unlit; // Complexity 0, for meshes with Lighting off
+  const RasterLighting& LightingOf(std::size_t mesh) const
+  {
+    return this->Scene->Meshes[mesh].Lighting ? this->Lighting : this->Unlit;
+  }
 
   struct ThreadData
   {
@@ -193,7 +198,7 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
       (static_cast<std::uint32_t>(a[1] / 3 + 0.5f) << 8) |
       (static_cast<std::uint32_t>(a[2] / 3 + 0.5f) << 16) |
       (static_cast<std::uint32_t>(a[3] / 3 + 0.5f) << 24);
-    const std::uint32_t lit = ShadePoint(this->Lighting, this->Materials[mesh], fn, c, base);
+    const std::uint32_t lit = ShadePoint(this->LightingOf(mesh), this->Materials[mesh], fn, c, base);
     tri.Rgba[0] = tri.Rgba[1] = tri.Rgba[2] = lit;
     tri.Extra = 0;
   }
@@ -712,7 +717,7 @@ void Rasterizer::Internals::ShadeBand(int band)
     n[1] *= il;
     n[2] *= il;
     const std::uint32_t c =
-      ShadePoint(this->Lighting, this->Materials[rec.Mesh & ~BackFlag], n, p, base);
+      ShadePoint(this->LightingOf(rec.Mesh & ~BackFlag), this->Materials[rec.Mesh & ~BackFlag], n, p, base);
     std::memcpy(color + 4 * i, &c, 4);
   }
 }
@@ -828,6 +833,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
           continue;
         }
         const RasterShadeMaterial& mat = I.Materials[k.Mesh];
+        const RasterLighting& lighting = I.LightingOf(k.Mesh);
         const std::size_t base = I.Frames[k.Mesh].VertexBase;
         for (std::size_t i = base + k.Begin; i < base + k.End; ++i)
         {
@@ -841,7 +847,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
             n[1] = -n[1];
             n[2] = -n[2];
           }
-          I.V.Lit[i] = ShadePoint(I.Lighting, mat, n, p, I.V.Rgba[i]);
+          I.V.Lit[i] = ShadePoint(lighting, mat, n, p, I.V.Rgba[i]);
         }
       }
     });

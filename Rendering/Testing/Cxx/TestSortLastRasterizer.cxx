@@ -101,7 +101,9 @@ void BuildScene(vtkRenderer* ren, bool textureCone = false)
                blue[3] = { 0.3, 0.45, 0.95 };
   ren->AddActor(SphereActor(0, 0, 0, 1.0, red, 64, 0.5));
   ren->AddActor(SphereActor(2.1, 0.3, -0.8, 0.8, green, 48, 0.3));
-  ren->AddActor(SphereActor(-1.8, -0.4, 0.6, 0.6, blue, 40, 0.0));
+  auto unlit = SphereActor(-1.8, -0.4, 0.6, 0.6, blue, 40, 0.0);
+  unlit->GetProperty()->LightingOff(); // ambient + diffuse colour, no shading
+  ren->AddActor(unlit);
 
   vtkNew<vtkConeSource> cone;
   cone->SetResolution(60);
