@@ -173,10 +173,12 @@ void TestGuardBand()
 
 void TestDepthOrdering()
 {
-  // Quads facing the camera at distances d_k = 2 * 1.25^k up to ~1e6 (near 1,
-  // far 1e6), each covering a square of half-size 0.9 - 0.02 k in ndc: the
-  // nearer the smaller, so every quad shows as a ring and the nearest quad
-  // covering a pixel must win, whatever the order.
+  // Quads facing the camera at distances d_k = 2 * 1.25^k up to ~8e5 (near 1,
+  // far 1e6), each covering a square of half-size 0.1 + 0.0135 k in ndc: the
+  // farther the larger, so quad k shows as a ring in front of every farther
+  // quad (neighbours 1.25x apart in depth, down to ~2.5e-7 in window depth at
+  // the far end); every pixel's nearest covering quad must win, in both
+  // submission orders.
   const int W = 200, H = 200;
   const double n = 1, f = 1e6;
   std::vector<double> pts;
@@ -186,14 +188,13 @@ void TestDepthOrdering()
   int K = 0;
   for (double d = 2; d < 0.95 * f; d *= 1.25, ++K)
   {
-    const double h = 0.9 - 0.014 * K; // ndc half size, shrinking towards the eye
+    const double h = 0.1 + 0.0135 * K; // ndc half size, growing with distance
     half.push_back(h);
     const double e = h * d;           // 90 degree fov: ndc = x / d
     const std::uint32_t b = static_cast<std::uint32_t>(pts.size() / 3);
     pts.insert(pts.end(), { -e, -e, -d, e, -e, -d, e, e, -d, -e, e, -d });
     tri.insert(tri.end(), { b, b + 1, b + 2, b, b + 2, b + 3 });
   }
-  // reverse depth order so the farthest is also the largest: fix sizes
   std::printf("depth ordering: %d quads from 2 to %.3g\n", K, 2 * std::pow(1.25, K - 1));
   int bad = 0;
   for (int order = 0; order < 2; ++order)
@@ -235,16 +236,8 @@ void TestDepthOrdering()
       {
         const double nx = std::fabs(2 * (px + 0.5) / W - 1), ny = std::fabs(2 * (py + 0.5) / H - 1);
         const double r = std::max(nx, ny);
+        // the nearest quad (smallest d, i.e. smallest k) covering the pixel wins
         int expect = -1;
-        for (int k = 0; k < K; ++k)
-        {
-          if (r < half[k])
-          {
-            expect = k; // nearer quads have larger k... nearest covering wins
-          }
-        }
-        // nearest = smallest d = smallest k that covers; recompute
-        expect = -1;
         for (int k = 0; k < K; ++k)
         {
           if (r < half[k])
