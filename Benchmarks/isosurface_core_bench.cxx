@@ -55,9 +55,15 @@ int main(int argc, char** argv)
 
   double best = 1e300;
   std::int64_t np = 0, nt = 0;
-  std::unique_ptr<float[]> pf, nf;
-  std::unique_ptr<double[]> pd;
-  std::unique_ptr<std::int64_t[]> tri;
+  // Output buffers as the filter allocates them (sortlast::IsoAllocateOutput).
+  struct Free
+  {
+    void operator()(void* p) const { std::free(p); }
+  };
+  std::unique_ptr<float[], Free> pf, nf;
+  std::unique_ptr<double[], Free> pd;
+  std::unique_ptr<std::int64_t[], Free> tri;
+  auto alloc = [](std::size_t bytes) { return sortlast::IsoAllocateOutput(bytes); };
   for (int r = 0; r < repeat; ++r)
   {
     pf.reset();
@@ -69,20 +75,20 @@ int main(int argc, char** argv)
       sortlast::IsoBuffers b;
       if (dbl)
       {
-        pd.reset(new double[3 * p + 1]);
+        pd.reset(static_cast<double*>(alloc(sizeof(double) * (3 * p + 1))));
         b.PointsD = pd.get();
       }
       else
       {
-        pf.reset(new float[3 * p + 1]);
+        pf.reset(static_cast<float*>(alloc(sizeof(float) * (3 * p + 1))));
         b.PointsF = pf.get();
       }
       if (normals)
       {
-        nf.reset(new float[3 * p + 1]);
+        nf.reset(static_cast<float*>(alloc(sizeof(float) * (3 * p + 1))));
         b.Normals = nf.get();
       }
-      tri.reset(new std::int64_t[3 * t + 1]);
+      tri.reset(static_cast<std::int64_t*>(alloc(sizeof(std::int64_t) * (3 * t + 1))));
       b.Triangles = tri.get();
       return b;
     });

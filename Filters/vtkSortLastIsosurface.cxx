@@ -4,6 +4,7 @@
 #include "vtkContourValues.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetAttributes.h"
+#include "vtkDoubleArray.h"
 #include "vtkExtentTranslator.h"
 #include "vtkFloatArray.h"
 #include "vtkIdTypeArray.h"
@@ -22,6 +23,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 vtkStandardNewMacro(vtkSortLastIsosurface);
@@ -329,37 +331,54 @@ int vtkSortLastIsosurface::RequestData(
     return !this->GetAbortExecute();
   };
 
+  // Output arrays on 2 MiB-aligned, huge-page-advised memory (first touch is
+  // a fifth of the run otherwise), handed to VTK to free().
   vtkNew<vtkPoints> points;
-  points->SetDataType(useDouble ? VTK_DOUBLE : VTK_FLOAT);
+  vtkNew<vtkFloatArray> pointsF;
+  vtkNew<vtkDoubleArray> pointsD;
+  pointsF->SetNumberOfComponents(3);
+  pointsD->SetNumberOfComponents(3);
   vtkNew<vtkFloatArray> normals;
   normals->SetName("Normals");
   normals->SetNumberOfComponents(3);
   vtkNew<vtkIdTypeArray> conn;
   std::vector<sortlast::IsoEdge> edges;
   static_assert(sizeof(vtkIdType) == sizeof(std::int64_t), "64-bit vtkIdType expected");
+  bool allocated = true;
+  auto give = [&allocated](auto* array, std::size_t values) {
+    using V = typename std::remove_pointer<decltype(array->GetPointer(0))>::type;
+    V* mem = static_cast<V*>(sortlast::IsoAllocateOutput(sizeof(V) * std::max<std::size_t>(values, 1)));
+    if (!mem)
+    {
+      allocated = false;
+      return static_cast<V*>(nullptr);
+    }
+    array->SetArray(mem, static_cast<vtkIdType>(values), 0, vtkAbstractArray::VTK_DATA_ARRAY_FREE);
+    return mem;
+  };
 
   const sortlast::IsoResult res =
     sortlast::Isosurface(grid, values, opt, [&](std::int64_t np, std::int64_t nt) {
-      points->SetNumberOfPoints(np);
-      conn->SetNumberOfValues(3 * nt);
       sortlast::IsoBuffers b;
       if (useDouble)
-        b.PointsD = static_cast<double*>(points->GetVoidPointer(0));
+        b.PointsD = give(pointsD.Get(), 3 * np);
       else
-        b.PointsF = static_cast<float*>(points->GetVoidPointer(0));
+        b.PointsF = give(pointsF.Get(), 3 * np);
       if (opt.ComputeNormals)
-      {
-        normals->SetNumberOfTuples(np);
-        b.Normals = normals->GetPointer(0);
-      }
+        b.Normals = give(normals.Get(), 3 * np);
       if (opt.RecordEdges)
       {
         edges.resize(np);
         b.Edges = edges.data();
       }
-      b.Triangles = reinterpret_cast<std::int64_t*>(conn->GetPointer(0));
+      b.Triangles = reinterpret_cast<std::int64_t*>(give(conn.Get(), 3 * nt));
       return b;
     });
+  if (!allocated)
+  {
+    vtkErrorMacro("Out of memory for the isosurface.");
+    return 0;
+  }
   if (!res.Ok)
   {
     vtkErrorMacro("Isosurface failed: " << res.Error);
@@ -372,14 +391,22 @@ int vtkSortLastIsosurface::RequestData(
     return 1; // no crossing: empty output, quietly
 
   vtkNew<vtkIdTypeArray> offsets;
-  offsets->SetNumberOfValues(nt + 1);
-  vtkIdType* off = offsets->GetPointer(0);
+  vtkIdType* off = give(offsets.Get(), nt + 1);
+  if (!off)
+  {
+    vtkErrorMacro("Out of memory for the isosurface.");
+    return 0;
+  }
   vtkSMPTools::For(0, nt + 1, [off](vtkIdType b, vtkIdType e) {
     for (vtkIdType i = b; i < e; ++i)
       off[i] = 3 * i;
   });
   vtkNew<vtkCellArray> polys;
   polys->SetData(offsets, conn);
+  if (useDouble)
+    points->SetData(pointsD);
+  else
+    points->SetData(pointsF);
   output->SetPoints(points);
   output->SetPolys(polys);
   vtkPointData* outPD = output->GetPointData();

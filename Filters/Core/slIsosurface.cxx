@@ -5,11 +5,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <memory>
 #include <thread>
 #include <type_traits>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace sortlast
 {
@@ -376,7 +381,9 @@ public:
   }
 
   // Writes point `id` on the edge from region vertex (i, j, k) along `axis`.
-  void EmitPoint(const IsoBuffers& out, std::int64_t id, int i, int j, int k, int axis) const
+  template <int axis>
+  void EmitPoint(
+    const IsoBuffers& out, std::int64_t id, int i, int j, int k) const
   {
     const int x = this->L.O[0] + i, y = this->L.O[1] + j, z = this->L.O[2] + k;
     const std::int64_t off = x * this->L.S[0] + y * this->L.S[1] + z * this->L.S[2];
@@ -425,9 +432,10 @@ public:
         const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         if (len > 0 && std::isfinite(len))
         {
-          n[0] /= len;
-          n[1] /= len;
-          n[2] /= len;
+          const double inv = 1.0 / len;
+          n[0] *= inv;
+          n[1] *= inv;
+          n[2] *= inv;
           break;
         }
         // Degenerate gradient: fall back to the difference along the edge.
@@ -466,7 +474,7 @@ public:
         {
           xid[o + i] = next;
           if (Write)
-            this->EmitPoint(out, next, i, j, k, 0);
+            this->EmitPoint<0>(out, next, i, j, k);
           ++next;
         }
       if (j + 1 < ny)
@@ -481,7 +489,7 @@ public:
           {
             yid[o + i] = next;
             if (Write)
-              this->EmitPoint(out, next, i, j, k, 1);
+              this->EmitPoint<1>(out, next, i, j, k);
             ++next;
           }
       }
@@ -505,7 +513,7 @@ public:
         if ((c0[i] ^ c1[i]) == 1)
         {
           zid[o + i] = next;
-          this->EmitPoint(out, next, i, j, k, 2);
+          this->EmitPoint<2>(out, next, i, j, k);
           ++next;
         }
     }
@@ -796,6 +804,20 @@ IsoResult Isosurface(
   }
   bad.Error = "unknown scalar type";
   return bad;
+}
+
+void* IsoAllocateOutput(std::size_t bytes)
+{
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  if (bytes < huge)
+    return std::malloc(bytes > 0 ? bytes : 1);
+  const std::size_t rounded = (bytes + huge - 1) / huge * huge;
+  void* p = std::aligned_alloc(huge, rounded);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (p)
+    madvise(p, rounded, MADV_HUGEPAGE);
+#endif
+  return p;
 }
 
 IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, const IsoOptions& options)

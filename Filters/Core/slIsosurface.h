@@ -162,6 +162,12 @@ struct IsoMesh
 };
 IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, const IsoOptions& options);
 
+/// An output buffer of `bytes` for IsoAllocate callbacks: 2 MiB aligned and,
+/// on Linux, advised to use transparent huge pages, so that the first touch
+/// costs one page fault per 2 MiB instead of per 4 KiB (a fifth of the run time
+/// on large surfaces otherwise). Release with std::free. Null on failure.
+void* IsoAllocateOutput(std::size_t bytes);
+
 /// Smallest fraction of an edge between a point and either end of its edge.
 constexpr double IsoEdgeMargin = 1.0 / 1024.0;
 
