@@ -342,18 +342,52 @@ int main(int argc, char* argv[])
     {
       comp->SetAlgorithm(algorithm);
       comp->SetSparse(sparse != 0);
-      std::vector<double> ms, own;
+      // Warm-up frame: also gives the bytes the limit moves.
+      sortlast::ImageRGBAZ im = mine;
+      bool ok = comp->Composite(im);
+      long long ownSent = comp->GetBytesSent(), ownRecv = comp->GetBytesReceived();
+      long long ownMax[2] = { 0, 0 }, ownV[2] = { ownSent, std::max(ownSent, ownRecv) };
+      PMPI_Allreduce(ownV, ownMax, 2, MPI_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+      // The limit: the busiest rank's bytes (max of sent and received) moved
+      // by one bare MPI_Sendrecv between pairs (r, r^1), all at once, plus a
+      // streaming z-min over them. Sparse work cannot avoid reading each
+      // depth buffer once to find the active pixels: that pass is timed too.
+      // Frames interleave method / exchange / z-min / scan so that load
+      // changes on the shared machine hit both sides of every ratio.
+      const long long B = ownMax[1];
+      const std::size_t words = static_cast<std::size_t>((B + 7) / 8);
+      sendBuf.assign(words, 0x1234567890abcdefull ^ static_cast<std::uint64_t>(rank));
+      recvBuf.assign(words, 0);
+      dstBuf.assign(words, ~0ull);
+      const int partner = rank ^ 1;
+      std::vector<double> ms, xms, zms, sms, ratio, ratioScan;
       Sample last{};
-      sortlast::ImageRGBAZ im;
-      bool ok = true;
-      for (int f = 0; f <= frames; ++f)
+      for (int f = 0; f < frames; ++f)
       {
         im = mine; // copy outside the timed region
         last = Timed([&] { ok = comp->Composite(im) && ok; });
-        if (f > 0)
+        Sample x = Timed([&] {
+          if (partner < P)
+          {
+            PMPI_Sendrecv(sendBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 77,
+              recvBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 77, MPI_COMM_WORLD,
+              MPI_STATUS_IGNORE);
+          }
+        });
+        Sample z = Timed([&] { ZMin(dstBuf.data(), recvBuf.data(), words); });
+        double scan = 0;
+        if (sparse)
         {
-          ms.push_back(last.Ms);
+          volatile std::size_t sink = 0;
+          scan = Timed([&] { sink = mine.CountActivePixels(); }).Ms;
+          (void)sink;
         }
+        ms.push_back(last.Ms);
+        xms.push_back(x.Ms);
+        zms.push_back(z.Ms);
+        sms.push_back(scan);
+        ratio.push_back(last.Ms / std::max(1e-6, x.Ms + z.Ms));
+        ratioScan.push_back(last.Ms / std::max(1e-6, x.Ms + z.Ms + scan));
       }
       if (std::getenv("SORTLAST_BENCH_DEBUG"))
       {
@@ -364,9 +398,6 @@ int main(int argc, char* argv[])
           comp->GetLoadTime(), comp->GetEncodeTime(), comp->GetCommunicateTime(),
           comp->GetMergeTime(), comp->GetStoreTime());
       }
-      long long ownSent = comp->GetBytesSent(), ownRecv = comp->GetBytesReceived();
-      long long ownMax[2] = { 0, 0 }, ownV[2] = { ownSent, std::max(ownSent, ownRecv) };
-      PMPI_Allreduce(ownV, ownMax, 2, MPI_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
       bool identical = true;
       if (rank == 0)
       {
@@ -378,46 +409,21 @@ int main(int argc, char* argv[])
         }
         identical = h == refHash;
       }
-
-      // The limit: the busiest rank's bytes (max of sent and received) moved
-      // by one bare MPI_Sendrecv between pairs (r, r^1), all at once, plus a
-      // streaming z-min over them.
-      const long long B = ownMax[1];
-      const std::size_t words = static_cast<std::size_t>((B + 7) / 8);
-      sendBuf.assign(words, 0x1234567890abcdefull ^ static_cast<std::uint64_t>(rank));
-      recvBuf.assign(words, 0);
-      dstBuf.assign(words, ~0ull);
-      std::vector<double> xms, zms;
-      const int partner = rank ^ 1;
-      for (int f = 0; f <= frames; ++f)
-      {
-        Sample x = Timed([&] {
-          if (partner < P)
-          {
-            PMPI_Sendrecv(sendBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 77,
-              recvBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 77, MPI_COMM_WORLD,
-              MPI_STATUS_IGNORE);
-          }
-        });
-        Sample z = Timed([&] { ZMin(dstBuf.data(), recvBuf.data(), words); });
-        if (f > 0)
-        {
-          xms.push_back(x.Ms);
-          zms.push_back(z.Ms);
-        }
-      }
+      const double scanMs = Median(sms);
       const double limit = Median(xms) + Median(zms);
       if (rank == 0)
       {
         std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, "
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
-                    "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, "
+                    "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
+                    "\"ratio_vs_limit\": %.3f, \"ratio_vs_limit_with_scan\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
-          ownMax[0], B, Median(xms), Median(zms), limit, identical ? "true" : "false",
+          ownMax[0], B, Median(xms), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
+          identical ? "true" : "false",
           ok ? "true" : "false", static_cast<double>(activeSum) / static_cast<double>(N) / P,
           static_cast<double>(ours.CountActivePixels()) / static_cast<double>(N));
         std::fflush(stdout);

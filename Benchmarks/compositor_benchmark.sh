@@ -6,7 +6,7 @@
 # all in the same mpirun, at P = 2, 4, 8 and 1024^2, 2048^2, on two scenes
 # (the demo molecule in the middle of the view, and zoomed to fill it).
 #   Benchmarks/compositor_benchmark.sh [build-dir]      (default: build/)
-# SORTLAST_BENCH_FRAMES (default 7) timed frames per method (median reported).
+# SORTLAST_BENCH_FRAMES (default 9) timed frames per method (median reported).
 # Writes Benchmarks/results/compositor.json and compositor.md.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -15,7 +15,7 @@ build="${1:-$here/build}"
 cmake --build "$build" --target compositor_bench >&2
 bench="$build/bin/compositor_bench"
 [ -x "$bench" ] || { echo "compositor_bench not built in $build" >&2; exit 1; }
-frames="${SORTLAST_BENCH_FRAMES:-7}"
+frames="${SORTLAST_BENCH_FRAMES:-9}"
 out="$here/Benchmarks/results"; mkdir -p "$out"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 for scene in molecular zoomed; do
@@ -46,7 +46,9 @@ md = []
 md.append("# Compositor benchmark: vtkSortLastCompositor vs IceT vs the machine's limit\n")
 md.append("Command: `Benchmarks/compositor_benchmark.sh`. Machine: %s, %d cores; other engineers'"
           " builds and tests ran at the same time, so times are noisy: every ratio below compares"
-          " numbers measured in the same mpirun. Median of %d frames (after one warm-up), time ="
+          " numbers measured in the same mpirun, and each frame of a method is followed by its limit"
+          " measurement, the ratio column is the median of those per-frame ratios. Median of %d"
+          " frames (after one warm-up), time ="
           " max over ranks per frame. P > %d is OVERSUBSCRIBED (P = 4, 8 here): those times mostly"
           " measure the scheduler, bytes and messages are exact.\n" % (cpu, cores, frames, cores))
 md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside the timed call, counted"
@@ -57,7 +59,8 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           "- limit = the same bytes (busiest rank's max of sent and received) through one bare"
           " MPI_Sendrecv between rank pairs, all pairs at once, + one streaming 64-bit z-min over"
           " them, measured in the same run. It ignores round dependencies, so it is a lower bound"
-          " no real algorithm reaches exactly.\n"
+          " no real algorithm reaches exactly. For sparse rows a second ratio adds one read pass"
+          " over the rank's depth buffer (depth scan), which any sparse encoder needs.\n"
           "- IceT: libIceTCore/IceTMPI of Debian's ParaView 5.11 (-O0), icetCompositeImage on the"
           " same buffers, strategy SEQUENTIAL + single-image AUTOMATIC, RGBA_UBYTE + FLOAT depth,"
           " COMPOSITE_ONE_BUFFER off, FLOATING_VIEWPORT on, per-rank bounds = the rank's active"
@@ -73,21 +76,26 @@ for (scene, size, P) in configs:
     md.append("\n## %s, %d^2, P = %d%s\n" % (scene, size, P, " (oversubscribed)" if P > cores else ""))
     md.append("Active pixels: %.1f%% of the composite, %.1f%% of a rank's image on average.\n"
               % (100 * cov, 100 * rcov))
-    md.append("| method | mode | ms | limit ms | ms / limit | bytes (busiest rank) | bytes / IceT |"
-              " msgs | same bytes |")
-    md.append("|---|---|---|---|---|---|---|---|---|")
+    md.append("| method | mode | ms | limit ms | ms / limit | ms / (limit + depth scan) | bytes (busiest rank) |"
+              " bytes / IceT | msgs | same bytes |")
+    md.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in ours:
-        ratio_t = r["ms"] / r["limit_ms"] if r["limit_ms"] > 0 else float("nan")
+        # median over frames of (method / limit measured right after it)
+        ratio_t = r.get("ratio_vs_limit", r["ms"] / r["limit_ms"] if r["limit_ms"] > 0 else float("nan"))
         ratio_b = r["bytes_max_rank"] / icet["bytes_max_rank"] if icet and icet["bytes_max_rank"] else float("nan")
-        md.append("| %s | %s | %.2f | %.2f | %.2f | %d | %.2f | %d | %s |" % (
+        scan = r.get("depth_scan_ms", 0)
+        ratio_s = r.get("ratio_vs_limit_with_scan", float("nan")) if r["sparse"] else float("nan")
+        md.append("| %s | %s | %.2f | %.2f | %.2f | %s | %d | %.2f | %d | %s |" % (
             r["method"], "sparse" if r["sparse"] else "full", r["ms"], r["limit_ms"], ratio_t,
+            ("%.2f" % ratio_s) if r["sparse"] else "",
             r["bytes_max_rank"], ratio_b, r["msgs_max_rank"], "yes" if r["identical_to_first"] and r["ok"] else "NO"))
         summary["time_vs_limit"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
-                                         "sparse": r["sparse"], "ratio": ratio_t})
+                                         "sparse": r["sparse"], "ratio": ratio_t,
+                                         "ratio_with_scan": ratio_s if r["sparse"] else ratio_t})
         summary["bytes_vs_icet"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
                                          "sparse": r["sparse"], "ratio": ratio_b})
     if icet:
-        md.append("| IceT (%s) | sparse | %.2f | | | %d | 1.00 | %d | IceT diff: %d px |" % (
+        md.append("| IceT (%s) | sparse | %.2f | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
             "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
             icet["ms"], icet["bytes_max_rank"], icet["msgs_max_rank"], icet["pixels_differing_from_ours"]))
     for m in ("pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send"):
@@ -122,6 +130,9 @@ md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of 
     cores, sum(1 for t in tl if t["ratio"] <= 1.5), len(tl),
     ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"], "sparse" if t["sparse"] else "full",
                                    fmt(t["ratio"])) for t in tl)))
+md.append("  With one read pass over the depth buffer added to the limit for sparse rows (finding"
+          " the active pixels needs it): %d of %d within 1.5x." % (
+              sum(1 for t in tl if t["ratio_with_scan"] <= 1.5), len(tl)))
 tlo = [t for t in summary["time_vs_limit"] if t["P"] > cores]
 if tlo:
     md.append("  Oversubscribed (P > %d): %d of %d within 1.5x (median ratio %s)." % (
