@@ -43,7 +43,7 @@ def vtk_run(argv):
     if threads > 1:
         smp.SetBackend("STDThread")
     smp.Initialize(threads)
-    best = 1e30
+    best = bestcpu = 1e30
     out = None
     for _ in range(repeat):
         flt = getattr(vtk, name)()
@@ -54,13 +54,15 @@ def vtk_run(argv):
         if hasattr(flt, "SetComputeGradients"):
             flt.SetComputeGradients(0)
         out = None
+        c0 = time.process_time()
         t0 = time.perf_counter()
         flt.Update()
         best = min(best, time.perf_counter() - t0)
+        bestcpu = min(bestcpu, time.process_time() - c0)
         out = flt.GetOutput()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     nt = out.GetNumberOfCells()
-    rec = {"ms": best * 1e3, "points": out.GetNumberOfPoints(), "triangles": nt, "peak_rss_kib": peak,
+    rec = {"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "points": out.GetNumberOfPoints(), "triangles": nt, "peak_rss_kib": peak,
            "loaded_rss_kib": loaded, "backend": smp.GetBackend()}
     # Outside the timing: zero-area triangles and edges not shared by exactly two.
     if nt and nt < 8_000_000:
@@ -92,15 +94,16 @@ with open(raw, "rb") as fh:
 a.SetName("s"); img.GetPointData().SetScalars(a)
 tp = TrivialProducer(); tp.GetClientSideObject().SetOutput(img)
 loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-best = 1e30
+best = bestcpu = 1e30
 for r in range(repeat):
     m = MarchingCubesIsosurface(Input=tp, ContourValues=[iso], ComputeNormals=1, ComputeScalars=0)
-    t0 = time.perf_counter(); m.UpdatePipeline(); best = min(best, time.perf_counter() - t0)
+    c0 = time.process_time(); t0 = time.perf_counter(); m.UpdatePipeline()
+    best = min(best, time.perf_counter() - t0); bestcpu = min(bestcpu, time.process_time() - c0)
     o = m.GetClientSideObject().GetOutputDataObject(0)
     nt, npts = o.GetNumberOfCells(), o.GetNumberOfPoints()
     Delete(m); del o
 from vtkmodules.vtkCommonCore import vtkSMPTools
-print(json.dumps({"ms": best * 1e3, "points": npts, "triangles": nt,
+print(json.dumps({"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "points": npts, "triangles": nt,
                   "peak_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "loaded_rss_kib": loaded,
                   "backend": vtkSMPTools.GetBackend()}))
 """
@@ -168,6 +171,7 @@ def main():
     datasets = [tuple(d) for d in json.loads(gen.stdout.strip().splitlines()[-1])]
 
     results = []
+    load0 = list(os.getloadavg())
     for name, path, dims, iso, rep in datasets:
         dims = tuple(dims)
         for threads in (1, 2):
@@ -197,8 +201,8 @@ def main():
                           "peak_mib": r["peak_rss_kib"] / 1024.0,
                           "above_input_mib": (r["peak_rss_kib"] - r["loaded_rss_kib"]) / 1024.0})
                 results.append(r)
-                print("%-10s t%d %-28s %9.1f ms %8.2f Mtri/s %8.1f Mvox/s %7d tri  peak %7.1f MiB (+%.1f)" % (
-                    name, threads, label, r["ms"], r["mtri_per_s"], r["mvox_per_s"], r["triangles"],
+                print("%-10s t%d %-28s %9.1f ms (cpu %7.1f) %8.2f Mtri/s %8.1f Mvox/s %7d tri  peak %7.1f MiB (+%.1f)" % (
+                    name, threads, label, r["ms"], r["cpu_ms"], r["mtri_per_s"], r["mvox_per_s"], r["triangles"],
                     r["peak_mib"], r["above_input_mib"]), flush=True)
 
     # Ratios vs vtkFlyingEdges3D at the same dataset and thread count.
@@ -206,28 +210,34 @@ def main():
     for r in results:
         ref = fe.get((r["dataset"], r["threads"]))
         r["speed_vs_flyingedges"] = ref["ms"] / r["ms"] if ref else None
+        r["cpu_speed_vs_flyingedges"] = ref["cpu_ms"] / r["cpu_ms"] if ref else None
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     meta = {"command": "Benchmarks/isosurface_benchmark.sh %s" % build, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
             "machine": os.uname().nodename, "cpus": os.cpu_count(), "normals": True,
+            "load_average_start": load0, "load_average_end": list(os.getloadavg()),
             "note": "best of REPEAT runs per process; peak = max RSS of that process; above_input = peak - RSS "
                     "after the input volume was loaded (output + scratch + library overhead)"}
     with open(os.path.join(HERE, "results", "isosurface.json"), "w") as fh:
         json.dump({"meta": meta, "results": results}, fh, indent=1)
     with open(os.path.join(HERE, "results", "isosurface.md"), "w") as fh:
-        fh.write("# Isosurface benchmark\n\n`%s`, %s, %d CPUs. Normals on, scalars off. Best of several runs, "
-                 "one process per row (peak RSS is that process's).\n\n" % (meta["command"], meta["date"],
-                                                                            meta["cpus"]))
-        fh.write("| data | threads | filter | ms | Mtri/s | Mvoxel/s | triangles | x FlyingEdges | peak MiB | "
-                 "above input MiB | zero-area tris | edges not in 2 tris |\n")
-        fh.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+        fh.write("# Isosurface benchmark\n\n`%s`, %s, %d CPUs, load average %.1f at start, %.1f at end "
+                 "(other jobs share the machine: wall times are noisy; CPU time of the process is the steadier "
+                 "single-thread measure). Normals on, scalars off. Best of several runs, one process per row "
+                 "(peak RSS is that process's).\n\n" % (meta["command"], meta["date"], meta["cpus"], load0[0],
+                                                         meta["load_average_end"][0]))
+        fh.write("| data | threads | filter | wall ms | CPU ms | Mtri/s (wall) | Mvoxel/s (wall) | triangles | "
+                 "x FlyingEdges (wall) | x FlyingEdges (CPU) | peak MiB | above input MiB | zero-area tris | "
+                 "edges not in 2 tris |\n")
+        fh.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in results:
             closed = r.get("edges_not_shared_by_two")
             if closed is None and "boundary_edges" in r:
                 closed = "%d (directed: boundary %d, non-manifold %d)" % (
                     r["boundary_edges"] + r["nonmanifold_edges"], r["boundary_edges"], r["nonmanifold_edges"])
-            fh.write("| %s | %d | %s | %.1f | %.2f | %.1f | %d | %s | %.1f | %.1f | %s | %s |\n" % (
-                r["dataset"], r["threads"], r["filter"], r["ms"], r["mtri_per_s"], r["mvox_per_s"], r["triangles"],
-                "%.2f" % r["speed_vs_flyingedges"] if r["speed_vs_flyingedges"] else "-", r["peak_mib"],
+            fh.write("| %s | %d | %s | %.1f | %.1f | %.2f | %.1f | %d | %s | %s | %.1f | %.1f | %s | %s |\n" % (
+                r["dataset"], r["threads"], r["filter"], r["ms"], r["cpu_ms"], r["mtri_per_s"], r["mvox_per_s"],
+                r["triangles"], "%.2f" % r["speed_vs_flyingedges"] if r["speed_vs_flyingedges"] else "-",
+                "%.2f" % r["cpu_speed_vs_flyingedges"] if r["cpu_speed_vs_flyingedges"] else "-", r["peak_mib"],
                 r["above_input_mib"], r.get("zero_area_triangles", "-"), "-" if closed is None else closed))
         fh.write("\nOur core's count is of directed edges without their reverse (open ends at the volume's "
                  "border count too: the sines surfaces leave the box); VTK's column counts undirected edges "

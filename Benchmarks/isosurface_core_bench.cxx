@@ -9,6 +9,7 @@
 #include "slIsosurface.h"
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -53,7 +54,12 @@ int main(int argc, char** argv)
   o.ComputeNormals = normals;
   o.DoublePoints = dbl;
 
-  double best = 1e300;
+  double best = 1e300, bestCpu = 1e300;
+  auto cpuNow = [] {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  };
   std::int64_t np = 0, nt = 0;
   // Output buffers as the filter allocates them (sortlast::IsoAllocateOutput).
   struct Free
@@ -70,6 +76,7 @@ int main(int argc, char** argv)
     nf.reset();
     pd.reset();
     tri.reset();
+    const double c0 = cpuNow();
     const auto t0 = std::chrono::steady_clock::now();
     const sortlast::IsoResult res = sortlast::Isosurface(g, { iso }, o, [&](std::int64_t p, std::int64_t t) {
       sortlast::IsoBuffers b;
@@ -93,6 +100,7 @@ int main(int argc, char** argv)
       return b;
     });
     const auto t1 = std::chrono::steady_clock::now();
+    bestCpu = std::min(bestCpu, cpuNow() - c0);
     if (!res.Ok)
     {
       std::fprintf(stderr, "error: %s\n", res.Error.c_str());
@@ -124,9 +132,9 @@ int main(int argc, char** argv)
     if (directed.find(r) == directed.end())
       ++boundary;
   }
-  std::printf("{\"ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, \"loaded_rss_kib\": %ld, "
+  std::printf("{\"ms\": %.3f, \"cpu_ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, \"loaded_rss_kib\": %ld, "
               "\"boundary_edges\": %lld, \"nonmanifold_edges\": %lld}\n",
-    best, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss, loaded.ru_maxrss,
+    best, bestCpu, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss, loaded.ru_maxrss,
     static_cast<long long>(boundary), static_cast<long long>(nonManifold));
   return 0;
 }

@@ -7,6 +7,7 @@
 //   a linear array (x + 2y + 3z) interpolates exactly;
 // - direction matrix + origin + spacing: points land on the analytic sphere;
 // - SetInputArrayToProcess picks a non-active array;
+// - progress events increase to 1;
 // - non-image input: the error names the type, empty output; no crossing: empty.
 #include "vtkSortLastIsosurface.h"
 
@@ -33,6 +34,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace
 {
@@ -77,6 +79,15 @@ double Area(vtkPolyData* pd)
   return a;
 }
 
+struct ProgressLog
+{
+  std::vector<double> Values;
+  static void Callback(vtkObject*, unsigned long, void* self, void* data)
+  {
+    static_cast<ProgressLog*>(self)->Values.push_back(*static_cast<double*>(data));
+  }
+};
+
 struct ErrorCatcher
 {
   std::string Text;
@@ -96,7 +107,18 @@ int TestSortLastIsosurface(int, char*[])
   iso->SetValue(0, 150);
   iso->SetValue(1, 220);
   iso->ComputeNormalsOn();
+  ProgressLog progress;
+  vtkNew<vtkCallbackCommand> pcb;
+  pcb->SetCallback(ProgressLog::Callback);
+  pcb->SetClientData(&progress);
+  iso->AddObserver(vtkCommand::ProgressEvent, pcb);
   iso->Update();
+  // Progress: several increasing reports, the last one 1.
+  bool increasing = progress.Values.size() >= 4;
+  for (std::size_t i = 1; i < progress.Values.size(); ++i)
+    increasing = increasing && progress.Values[i] >= progress.Values[i - 1];
+  std::printf("progress reports: %zu\n", progress.Values.size());
+  CHECK(increasing && progress.Values.back() == 1.0);
   vtkNew<vtkPolyData> serial;
   serial->DeepCopy(iso->GetOutput());
   vtkNew<vtkFlyingEdges3D> fe;
