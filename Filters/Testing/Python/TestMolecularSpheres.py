@@ -96,6 +96,25 @@ for name in ("adk_open.pdb", "1hvr.pdb"):
     rnd = MolecularSpheres(Input=reader, Level=0, ColorMode="Random")
     rcol = numpy.unique(vtk_to_numpy(sm.Fetch(rnd).GetPointData().GetScalars()), axis=0)
     slt.check(len(rcol) > 0.99 * n, "%s: %d random colours for %d atoms" % (name, len(rcol), n))
+    if name == "1hvr.pdb":
+        # The uchar "Colors" are shown as they are with MapScalars off: oxygen
+        # (rgb_colors 255,12,12 in the PDB reader) gives red pixels, nitrogen
+        # (12,12,255) blue ones, whatever the lighting does to their brightness.
+        view = CreateRenderView()
+        view.ViewSize = [400, 300]
+        view.OrientationAxesVisibility = 0
+        view.Background = [1, 1, 1]
+        disp = Show(spheres, view)
+        ColorBy(disp, ("POINTS", "Colors"))
+        disp.MapScalars = 0
+        ResetCamera(view)
+        png = slt.temp_path("MolecularSpheres_colors_np%d.png" % nranks)
+        SaveScreenshot(png, view)
+        img = slt.read_png(png)[..., :3].astype(int)
+        red = numpy.sum((img[..., 0] > 100) & (img[..., 0] > 3 * img[..., 1]) & (img[..., 0] > 3 * img[..., 2]))
+        blue = numpy.sum((img[..., 2] > 100) & (img[..., 2] > 3 * img[..., 0]) & (img[..., 2] > 3 * img[..., 1]))
+        slt.check(red > 200 and blue > 200, "%s: MapScalars off: %d red, %d blue pixels" % (name, red, blue))
+        Delete(view)
     for p in (rnd, dflt, noradius, bonded, bare, spheres, reader):
         Delete(p)
 
