@@ -65,12 +65,8 @@ bool Compositor::Composite(
         StageTimer t(this->Stats.CheckMs);
         ok = this->AgreeOnSize();
       }
-      if (ok && this->ImageValid)
-      {
-        StageTimer t(this->Stats.LoadMs);
-        this->Rect = options.Sparse ? ActiveRect(this->Depth, this->Width, this->Height)
-                                    : PixelRect{ 0, 0, this->Width, this->Height };
-      }
+      this->RectKnown = false;
+      this->Rect = PixelRect();
       ok = ok && this->Run();
     }
   }
@@ -170,13 +166,27 @@ bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
     return this->SendBytes(this->Color + 4 * begin, 4 * n, dest, tag) &&
       this->SendBytes(this->Depth + begin, 4 * n, dest, tag);
   }
-  std::size_t bytes;
-  {
-    StageTimer t(this->Stats.EncodeMs);
-    bytes = EncodeSparse(this->Color, this->Depth, this->Width, begin, end, this->Rect,
-      this->SendBuffer, this->RunsScratch, this->RowMap);
-  }
+  const std::size_t bytes = this->Encode(begin, end);
   return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
+}
+
+std::size_t Compositor::Encode(std::size_t begin, std::size_t end)
+{
+  StageTimer t(this->Stats.EncodeMs);
+  if (!this->RectKnown)
+  {
+    this->RectKnown = true;
+    if (begin == 0 && end == this->N && !this->RowMap)
+    {
+      // One pass: scan everything, learn the exact rectangle on the way.
+      return EncodeSparse(this->Color, this->Depth, this->Width, begin, end,
+        PixelRect{ 0, 0, this->Width, this->Height }, this->SendBuffer, this->RunsScratch, nullptr,
+        &this->Rect);
+    }
+    this->Rect = ActiveRect(this->Depth, this->Width, this->Height); // includes merged data
+  }
+  return EncodeSparse(this->Color, this->Depth, this->Width, begin, end, this->Rect,
+    this->SendBuffer, this->RunsScratch, this->RowMap);
 }
 
 bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode)
@@ -185,7 +195,7 @@ bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, S
   PixelRect r;
   const bool ok = DecodeSparse(this->ReceiveBuffer.data(), bytes, this->Color, this->Depth,
     this->Width, begin, end, mode, this->Options->Background, &r, this->RowMap);
-  if (ok)
+  if (ok && this->RectKnown)
   {
     this->Rect = UnionRect(this->Rect, r);
   }
@@ -269,12 +279,7 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
       mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
     return true;
   }
-  std::size_t bytes;
-  {
-    StageTimer t(this->Stats.EncodeMs);
-    bytes = EncodeSparse(this->Color, this->Depth, this->Width, sendBegin, sendEnd, this->Rect,
-      this->SendBuffer, this->RunsScratch, this->RowMap);
-  }
+  const std::size_t bytes = this->Encode(sendBegin, sendEnd);
   const std::size_t capacity = SparseBound(nk);
   if (this->ReceiveBuffer.size() < capacity / 8)
   {

@@ -69,8 +69,8 @@ struct CompositeStats
   int MessagesReceived = 0;
   double TotalMs = 0;       // whole Composite() call
   double CheckMs = 0;       // the collective size check
-  double LoadMs = 0;        // active rectangle (sparse) or canonicalisation (P = 1)
-  double EncodeMs = 0;      // sparse encoding
+  double LoadMs = 0;        // P = 1 only: background canonicalisation
+  double EncodeMs = 0;      // sparse encoding (and the active-rectangle scan)
   double CommunicateMs = 0; // inside Send / Receive / SendReceive (includes waiting)
   double MergeMs = 0;       // z-merge and decoding of received spans
   double StoreMs = 0;       // unused (kept 0: the last merge writes the result)
@@ -145,6 +145,10 @@ protected:
   std::uint8_t* Color = nullptr;
   float* Depth = nullptr;
   PixelRect Rect;
+  /// Rect is computed on the first sparse encode (fused with it when that
+  /// encode covers the whole image), not before: ranks that never send, or
+  /// send the whole image once, scan their image only once.
+  bool RectKnown = false;
   /// Sparse spans only: when set, span indices are virtual (slSparseImage.h
   /// rowMap: virtual row v = real row RowMap[v]); null = real pixel indices.
   const std::int32_t* RowMap = nullptr;
@@ -156,6 +160,7 @@ protected:
 
 private:
   bool Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode);
+  std::size_t Encode(std::size_t begin, std::size_t end);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
   bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
 };

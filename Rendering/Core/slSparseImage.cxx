@@ -174,8 +174,11 @@ struct RunBuilder
   std::vector<std::uint32_t>& Runs;
   PixelKey* Active;
   std::size_t NumberOfActive = 0;
+  std::size_t W = 1;
   std::uint32_t I = 0;
   std::uint32_t A = 0;
+  // exact bounds of the active pixels seen (real coordinates)
+  std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
 
   void Inactive(std::size_t k)
   {
@@ -204,6 +207,14 @@ struct RunBuilder
       }
       i = j;
       j = SkipActive(z, i, n);
+      if (j > i) // Scan is called within one row: the stretch is one row piece
+      {
+        const std::size_t y = (a + i) / this->W, x0 = (a + i) % this->W, x1 = (a + j - 1) % this->W + 1;
+        this->BX0 = std::min(this->BX0, x0);
+        this->BX1 = std::max(this->BX1, x1);
+        this->BY0 = std::min(this->BY0, y);
+        this->BY1 = std::max(this->BY1, y + 1);
+      }
       // all active: the vectorized conversion (no background mapping occurs)
       KeysFromImage(c + 4 * i, z + i, j - i, this->Active + this->NumberOfActive);
       this->NumberOfActive += j - i;
@@ -231,7 +242,7 @@ void WriteHeader(PixelKey* out, const SparseHeader& h)
 
 std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
-  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap)
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds)
 {
   const std::size_t n = end > begin ? end - begin : 0;
   const std::size_t words = SparseBound(n) / 8;
@@ -240,8 +251,9 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
     out.resize(words);
   }
   scratchRuns.clear();
-  RunBuilder b{ scratchRuns, out.data() + 4 };
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
+  RunBuilder b{ scratchRuns, out.data() + 4 };
+  b.W = w;
   if (n > 0 && rowMap && !rect.Empty())
   {
     // Virtual rows: virtual pixel v lies in real row rowMap[v / w].
@@ -328,12 +340,24 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   }
   b.Finish();
 
+  PixelRect exact;
+  if (b.NumberOfActive)
+  {
+    exact.X0 = static_cast<int>(b.BX0);
+    exact.Y0 = static_cast<int>(b.BY0);
+    exact.X1 = static_cast<int>(b.BX1);
+    exact.Y1 = static_cast<int>(b.BY1);
+  }
+  if (bounds)
+  {
+    *bounds = exact;
+  }
   SparseHeader h;
   h.Pixels = static_cast<std::uint32_t>(n);
-  h.X0 = rect.X0;
-  h.Y0 = rect.Y0;
-  h.X1 = rect.X1;
-  h.Y1 = rect.Y1;
+  h.X0 = exact.X0;
+  h.Y0 = exact.Y0;
+  h.X1 = exact.X1;
+  h.Y1 = exact.Y1;
   const std::size_t pairs = scratchRuns.size() / 2;
   if (b.NumberOfActive + pairs > n)
   {

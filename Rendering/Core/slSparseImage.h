@@ -74,9 +74,12 @@ inline std::size_t SparseBound(std::size_t pixels)
 /// pixels are stored as their slZMerge.h keys. Returns the size in bytes.
 /// With `rowMap`, [begin, end) are VIRTUAL pixel indices: virtual row v is
 /// real row rowMap[v] (a permutation of the rows; used to interlace spans).
+/// The header carries the exact bounding rectangle of the active pixels
+/// encoded (also returned in *bounds if given; empty if none).
 std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
-  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap = nullptr);
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap = nullptr,
+  PixelRect* bounds = nullptr);
 
 /// Row order that interlaces an image of h rows for p2 (a power of two) final
 /// spans: rows sorted by (bit-reversed (row mod p2), row / p2), so contiguous

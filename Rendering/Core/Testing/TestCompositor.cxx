@@ -326,7 +326,26 @@ void TestSparseCodec()
         want.Z.assign(im.Z.begin() + static_cast<std::ptrdiff_t>(b), im.Z.begin() + static_cast<std::ptrdiff_t>(e));
         CanonicalizeBackground(want.C.data(), want.Z.data(), m, bg);
         SL_CHECK(dec == want);
-        SL_CHECK(got.X0 == rect.X0 && got.Y1 == rect.Y1);
+        // The header's rectangle: the exact bounds of the span's active pixels.
+        PixelRect want_r;
+        want_r.X0 = w;
+        want_r.Y0 = h;
+        for (std::size_t i = b; i < e; ++i)
+        {
+          if (im.Z[i] < 1.0f)
+          {
+            const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
+            want_r.X0 = std::min(want_r.X0, x);
+            want_r.X1 = std::max(want_r.X1, x + 1);
+            want_r.Y0 = std::min(want_r.Y0, y);
+            want_r.Y1 = std::max(want_r.Y1, y + 1);
+          }
+        }
+        if (want_r.Empty())
+        {
+          want_r = PixelRect();
+        }
+        SL_CHECK(got.X0 == want_r.X0 && got.X1 == want_r.X1 && got.Y0 == want_r.Y0 && got.Y1 == want_r.Y1);
         // Merge and MergeFinal
         for (int fin = 0; fin < 2; ++fin)
         {
