@@ -360,7 +360,7 @@ int main(int argc, char* argv[])
       recvBuf.assign(words, 0);
       dstBuf.assign(words, ~0ull);
       const int partner = rank ^ 1;
-      std::vector<double> ms, xms, zms, sms, ratio, ratioScan;
+      std::vector<double> ms, xms, zms, sms, ratio, ratioScan, lims, limsScan;
       Sample last{};
       for (int f = 0; f < frames; ++f)
       {
@@ -386,6 +386,8 @@ int main(int argc, char* argv[])
         xms.push_back(x.Ms);
         zms.push_back(z.Ms);
         sms.push_back(scan);
+        lims.push_back(x.Ms + z.Ms);
+        limsScan.push_back(x.Ms + z.Ms + scan);
         ratio.push_back(last.Ms / std::max(1e-6, x.Ms + z.Ms));
         ratioScan.push_back(last.Ms / std::max(1e-6, x.Ms + z.Ms + scan));
       }
@@ -418,11 +420,14 @@ int main(int argc, char* argv[])
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
                     "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
                     "\"ratio_vs_limit\": %.3f, \"ratio_vs_limit_with_scan\": %.3f, "
+                    "\"best_ratio_vs_limit\": %.3f, \"best_ratio_vs_limit_with_scan\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
           ownMax[0], B, Median(xms), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
+          *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),
+          *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(limsScan.begin(), limsScan.end())),
           identical ? "true" : "false",
           ok ? "true" : "false", static_cast<double>(activeSum) / static_cast<double>(N) / P,
           static_cast<double>(ours.CountActivePixels()) / static_cast<double>(N));

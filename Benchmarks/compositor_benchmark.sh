@@ -50,7 +50,8 @@ md.append("Command: `Benchmarks/compositor_benchmark.sh`. Machine: %s, %d cores;
           " measurement, the ratio column is the median of those per-frame ratios. Median of %d"
           " frames (after one warm-up), time ="
           " max over ranks per frame. P > %d is OVERSUBSCRIBED (P = 4, 8 here): those times mostly"
-          " measure the scheduler, bytes and messages are exact.\n" % (cpu, cores, frames, cores))
+          " measure the scheduler, bytes and messages are exact. Column 'best / best' = fastest frame"
+          " of the method over fastest frame of its limit.\n" % (cpu, cores, frames, cores))
 md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside the timed call, counted"
           " the same way for everyone by PMPI interposition (point-to-point payloads; a collective"
           " counts as one message of its send buffer; for IceT this equals its own ICET_BYTES_SENT)."
@@ -76,26 +77,27 @@ for (scene, size, P) in configs:
     md.append("\n## %s, %d^2, P = %d%s\n" % (scene, size, P, " (oversubscribed)" if P > cores else ""))
     md.append("Active pixels: %.1f%% of the composite, %.1f%% of a rank's image on average.\n"
               % (100 * cov, 100 * rcov))
-    md.append("| method | mode | ms | limit ms | ms / limit | ms / (limit + depth scan) | bytes (busiest rank) |"
-              " bytes / IceT | msgs | same bytes |")
-    md.append("|---|---|---|---|---|---|---|---|---|---|")
+    md.append("| method | mode | ms | limit ms | ms / limit | best / best | ms / (limit + depth scan) |"
+              " bytes (busiest rank) | bytes / IceT | msgs | same bytes |")
+    md.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in ours:
         # median over frames of (method / limit measured right after it)
         ratio_t = r.get("ratio_vs_limit", r["ms"] / r["limit_ms"] if r["limit_ms"] > 0 else float("nan"))
         ratio_b = r["bytes_max_rank"] / icet["bytes_max_rank"] if icet and icet["bytes_max_rank"] else float("nan")
         scan = r.get("depth_scan_ms", 0)
         ratio_s = r.get("ratio_vs_limit_with_scan", float("nan")) if r["sparse"] else float("nan")
-        md.append("| %s | %s | %.2f | %.2f | %.2f | %s | %d | %.2f | %d | %s |" % (
-            r["method"], "sparse" if r["sparse"] else "full", r["ms"], r["limit_ms"], ratio_t,
+        best = r.get("best_ratio_vs_limit", float("nan"))
+        md.append("| %s | %s | %.2f | %.2f | %.2f | %.2f | %s | %d | %.2f | %d | %s |" % (
+            r["method"], "sparse" if r["sparse"] else "full", r["ms"], r["limit_ms"], ratio_t, best,
             ("%.2f" % ratio_s) if r["sparse"] else "",
             r["bytes_max_rank"], ratio_b, r["msgs_max_rank"], "yes" if r["identical_to_first"] and r["ok"] else "NO"))
         summary["time_vs_limit"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
-                                         "sparse": r["sparse"], "ratio": ratio_t,
+                                         "sparse": r["sparse"], "ratio": ratio_t, "best_ratio": best,
                                          "ratio_with_scan": ratio_s if r["sparse"] else ratio_t})
         summary["bytes_vs_icet"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
                                          "sparse": r["sparse"], "ratio": ratio_b})
     if icet:
-        md.append("| IceT (%s) | sparse | %.2f | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
+        md.append("| IceT (%s) | sparse | %.2f | | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
             "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
             icet["ms"], icet["bytes_max_rank"], icet["msgs_max_rank"], icet["pixels_differing_from_ours"]))
     for m in ("pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send"):
@@ -130,6 +132,11 @@ md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of 
     cores, sum(1 for t in tl if t["ratio"] <= 1.5), len(tl),
     ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"], "sparse" if t["sparse"] else "full",
                                    fmt(t["ratio"])) for t in tl)))
+md.append("  Best-of-frames (fastest frame of the method / fastest limit frame, the estimate least"
+          " hurt by other processes): %d of %d within 1.5x; ratios: %s." % (
+              sum(1 for t in tl if t["best_ratio"] <= 1.5), len(tl),
+              ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"],
+                        "sparse" if t["sparse"] else "full", fmt(t["best_ratio"])) for t in tl)))
 md.append("  With one read pass over the depth buffer added to the limit for sparse rows (finding"
           " the active pixels needs it): %d of %d within 1.5x." % (
               sum(1 for t in tl if t["ratio_with_scan"] <= 1.5), len(tl)))
