@@ -38,6 +38,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <time.h>
 #include <vector>
 
 namespace
@@ -46,6 +47,14 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b)
 {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+// CPU time of the whole process (all its threads: ours, llvmpipe's), ms.
+// On a shared machine wall time stretches with the load; CPU time much less.
+double ProcessCpuMs()
+{
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 double Median(std::vector<double> v)
 {
@@ -229,13 +238,15 @@ int main(int argc, char* argv[])
   win->Render();
   win->WaitForCompletion();
   const double glFirst = Ms(t0, Clock::now());
-  std::vector<double> gl;
+  std::vector<double> gl, glCpu;
   for (int f = 0; f < frames; ++f)
   {
+    const double c0 = ProcessCpuMs();
     t0 = Clock::now();
     win->Render();
     win->WaitForCompletion();
     gl.push_back(Ms(t0, Clock::now()));
+    glCpu.push_back(ProcessCpuMs() - c0);
   }
   // read back once so the comparison below is of finished pixels
   std::vector<float> glz(static_cast<std::size_t>(size) * size);
@@ -252,12 +263,14 @@ int main(int argc, char* argv[])
     double Total, Convert, Transform, Shade, Setup, Raster;
   };
   std::vector<Frame> ours;
-  std::vector<double> totals;
+  std::vector<double> totals, oursCpu;
   for (int f = 0; f < frames; ++f)
   {
+    const double c0 = ProcessCpuMs();
     t0 = Clock::now();
     r->Render(ren, size, size, im);
     const double ms = Ms(t0, Clock::now());
+    oursCpu.push_back(ProcessCpuMs() - c0);
     ours.push_back({ ms, r->GetConvertTime(), r->GetTransformTime(), r->GetShadeTime(),
       r->GetSetupTime(), r->GetRasterTime() });
     totals.push_back(ms);
@@ -303,11 +316,12 @@ int main(int argc, char* argv[])
               "\"llvmpipe_first_ms\": %.2f, \"llvmpipe_ms\": %.2f, \"ours_first_ms\": %.2f, "
               "\"ours_ms\": %.2f, \"convert_ms\": %.3f, \"transform_ms\": %.3f, \"shade_ms\": %.3f, "
               "\"setup_ms\": %.3f, \"raster_ms\": %.3f, \"covered_px\": %zu, \"coverage_disagree_px\": "
-              "%zu, \"ours_flat_ms\": %.2f, \"ours_phong_ms\": %.2f}\n",
+              "%zu, \"ours_flat_ms\": %.2f, \"ours_phong_ms\": %.2f, \"llvmpipe_cpu_ms\": %.2f, "
+              "\"ours_cpu_ms\": %.2f}\n",
     scene.c_str(), threads, size, tris, points,
     static_cast<long long>(r->GetNumberOfRasterizedTriangles()),
     static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, buildMs, glFirst, Median(gl),
     oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree,
-    modeMs[0], modeMs[2]);
+    modeMs[0], modeMs[2], Median(glCpu), Median(oursCpu));
   return 0;
 }

@@ -54,6 +54,9 @@ for r in rows:
     r["bandwidth_floor_ms"] = bytes_min / bw[r["threads"]] * 1e3
     r["target_met_tenth_of_llvmpipe"] = r["ours_ms"] <= 0.1 * r["llvmpipe_ms"]
     r["target_met_10mtri_per_core"] = r["mtri_per_s_per_core"] >= 10
+    # load-robust view: CPU time of the process per frame (all threads)
+    r["cpu_ratio_ours_over_llvmpipe"] = r["ours_cpu_ms"] / r["llvmpipe_cpu_ms"]
+    r["mtri_per_cpu_s"] = r["triangles"] / (r["ours_cpu_ms"] * 1e-3) / 1e6
 cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
                      capture_output=True, text=True).stdout.strip()
 json.dump({"cpu": cpu, "runs": rows}, open(os.path.join(out, "rasterizer.json"), "w"), indent=1)
@@ -76,6 +79,14 @@ for r in rows:
              f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} | "
              f"{r['load_average_before']} |")
 L.append("")
+L.append("CPU time per frame (process CPU clock, all threads; less sensitive to the shared machine's load):")
+L.append("")
+L.append("| scene | threads | llvmpipe CPU ms | ours CPU ms | ours/llvmpipe (CPU) | Mtri per CPU-second |")
+L.append("|---|---|---|---|---|---|")
+for r in rows:
+    L.append(f"| {r['scene']} | {r['threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
+             f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
+L.append("")
 L.append("Stage columns are the Gouraud frame's (ms). LP_NUM_THREADS=1 still gives llvmpipe its "
          "calling thread (vertex work, setup) plus one rasterizer thread.")
 L.append("")
@@ -86,7 +97,9 @@ for r in rows:
              f"{r['mtri_per_s_per_core']:.1f} Mtri/s/core = {r['ns_per_triangle_core']:.0f} ns per triangle-core "
              f"(target 10: {'met' if r['target_met_10mtri_per_core'] else 'NOT met'}; platform.md's "
              f"setup+raster-only figure is 60-76 ns); the memory-bandwidth floor of the frame is "
-             f"{r['bandwidth_floor_ms']:.2f} ms ({r['bandwidth_floor_ms'] / r['ours_ms'] * 100:.0f}% of ours).")
+             f"{r['bandwidth_floor_ms']:.2f} ms ({r['bandwidth_floor_ms'] / r['ours_ms'] * 100:.0f}% of ours); "
+             f"by CPU time {r['mtri_per_cpu_s']:.1f} Mtri per CPU-second, "
+             f"{1 / r['cpu_ratio_ours_over_llvmpipe']:.2f}x less CPU than llvmpipe.")
 open(os.path.join(out, "rasterizer.md"), "w").write("\n".join(L) + "\n")
 print("\n".join(L))
 PY
