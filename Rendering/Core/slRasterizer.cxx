@@ -412,7 +412,9 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     const int b = k == 0 ? 2 : k - 1;
     const std::int64_t dx = static_cast<std::int64_t>(tri.X[b]) - tri.X[a];
     const std::int64_t dy = static_cast<std::int64_t>(tri.Y[b]) - tri.Y[a];
-    bias[k] = (dy < 0 || (dy == 0 && dx < 0)) ? 0 : -1; // top-left edges keep their centres
+    // top-left edges (dy < 0, or dy == 0 and dx < 0) keep their centres: bias 0,
+    // others -1; branch-free (the winding makes this unpredictable)
+    bias[k] = -static_cast<std::int64_t>(static_cast<int>(dy > 0) | (static_cast<int>(dy == 0) & static_cast<int>(dx > 0)));
     e[k] = dx * (cy - tri.Y[a]) - dy * (cx - tri.X[a]) + bias[k];
     sx[k] = -dy * RasterSubpixelScale;
     sy[k] = dx * RasterSubpixelScale;
