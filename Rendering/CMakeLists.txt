@@ -2,6 +2,7 @@
 set(classes
   vtkSortLastCompositor
   vtkSortLastRasterizer
+  vtkSortLastRenderPass
   )
 
 vtk_module_add_module(SortLast::Rendering

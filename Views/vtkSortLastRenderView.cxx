@@ -16,16 +16,19 @@ vtkSortLastRenderView::vtkSortLastRenderView()
   // (with IceT on more than one rank). Its Initialize() runs in that
   // constructor, too early for a subclass to change; so replace the whole
   // object, on every rank alike (this constructor runs on all of them).
+  // Detach the old one first: IceT's synchronizer resets the renderer's pass
+  // and observers when it lets go of the renderer.
+  this->SynchronizedRenderers->SetRenderer(nullptr);
+  this->SynchronizedRenderers->Delete();
   vtkSortLastSynchronizedRenderer* sync = vtkSortLastSynchronizedRenderer::New();
   sync->InitializeWithoutIceT(this->GetSession());
   sync->SetSortLastPass(this->SortLastPass);
   sync->SetRenderer(this->RenderView->GetRenderer());
-  this->SynchronizedRenderers->SetRenderer(nullptr);
-  this->SynchronizedRenderers->Delete();
   this->SynchronizedRenderers = sync;
   this->SortLastPass->SetSynchronizer(sync->GetParallelSynchronizerClassName());
 
   this->RemoteRenderingThreshold = 0.0;
+  this->UseFXAA = false;
 }
 
 vtkSortLastRenderView::~vtkSortLastRenderView()
@@ -36,6 +39,11 @@ vtkSortLastRenderView::~vtkSortLastRenderView()
 void vtkSortLastRenderView::SetRemoteRenderingThreshold(double)
 {
   this->Superclass::SetRemoteRenderingThreshold(0.0);
+}
+
+void vtkSortLastRenderView::SetUseFXAA(bool)
+{
+  this->Superclass::SetUseFXAA(false);
 }
 
 void vtkSortLastRenderView::SetCompositingAlgorithm(int a)

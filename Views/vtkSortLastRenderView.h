@@ -12,6 +12,8 @@
  * at 0): in client-server mode the server ranks render and the composite is
  * delivered to the client as an image, whatever the geometry size.
  *
+ * No FXAA (held off, see SetUseFXAA): images do not depend on the rank count.
+ *
  * Translucent geometry is not drawn (counted in the rasterizer); volumes are
  * not drawn. 2D overlays (text, orientation axes, scalar bars) are drawn by
  * ParaView's own overlay renderers over the composite.
@@ -49,6 +51,10 @@ public:
 
   /// Held at 0: this view always renders on the ranks that hold the data.
   void SetRemoteRenderingThreshold(double) override;
+
+  /// Held off: FXAA would smooth the composite on the root only when more
+  /// than one rank renders, so the image would change with the rank count.
+  void SetUseFXAA(bool) override;
 
   vtkSortLastRenderPass* GetSortLastPass() { return this->SortLastPass; }
 

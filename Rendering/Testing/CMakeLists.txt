@@ -4,10 +4,7 @@ set(py "${CMAKE_CURRENT_SOURCE_DIR}/Python")
 set(cxx "${CMAKE_CURRENT_SOURCE_DIR}/Cxx")
 
 # vtkSortLastRenderPass in plain VTK over MPI: one baseline for every rank count.
-# (Registered once the pass is in the module's class list.)
-if (TARGET SortLast::Rendering AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastCompositor.h"
-    AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../vtkSortLastRasterizer.h"
-    AND SORTLAST_RENDER_PASS_ENABLED)
+if (TARGET SortLast::Rendering)
 foreach (np 1 2 3 4 7)
   sortlast_add_cxx_test(NAME TestSortLastRenderPass SOURCES ${cxx}/TestSortLastRenderPass.cxx
     LIBRARIES SortLast::Rendering VTK::ParallelMPI VTK::TestingRendering VTK::FiltersSources

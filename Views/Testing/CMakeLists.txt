@@ -22,3 +22,14 @@ foreach (mode sortlast stock)
     ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:slIceTTripwire>")
 endforeach ()
 set_tests_properties(pvbatch.NoIceT.stock.np2 PROPERTIES WILL_FAIL TRUE)
+
+# The Qt client loads the plugin, creates the view, saves a screenshot.
+find_program(SORTLAST_PARAVIEW paraview)
+if (SORTLAST_PARAVIEW)
+  add_test(NAME gui.SortLastRenderView COMMAND ${SORTLAST_RUN} --xvfb --timeout 240 --
+    ${Python3_EXECUTABLE} ${SORTLAST_TESTING_DIR}/Scripts/run_gui_test.py --
+    ${SORTLAST_PARAVIEW} --dr --script=${py}/TestSortLastGUI.py --exit)
+  _sortlast_finish_test(gui.SortLastRenderView "slow" 240)
+else ()
+  message(STATUS "SortLast: no paraview client found; GUI smoke test not added")
+endif ()

@@ -22,6 +22,7 @@
 #include "vtkSortLastRenderPass.h"
 #include "vtkSphereSource.h"
 #include "vtkTesting.h"
+#include "vtkWindowToImageFilter.h"
 
 #include <cstdlib>
 #include <cstring>
@@ -117,9 +118,14 @@ int main(int argc, char* argv[])
     testing->AddArgument(tempDir.c_str());
     testing->AddArgument("-V");
     testing->AddArgument((baselineDir + "/TestSortLastRenderPass.png").c_str());
-    testing->SetRenderWindow(window);
+    // Capture without re-rendering: a render on rank 0 alone would wait
+    // forever for the other ranks in the (collective) compositing.
+    vtkNew<vtkWindowToImageFilter> capture;
+    capture->SetInput(window);
+    capture->ShouldRerenderOff();
+    capture->ReadFrontBufferOff();
     // Threshold as VTK's tests use; the image itself is deterministic.
-    result = testing->RegressionTest(10) == vtkTesting::PASSED ? 0 : 1;
+    result = testing->RegressionTest(capture, 10) == vtkTesting::PASSED ? 0 : 1;
     if (owners != 0 && emptyRoot)
     {
       std::cout << "root was meant to be empty" << std::endl;

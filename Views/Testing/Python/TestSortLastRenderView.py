@@ -63,7 +63,10 @@ triangles = spheres.GetDataInformation().GetNumberOfCells()
 
 stock = CreateView("RenderView")
 setup(stock)
+stock.UseFXAA = 0  # the SortLast view has none; compare like with like
 Show(spheres, stock)
+Render(stock)  # paraview.simple resets the camera on a view's first render
+camera(stock)
 Render(stock)
 stock_png = slt.temp_path("SortLastView_stock_%s.png" % tag)
 SaveScreenshot(stock_png, stock, ImageResolution=[W, H])
@@ -71,6 +74,8 @@ SaveScreenshot(stock_png, stock, ImageResolution=[W, H])
 view = CreateView("SortLastRenderView")
 setup(view)
 disp = Show(spheres, view)
+Render(view)
+camera(view)
 results = {}
 for shading in ("Phong", "Gouraud", "Flat"):
     view.Shading = shading

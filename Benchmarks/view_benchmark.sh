@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# End-to-end frame time of the SortLast view vs the stock RenderView (IceT +
+# llvmpipe), same pipeline and camera path, side by side in each run:
+# a 500k-triangle molecular scene and a large isosurface, 1024x1024, np 1 and 2.
+#   Benchmarks/view_benchmark.sh [build-dir]
+# Writes Benchmarks/results/view.json and view.md.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:-$here/build}"
+plugin="$(find "$build" -name SortLast.so | head -n1)"
+[ -n "$plugin" ] || { echo "no SortLast.so under $build; build first" >&2; exit 1; }
+out="$here/Benchmarks/results"; mkdir -p "$out"
+tmp="$(mktemp -d)"
+cores=$(nproc)
+for scene in molecules isosurface; do
+  for np in 1 2; do
+    threads=$(( cores / np > 0 ? cores / np : 1 ))
+    SORTLAST_PLUGIN="$plugin" PYTHONPATH="$here/Testing/Python" SORTLAST_TEMP_DIR="$tmp" \
+    LP_NUM_THREADS=$threads \
+      python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --mpi "$np" --timeout 1200 -- \
+      pvbatch --force-offscreen-rendering "$here/Benchmarks/view_frame.py" \
+        --scene "$scene" --frames 12 --threads "$threads" --json "$tmp/$scene-$np.json"
+  done
+done
+python3 - "$tmp" "$out" <<'PY'
+import glob, json, os, platform, subprocess, sys
+tmp, out = sys.argv[1], sys.argv[2]
+rows = [json.load(open(f)) for f in sorted(glob.glob(os.path.join(tmp, "*.json")))]
+json.dump(rows, open(os.path.join(out, "view.json"), "w"), indent=1)
+cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
+                     capture_output=True, text=True).stdout.strip()
+with open(os.path.join(out, "view.md"), "w") as f:
+    f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
+    f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 12 frames,"
+            " camera orbiting, both views in the same pvbatch run; threads per rank = cores/np"
+            " for both (LP_NUM_THREADS and RasterizerThreads).\n\n" % (cpu, os.cpu_count()))
+    f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target |\n")
+    f.write("|---|---|---|---|---|---|---|---|\n")
+    for r in rows:
+        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s |\n" % (
+            r["scene"], r["ranks"], r["triangles"], r["size"], r["stock_ms_median"],
+            r["sortlast_ms_median"], r["ratio_sortlast_over_stock"],
+            "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met"))
+print(open(os.path.join(out, "view.md")).read())
+PY
+rm -rf "$tmp"

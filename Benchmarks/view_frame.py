@@ -1,0 +1,79 @@
+"""End-to-end frame time: SortLastRenderView against the stock RenderView
+(IceT + llvmpipe) on the same pipeline and camera path, in one pvbatch run.
+
+mpirun -np N pvbatch view_frame.py --scene molecules|isosurface --frames F --json OUT
+Threads per rank for both renderers: cores / N (LP_NUM_THREADS must be set
+to the same by the caller; view_benchmark.sh does).
+"""
+import argparse
+import json
+import os
+import time
+
+from paraview.simple import *
+import sortlast_testing as slt
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--scene", default="molecules")
+ap.add_argument("--frames", type=int, default=10)
+ap.add_argument("--size", type=int, default=1024)
+ap.add_argument("--threads", type=int, default=1)
+ap.add_argument("--json", required=True)
+a = ap.parse_args()
+slt.load_plugin(globals())
+rank, ranks = slt.rank_info()
+
+if a.scene == "molecules":
+    # 2232 atoms x 224 triangles = 499,968 triangles (the anchor in platform.md)
+    src = Glyph(Input=SortLastDemoScene(NumberOfAtoms=2232), GlyphType="Sphere",
+                ScaleArray=["POINTS", "radius"], ScaleFactor=2.0, GlyphMode="All Points")
+    src.GlyphType.ThetaResolution = 16
+    src.GlyphType.PhiResolution = 9
+else:
+    wav = Wavelet(WholeExtent=[-100, 100, -100, 100, -100, 100])
+    src = Contour(Input=wav, ContourBy=["POINTS", "RTData"], Isosurfaces=[157.0],
+                  ComputeNormals=1)
+src.UpdatePipeline()
+triangles = src.GetDataInformation().GetNumberOfCells()
+
+
+def frame_times(view, frames):
+    view.ViewSize = [a.size, a.size]
+    view.OrientationAxesVisibility = 0
+    Show(src, view)
+    ResetCamera(view)
+    cam = GetActiveCamera() if False else view.GetActiveCamera()
+    Render(view)  # first frame: geometry upload / conversion, not timed
+    times = []
+    for i in range(frames):
+        cam.Azimuth(360.0 / frames)
+        t0 = time.perf_counter()
+        Render(view)
+        times.append(1000.0 * (time.perf_counter() - t0))
+    return sorted(times)
+
+
+stock = CreateView("RenderView")
+t_stock = frame_times(stock, a.frames)
+SaveScreenshot(slt.temp_path("bench_stock_%s_np%d.png" % (a.scene, ranks)), stock)
+Delete(stock)
+view = CreateView("SortLastRenderView")
+view.RasterizerThreads = a.threads
+t_sl = frame_times(view, a.frames)
+SaveScreenshot(slt.temp_path("bench_sortlast_%s_np%d.png" % (a.scene, ranks)), view)
+view.UpdatePropertyInformation()
+stats = json.loads(view.GetProperty("FrameStatistics").GetData())
+
+if rank == 0:
+    med = lambda t: t[len(t) // 2]
+    out = {"scene": a.scene, "ranks": ranks, "triangles": triangles, "size": a.size,
+           "threads_per_rank": a.threads, "frames": a.frames,
+           "stock_ms_median": med(t_stock), "sortlast_ms_median": med(t_sl),
+           "stock_ms": t_stock, "sortlast_ms": t_sl,
+           "ratio_sortlast_over_stock": med(t_sl) / med(t_stock),
+           "last_frame_statistics": stats}
+    with open(a.json, "w") as f:
+        json.dump(out, f, indent=1)
+    print("%s np=%d %d triangles %dx%d: stock %.1f ms, SortLast %.1f ms, ratio %.3f" %
+          (a.scene, ranks, triangles, a.size, a.size, med(t_stock), med(t_sl),
+           med(t_sl) / med(t_stock)))

@@ -1,0 +1,32 @@
+"""GUI smoke test, run by the Qt client: paraview --script=THIS --exit.
+
+Loads the plugin, creates the SortLast view, renders the demo scene, saves a
+screenshot and checks it. Writes $SORTLAST_GUI_MARKER only when every check
+passed (the client's exit code does not report script errors).
+"""
+import os
+from paraview.simple import *
+import sortlast_testing as slt
+
+slt.load_plugin(globals())
+view = CreateView("SortLastRenderView")
+AssignViewToLayout(view)
+view.ViewSize = [320, 240]
+view.OrientationAxesVisibility = 1
+scene = Glyph(Input=SortLastDemoScene(NumberOfAtoms=300), GlyphType="Sphere",
+              ScaleArray=["POINTS", "radius"], ScaleFactor=2.0, GlyphMode="All Points")
+Show(scene, view)
+ResetCamera(view)
+Render(view)
+png = slt.temp_path("SortLastGUI.png")
+SaveScreenshot(png, view, ImageResolution=[320, 240])
+img = slt.read_png(png)
+view.UpdatePropertyInformation()
+import json
+stats = json.loads(view.GetProperty("FrameStatistics").GetData())
+ok = (img.shape[0] == 240 and img.shape[1] == 320 and img[..., :3].max() > 100
+      and sum(stats["triangles"]) == scene.GetDataInformation().GetNumberOfCells())
+print("GUI smoke test:", "OK" if ok else "FAILED", stats)
+if ok:
+    with open(os.environ["SORTLAST_GUI_MARKER"], "w") as f:
+        f.write(json.dumps(stats))
