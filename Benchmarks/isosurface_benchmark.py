@@ -59,10 +59,13 @@ def vtk_run(argv):
         flt.Update()
         best = min(best, time.perf_counter() - t0)
         bestcpu = min(bestcpu, time.process_time() - c0)
+        if _ == 0:
+            first, firstcpu = time.perf_counter() - t0, time.process_time() - c0
         out = flt.GetOutput()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     nt = out.GetNumberOfCells()
-    rec = {"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "points": out.GetNumberOfPoints(), "triangles": nt, "peak_rss_kib": peak,
+    rec = {"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "first_ms": first * 1e3, "first_cpu_ms": firstcpu * 1e3,
+           "points": out.GetNumberOfPoints(), "triangles": nt, "peak_rss_kib": peak,
            "loaded_rss_kib": loaded, "backend": smp.GetBackend()}
     # Outside the timing: zero-area triangles and edges not shared by exactly two.
     if nt and nt < 8_000_000:
@@ -99,11 +102,13 @@ for r in range(repeat):
     m = MarchingCubesIsosurface(Input=tp, ContourValues=[iso], ComputeNormals=1, ComputeScalars=0)
     c0 = time.process_time(); t0 = time.perf_counter(); m.UpdatePipeline()
     best = min(best, time.perf_counter() - t0); bestcpu = min(bestcpu, time.process_time() - c0)
+    if r == 0:
+        first, firstcpu = time.perf_counter() - t0, time.process_time() - c0
     o = m.GetClientSideObject().GetOutputDataObject(0)
     nt, npts = o.GetNumberOfCells(), o.GetNumberOfPoints()
     Delete(m); del o
 from vtkmodules.vtkCommonCore import vtkSMPTools
-print(json.dumps({"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "points": npts, "triangles": nt,
+print(json.dumps({"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "first_ms": first * 1e3, "first_cpu_ms": firstcpu * 1e3, "points": npts, "triangles": nt,
                   "peak_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "loaded_rss_kib": loaded,
                   "backend": vtkSMPTools.GetBackend()}))
 """
@@ -211,6 +216,7 @@ def main():
         ref = fe.get((r["dataset"], r["threads"]))
         r["speed_vs_flyingedges"] = ref["ms"] / r["ms"] if ref else None
         r["cpu_speed_vs_flyingedges"] = ref["cpu_ms"] / r["cpu_ms"] if ref else None
+        r["first_cpu_speed_vs_flyingedges"] = ref["first_cpu_ms"] / r["first_cpu_ms"] if ref else None
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     meta = {"command": "Benchmarks/isosurface_benchmark.sh %s" % build, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
             "machine": os.uname().nodename, "cpus": os.cpu_count(), "normals": True,
@@ -225,17 +231,17 @@ def main():
                  "single-thread measure). Normals on, scalars off. Best of several runs, one process per row "
                  "(peak RSS is that process's).\n\n" % (meta["command"], meta["date"], meta["cpus"], load0[0],
                                                          meta["load_average_end"][0]))
-        fh.write("| data | threads | filter | wall ms | CPU ms | Mtri/s (wall) | Mvoxel/s (wall) | triangles | "
+        fh.write("| data | threads | filter | wall ms | CPU ms | first run CPU ms | Mtri/s (wall) | Mvoxel/s (wall) | triangles | "
                  "x FlyingEdges (wall) | x FlyingEdges (CPU) | peak MiB | above input MiB | zero-area tris | "
                  "edges not in 2 tris |\n")
-        fh.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+        fh.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in results:
             closed = r.get("edges_not_shared_by_two")
             if closed is None and "boundary_edges" in r:
                 closed = "%d (directed: boundary %d, non-manifold %d)" % (
                     r["boundary_edges"] + r["nonmanifold_edges"], r["boundary_edges"], r["nonmanifold_edges"])
-            fh.write("| %s | %d | %s | %.1f | %.1f | %.2f | %.1f | %d | %s | %s | %.1f | %.1f | %s | %s |\n" % (
-                r["dataset"], r["threads"], r["filter"], r["ms"], r["cpu_ms"], r["mtri_per_s"], r["mvox_per_s"],
+            fh.write("| %s | %d | %s | %.1f | %.1f | %.1f | %.2f | %.1f | %d | %s | %s | %.1f | %.1f | %s | %s |\n" % (
+                r["dataset"], r["threads"], r["filter"], r["ms"], r["cpu_ms"], r["first_cpu_ms"], r["mtri_per_s"], r["mvox_per_s"],
                 r["triangles"], "%.2f" % r["speed_vs_flyingedges"] if r["speed_vs_flyingedges"] else "-",
                 "%.2f" % r["cpu_speed_vs_flyingedges"] if r["cpu_speed_vs_flyingedges"] else "-", r["peak_mib"],
                 r["above_input_mib"], r.get("zero_area_triangles", "-"), "-" if closed is None else closed))

@@ -54,7 +54,7 @@ int main(int argc, char** argv)
   o.ComputeNormals = normals;
   o.DoublePoints = dbl;
 
-  double best = 1e300, bestCpu = 1e300;
+  double best = 1e300, bestCpu = 1e300, first = 0, firstCpu = 0;
   auto cpuNow = [] {
     timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
@@ -101,6 +101,11 @@ int main(int argc, char** argv)
     });
     const auto t1 = std::chrono::steady_clock::now();
     bestCpu = std::min(bestCpu, cpuNow() - c0);
+    if (r == 0)
+    {
+      first = std::chrono::duration<double, std::milli>(t1 - t0).count();
+      firstCpu = cpuNow() - c0;
+    }
     if (!res.Ok)
     {
       std::fprintf(stderr, "error: %s\n", res.Error.c_str());
@@ -132,9 +137,9 @@ int main(int argc, char** argv)
     if (directed.find(r) == directed.end())
       ++boundary;
   }
-  std::printf("{\"ms\": %.3f, \"cpu_ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, \"loaded_rss_kib\": %ld, "
+  std::printf("{\"ms\": %.3f, \"cpu_ms\": %.3f, \"first_ms\": %.3f, \"first_cpu_ms\": %.3f, \"points\": %lld, \"triangles\": %lld, \"peak_rss_kib\": %ld, \"loaded_rss_kib\": %ld, "
               "\"boundary_edges\": %lld, \"nonmanifold_edges\": %lld}\n",
-    best, bestCpu, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss, loaded.ru_maxrss,
+    best, bestCpu, first, firstCpu, static_cast<long long>(np), static_cast<long long>(nt), ru.ru_maxrss, loaded.ru_maxrss,
     static_cast<long long>(boundary), static_cast<long long>(nonManifold));
   return 0;
 }

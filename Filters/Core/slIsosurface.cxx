@@ -260,8 +260,15 @@ public:
   template <typename F>
   void ForCells(const SliceClass& s0, const SliceClass& s1, F&& f) const
   {
-    const int nx = this->L.N[0], ny = this->L.N[1];
-    for (int j = 0; j + 1 < ny; ++j)
+    for (int j = 0; j + 1 < this->L.N[1]; ++j)
+      this->ForCellsRow(s0, s1, j, f);
+  }
+
+  // The cells of row j of the layer (between vertex rows j and j + 1).
+  template <typename F>
+  void ForCellsRow(const SliceClass& s0, const SliceClass& s1, int j, F& f) const
+  {
+    const int nx = this->L.N[0];
     {
       const SliceClass* ss[4] = { &s0, &s0, &s1, &s1 };
       const int rows[4] = { j, j + 1, j, j + 1 };
@@ -270,7 +277,7 @@ public:
       // Cells i with both corners in [a - 1, b]: i in [a - 1, b).
       const int cs = std::max(a - 1, 0), ce = std::min(b, nx - 1);
       if (cs >= ce)
-        continue;
+        return;
       const std::size_t o0 = static_cast<std::size_t>(j) * nx;
       const std::uint8_t* r0 = s0.C.data() + o0;
       const std::uint8_t* r1 = r0 + nx;
@@ -464,59 +471,62 @@ public:
   void Edges(int k, const SliceClass& s, std::int64_t* xid, std::int64_t* yid, std::int64_t& next,
     const IsoBuffers& out) const
   {
-    const int nx = this->L.N[0], ny = this->L.N[1];
-    for (int j = 0; j < ny; ++j)
-    {
-      const std::size_t o = static_cast<std::size_t>(j) * nx;
-      const std::uint8_t* c = s.C.data() + o;
-      for (int i = s.Lo[j]; i <= s.Hi[j]; ++i)
-        if ((c[i] ^ c[i + 1]) == 1)
-        {
-          xid[o + i] = next;
-          if (Write)
-            this->EmitPoint<0>(out, next, i, j, k);
-          ++next;
-        }
-      if (j + 1 < ny)
-      {
-        const SliceClass* ss[2] = { &s, &s };
-        const int rows[2] = { j, j + 1 };
-        int a, b;
-        VertexRange(ss, rows, 2, nx, a, b);
-        const std::uint8_t* c1 = c + nx;
-        for (int i = a; i < b; ++i)
-          if ((c[i] ^ c1[i]) == 1)
-          {
-            yid[o + i] = next;
-            if (Write)
-              this->EmitPoint<1>(out, next, i, j, k);
-            ++next;
-          }
-      }
-    }
+    for (int j = 0; j < this->L.N[1]; ++j)
+      this->EdgesRow<Write>(k, j, s, xid, yid, next, out);
   }
 
-  void ZEdges(int k, const SliceClass& s0, const SliceClass& s1, std::int64_t* zid, std::int64_t& next,
+  template <bool Write>
+  void EdgesRow(int k, int j, const SliceClass& s, std::int64_t* xid, std::int64_t* yid, std::int64_t& next,
     const IsoBuffers& out) const
   {
     const int nx = this->L.N[0], ny = this->L.N[1];
-    for (int j = 0; j < ny; ++j)
+    const std::size_t o = static_cast<std::size_t>(j) * nx;
+    const std::uint8_t* c = s.C.data() + o;
+    for (int i = s.Lo[j]; i <= s.Hi[j]; ++i)
+      if ((c[i] ^ c[i + 1]) == 1)
+      {
+        xid[o + i] = next;
+        if (Write)
+          this->EmitPoint<0>(out, next, i, j, k);
+        ++next;
+      }
+    if (j + 1 < ny)
     {
-      const SliceClass* ss[2] = { &s0, &s1 };
-      const int rows[2] = { j, j };
+      const SliceClass* ss[2] = { &s, &s };
+      const int rows[2] = { j, j + 1 };
       int a, b;
       VertexRange(ss, rows, 2, nx, a, b);
-      const std::size_t o = static_cast<std::size_t>(j) * nx;
-      const std::uint8_t* c0 = s0.C.data() + o;
-      const std::uint8_t* c1 = s1.C.data() + o;
+      const std::uint8_t* c1 = c + nx;
       for (int i = a; i < b; ++i)
-        if ((c0[i] ^ c1[i]) == 1)
+        if ((c[i] ^ c1[i]) == 1)
         {
-          zid[o + i] = next;
-          this->EmitPoint<2>(out, next, i, j, k);
+          yid[o + i] = next;
+          if (Write)
+            this->EmitPoint<1>(out, next, i, j, k);
           ++next;
         }
     }
+  }
+
+  // Ids and points of the z-edges from slice k to k + 1 on row j.
+  void ZEdgesRow(int k, int j, const SliceClass& s0, const SliceClass& s1, std::int64_t* zid,
+    std::int64_t& next, const IsoBuffers& out) const
+  {
+    const int nx = this->L.N[0];
+    const SliceClass* ss[2] = { &s0, &s1 };
+    const int rows[2] = { j, j };
+    int a, b;
+    VertexRange(ss, rows, 2, nx, a, b);
+    const std::size_t o = static_cast<std::size_t>(j) * nx;
+    const std::uint8_t* c0 = s0.C.data() + o;
+    const std::uint8_t* c1 = s1.C.data() + o;
+    for (int i = a; i < b; ++i)
+      if ((c0[i] ^ c1[i]) == 1)
+      {
+        zid[o + i] = next;
+        this->EmitPoint<2>(out, next, i, j, k);
+        ++next;
+      }
   }
 
   // Pass 1 over slices [a, b): points owned (x/y-edges of those slices, z-edges
@@ -564,19 +574,17 @@ public:
     {
       const int c = (k - a) & 1, d = c ^ 1;
       this->Classify(k + 1, s[d]);
-      this->ZEdges(k, s[c], s[d], zid, next, out);
-      if (k + 1 < b)
-        this->Edges<true>(k + 1, s[d], xid[d], yid[d], next, out);
-      else
-      {
-        std::int64_t other = p1; // the next slab's first point: same order
-        this->Edges<false>(k + 1, s[d], xid[d], yid[d], other, out);
-      }
+      // Block order: Z(k) then XY(k + 1). Both are made row by row, interleaved
+      // with the cell rows they complete, so the ids read back are still in
+      // cache; the XY ids start after all of Z(k) (counted first).
+      std::int64_t zNext = next;
+      const bool ownXY = k + 1 < b;
+      std::int64_t xyNext = ownXY ? next + this->CountZ(s[c], s[d]) : p1;
       const std::int64_t* e[12] = { xid[c], xid[c] + nx, xid[d], xid[d] + nx, yid[c], yid[c] + 1,
         yid[d], yid[d] + 1, zid, zid + 1, zid + nx, zid + nx + 1 };
       std::int64_t* tout = out.Triangles;
       const MarchingCubesCase* cases = this->Cases;
-      this->ForCells(s[c], s[d], [&](unsigned cas, int j, int i) {
+      auto emit = [&](unsigned cas, int j, int i) {
         const MarchingCubesCase& mc = cases[cas];
         const std::size_t o = static_cast<std::size_t>(j) * nx + i;
         std::int64_t* t = tout + 3 * tri;
@@ -584,7 +592,18 @@ public:
         for (int v = 0; v < m; ++v)
           t[v] = e[mc.Edges[v]][o];
         tri += mc.NumberOfTriangles;
-      });
+      };
+      for (int j = 0; j < ny; ++j)
+      {
+        this->ZEdgesRow(k, j, s[c], s[d], zid, zNext, out);
+        if (ownXY)
+          this->EdgesRow<true>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
+        else
+          this->EdgesRow<false>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
+        if (j > 0)
+          this->ForCellsRow(s[c], s[d], j - 1, emit);
+      }
+      next = ownXY ? xyNext : zNext;
     }
     return next == p1 && tri == t1;
   }
@@ -809,7 +828,7 @@ IsoResult Isosurface(
 void* IsoAllocateOutput(std::size_t bytes)
 {
   constexpr std::size_t huge = std::size_t(2) << 20;
-  if (bytes < huge)
+  if (bytes < huge || std::getenv("SORTLAST_NO_HUGE_PAGES"))
     return std::malloc(bytes > 0 ? bytes : 1);
   const std::size_t rounded = (bytes + huge - 1) / huge * huge;
   void* p = std::aligned_alloc(huge, rounded);
