@@ -23,6 +23,7 @@
           <Entry text="Pairwise Tree" value="0"/>
           <Entry text="Binary Swap" value="1"/>
           <Entry text="Dynamic Pairing" value="2"/>
+          <Entry text="Direct Send" value="3"/>
         </EnumerationDomain>
         <Documentation>
           How the ranks' images are merged. Pairwise Tree: each rank paired
@@ -30,7 +31,9 @@
           Swap: each round exchanges half of the region still owned, then a
           gather to the root. Dynamic Pairing: ranks are paired in the order
           they finish rasterizing, so a slow rank does not stall the others.
-          All give the same image for any number of ranks.
+          Direct Send: one all-to-all round, each rank merging its own share
+          of the image (fewest bytes with sparse images). All give the same
+          image for any number of ranks.
         </Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="SparseCompositing" command="SetSparseCompositing"
@@ -53,6 +56,16 @@
           Flat: one colour per triangle (fastest). Gouraud: lighting per
           vertex, interpolated (default). Phong: lighting per pixel from
           interpolated normals (closest to the OpenGL view, slowest).
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="LoadBalancing" command="SetLoadBalancing"
+        number_of_elements="1" default_values="0">
+        <BooleanDomain name="bool"/>
+        <Documentation>
+          Before rasterizing, spread the triangles so every rank holds the
+          same number (the seed's distributed triangle buffer). Helps when
+          ranks hold very unequal shares; costs the exchange every frame.
+          FrameStatistics shows triangles per rank before and after.
         </Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="RasterizerThreads" command="SetNumberOfRasterizerThreads"

@@ -6,6 +6,7 @@ set(classes
   )
 
 vtk_module_add_module(SortLast::Rendering
-  CLASSES ${classes})
+  CLASSES ${classes}
+  PRIVATE_HEADERS vtkSortLastControllerCommunicator.h)
 # PUBLIC: the adapters take sortlast::ImageRGBAZ (Core/slImage.h) in their API.
 vtk_module_link(SortLast::Rendering PUBLIC SortLastRenderingCore)

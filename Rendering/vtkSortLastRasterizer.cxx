@@ -438,15 +438,25 @@ bool vtkSortLastRasterizer::Render(
   vtkRenderer* ren, int width, int height, sortlast::ImageRGBAZ& image)
 {
   const auto t0 = Clock::now();
-  this->NumberOfTriangles = 0;
-  this->NumberOfRejectedTriangles = this->NumberOfCulledTriangles = 0;
-  this->NumberOfRasterizedTriangles = 0;
+  sortlast::RasterScene scene;
+  if (!this->BuildScene(ren, width, height, scene))
+  {
+    return false;
+  }
+  const bool ok = this->RenderScene(scene, image);
+  this->TotalTime = Ms(t0, Clock::now());
+  return ok;
+}
+
+bool vtkSortLastRasterizer::BuildScene(
+  vtkRenderer* ren, int width, int height, sortlast::RasterScene& scene)
+{
+  const auto t0 = Clock::now();
   this->NumberOfSkippedProps = 0;
-  this->ConvertTime = this->TransformTime = this->SetupTime = this->RasterTime = 0;
-  this->ShadeTime = this->TotalTime = 0;
+  this->ConvertTime = 0;
+  scene = sortlast::RasterScene();
   if (width <= 0 || height <= 0)
   {
-    image.Resize(0, 0);
     return true;
   }
   if (!ren)
@@ -455,7 +465,6 @@ bool vtkSortLastRasterizer::Render(
     return false;
   }
   vtkInternals& in = *this->Internals;
-  sortlast::RasterScene scene;
   scene.Width = width;
   scene.Height = height;
 
@@ -622,9 +631,25 @@ bool vtkSortLastRasterizer::Render(
   {
     it = it->second.Seen ? std::next(it) : in.Cache.erase(it);
   }
-  const auto t1 = Clock::now();
-  this->ConvertTime = Ms(t0, t1);
+  this->ConvertTime = Ms(t0, Clock::now());
+  return true;
+}
 
+bool vtkSortLastRasterizer::RenderScene(
+  const sortlast::RasterScene& scene, sortlast::ImageRGBAZ& image)
+{
+  const auto t0 = Clock::now();
+  this->NumberOfTriangles = 0;
+  this->NumberOfRejectedTriangles = this->NumberOfCulledTriangles = 0;
+  this->NumberOfRasterizedTriangles = 0;
+  this->TransformTime = this->SetupTime = this->RasterTime = 0;
+  this->ShadeTime = this->TotalTime = 0;
+  if (scene.Width <= 0 || scene.Height <= 0)
+  {
+    image.Resize(0, 0);
+    return true;
+  }
+  vtkInternals& in = *this->Internals;
   sortlast::RasterOptions options;
   options.Shading = static_cast<sortlast::RasterShading>(this->ShadingMode);
   options.NumberOfThreads = this->NumberOfThreads;

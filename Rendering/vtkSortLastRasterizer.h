@@ -53,7 +53,8 @@
 
 #include "SortLastRenderingModule.h"
 #include "vtkObject.h"
-#include "slImage.h" // for sortlast::ImageRGBAZ
+#include "slImage.h"       // for sortlast::ImageRGBAZ
+#include "slRasterScene.h" // for sortlast::RasterScene
 
 #include <memory>
 
@@ -100,6 +101,17 @@ public:
   /// gives an empty image and true. Returns false (and vtkErrorMacro) on
   /// error (no renderer, viewport over 16384 pixels).
   bool Render(vtkRenderer* ren, int width, int height, sortlast::ImageRGBAZ& image);
+
+  ///@{
+  /// Render() in its two halves, for callers that change the scene between
+  /// them (vtkSortLastRenderPass's load balancing moves triangles between
+  /// ranks). BuildScene reads `ren` into `scene`, whose arrays point into this
+  /// object's cache: valid until the next BuildScene/Render/ReleaseCache.
+  /// RenderScene rasterizes any scene and sets the triangle counts and stage
+  /// times (TotalTime: this call only).
+  bool BuildScene(vtkRenderer* ren, int width, int height, sortlast::RasterScene& scene);
+  bool RenderScene(const sortlast::RasterScene& scene, sortlast::ImageRGBAZ& image);
+  ///@}
 
   /// Triangles submitted in the last Render.
   vtkGetMacro(NumberOfTriangles, vtkIdType);

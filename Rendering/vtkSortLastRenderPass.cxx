@@ -14,12 +14,15 @@
 #include "vtkRenderer.h"
 #include "vtkShaderProgram.h"
 #include "vtkSortLastCompositor.h"
+#include "vtkSortLastControllerCommunicator.h"
 #include "vtkSortLastRasterizer.h"
 #include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtk_glew.h"
 
 #include "slImage.h"
+#include "slRasterScene.h"
+#include "slTriangleBalance.h"
 
 #include <chrono>
 #include <cstring>
@@ -47,6 +50,21 @@ void main()
   gl_FragDepth = z;
 }
 )GLSL";
+
+const char* AlgorithmName(int a)
+{
+  switch (a)
+  {
+    case vtkSortLastCompositor::BINARY_SWAP:
+      return "Binary Swap";
+    case vtkSortLastCompositor::DYNAMIC_PAIRING:
+      return "Dynamic Pairing";
+    case vtkSortLastCompositor::DIRECT_SEND:
+      return "Direct Send";
+    default:
+      return "Pairwise Tree";
+  }
+}
 
 double MillisecondsSince(std::chrono::steady_clock::time_point t0)
 {
@@ -177,13 +195,48 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   // 1. Rasterize this rank's geometry. A failure still leaves an empty image
   //    of the right size: the compositing below is collective.
   auto t0 = std::chrono::steady_clock::now();
-  if (!in.Rasterizer->Render(ren, width, height, in.Image))
+  sortlast::BalanceStats balance;
+  double balanceMs = 0;
+  bool rastered = false;
+  if (this->LoadBalancing && ranks > 1)
+  {
+    // Build this rank's scene, even out the triangles over the ranks
+    // (collective: also when this rank's build failed), rasterize the share.
+    sortlast::RasterScene scene;
+    const bool built = in.Rasterizer->BuildScene(ren, width, height, scene);
+    if (!built)
+    {
+      scene = sortlast::RasterScene();
+      scene.Width = width;
+      scene.Height = height;
+    }
+    const auto tb = std::chrono::steady_clock::now();
+    vtkSortLastControllerCommunicator comm(controller);
+    sortlast::TriangleSoup share;
+    const bool balanced =
+      sortlast::BalanceTriangles(comm, sortlast::FlattenScene(scene), share, &balance);
+    balanceMs = MillisecondsSince(tb);
+    if (!balanced)
+    {
+      vtkErrorMacro("Load balancing failed; this rank draws nothing this frame.");
+      share.Clear();
+    }
+    sortlast::BalancedSceneStorage storage;
+    rastered = built &&
+      in.Rasterizer->RenderScene(sortlast::BuildBalancedScene(share, scene, storage), in.Image);
+  }
+  else
+  {
+    rastered = in.Rasterizer->Render(ren, width, height, in.Image);
+    balance.TrianglesBefore = balance.TrianglesAfter = in.Rasterizer->GetNumberOfTriangles();
+  }
+  if (!rastered)
   {
     in.Image.Resize(width, height);
     const std::uint8_t none[4] = { 0, 0, 0, 0 };
     in.Image.Clear(none);
   }
-  const double rasterMs = MillisecondsSince(t0);
+  const double rasterMs = MillisecondsSince(t0) - balanceMs;
   const double triangles = static_cast<double>(in.Rasterizer->GetNumberOfTriangles());
   this->NumberOfRenderedProps = s->GetPropArrayCount();
 
@@ -201,18 +254,21 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  const double mine[6] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
+  constexpr int NumberOfStats = 9;
+  const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
-    static_cast<double>(in.Compositor->GetMessagesSent()) };
-  std::vector<double> all(6 * ranks, 0.0);
+    static_cast<double>(in.Compositor->GetMessagesSent()),
+    static_cast<double>(balance.TrianglesBefore), balanceMs,
+    static_cast<double>(balance.BytesSent) };
+  std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
-    controller->Gather(mine, all.data(), 6, 0);
+    controller->Gather(mine, all.data(), NumberOfStats, 0);
   }
   else
   {
-    std::copy(mine, mine + 6, all.begin());
+    std::copy(mine, mine + NumberOfStats, all.begin());
   }
 
   // 4. The composite into rank 0's framebuffer.
@@ -275,27 +331,24 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
 
   // 5. FrameStatistics as JSON (lists indexed by rank).
   std::ostringstream js;
-  const char* names[6] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
-    "bytes_received", "messages" };
+  const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
+    "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""
-     << (in.Compositor->GetAlgorithm() == vtkSortLastCompositor::BINARY_SWAP
-            ? "Binary Swap"
-            : in.Compositor->GetAlgorithm() == vtkSortLastCompositor::DYNAMIC_PAIRING
-            ? "Dynamic Pairing"
-            : "Pairwise Tree")
+     << AlgorithmName(in.Compositor->GetAlgorithm())
      << "\", \"sparse\": " << (in.Compositor->GetSparse() ? "true" : "false")
      << ", \"synchronizer\": \"" << this->Synchronizer << "\""
      << ", \"shading\": " << in.Rasterizer->GetShadingMode() << ", \"width\": " << width
      << ", \"height\": " << height << ", \"composited\": " << (composited ? "true" : "false")
      << ", \"total_ms\": " << MillisecondsSince(frameStart);
-  for (int k = 0; k < 6; ++k)
+  js << ", \"load_balancing\": " << (this->LoadBalancing ? "true" : "false");
+  for (int k = 0; k < NumberOfStats; ++k)
   {
     js << ", \"" << names[k] << "\": [";
     for (int r = 0; r < ranks; ++r)
     {
-      js << (r ? ", " : "") << all[6 * r + k];
+      js << (r ? ", " : "") << all[NumberOfStats * r + k];
     }
     js << "]";
   }
@@ -315,6 +368,7 @@ void vtkSortLastRenderPass::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "CompositingAlgorithm: " << this->Internals->Compositor->GetAlgorithm() << "\n";
   os << indent << "SparseCompositing: " << this->Internals->Compositor->GetSparse() << "\n";
   os << indent << "Shading: " << this->Internals->Rasterizer->GetShadingMode() << "\n";
+  os << indent << "LoadBalancing: " << this->LoadBalancing << "\n";
   os << indent << "RankImageDirectory: " << this->RankImageDirectory << "\n";
   os << indent << "FrameStatistics: " << this->FrameStatistics << "\n";
 }

@@ -59,7 +59,7 @@ public:
 
   ///@{
   /// vtkSortLastCompositor::Algorithms (0 pairwise tree, 1 binary swap,
-  /// 2 dynamic pairing). Default 0.
+  /// 2 dynamic pairing, 3 direct send). Default 0.
   void SetCompositingAlgorithm(int);
   int GetCompositingAlgorithm();
   ///@}
@@ -74,6 +74,19 @@ public:
   /// vtkSortLastRasterizer::ShadingModes (0 flat, 1 Gouraud, 2 Phong). Default 1.
   void SetShading(int);
   int GetShading();
+  ///@}
+
+  ///@{
+  /// Load balancing, the seed's distributed triangle buffer: before
+  /// rasterizing, every rank's triangles are spread so each rank holds
+  /// floor/ceil of total/P of them (Core/slTriangleBalance.h), in their
+  /// global order. Costs the triangle exchange every frame; pays when ranks
+  /// hold very unequal shares. Default off. FrameStatistics then reports
+  /// triangles per rank after balancing, and triangles_before,
+  /// balance_ms, balance_bytes_sent per rank.
+  vtkSetMacro(LoadBalancing, bool);
+  vtkGetMacro(LoadBalancing, bool);
+  vtkBooleanMacro(LoadBalancing, bool);
   ///@}
 
   ///@{
@@ -114,6 +127,7 @@ protected:
   ~vtkSortLastRenderPass() override;
 
   vtkMultiProcessController* Controller = nullptr;
+  bool LoadBalancing = false;
   std::string RankImageDirectory;
   std::string FrameStatistics = "{}";
   std::string Synchronizer;

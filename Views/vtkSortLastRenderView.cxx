@@ -61,6 +61,11 @@ void vtkSortLastRenderView::SetShading(int s)
   this->SortLastPass->SetShading(s);
 }
 
+void vtkSortLastRenderView::SetLoadBalancing(bool b)
+{
+  this->SortLastPass->SetLoadBalancing(b);
+}
+
 void vtkSortLastRenderView::SetNumberOfRasterizerThreads(int n)
 {
   this->SortLastPass->SetNumberOfThreads(n);

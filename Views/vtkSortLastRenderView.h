@@ -38,6 +38,7 @@ public:
   void SetCompositingAlgorithm(int);
   void SetSparseCompositing(bool);
   void SetShading(int);
+  void SetLoadBalancing(bool);
   void SetNumberOfRasterizerThreads(int);
   void SetRankImageDirectory(const char*);
   ///@}

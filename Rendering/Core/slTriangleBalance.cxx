@@ -163,6 +163,7 @@ TriangleSoup FlattenScene(const RasterScene& scene)
     mat.HasColors = mesh.Colors != nullptr;
     mat.BackfaceCulling = mesh.BackfaceCulling;
     mat.FrontfaceCulling = mesh.FrontfaceCulling;
+    mat.Lighting = mesh.Lighting;
     const auto materialId = static_cast<std::uint32_t>(soup.Materials.size());
     soup.Materials.push_back(mat);
 
@@ -451,6 +452,7 @@ RasterScene BuildBalancedScene(
     mesh.Material = sm.Material;
     mesh.BackfaceCulling = sm.BackfaceCulling != 0;
     mesh.FrontfaceCulling = sm.FrontfaceCulling != 0;
+    mesh.Lighting = sm.Lighting != 0;
     // Bounds for the whole-mesh trivial reject, NaN points left out.
     double b[6] = { INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY };
     const double* p = storage.Points[m].data();

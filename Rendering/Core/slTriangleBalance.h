@@ -21,7 +21,10 @@
 //                    the result into a RasterScene for the rasterizer.
 //
 // Not here: anything VTK or MPI; clipping or culling (the rasterizer does
-// it); materials are sent with the triangles that use them.
+// it); materials are sent with the triangles that use them. Colour-table
+// coordinates (RasterMesh::ColorCoordinates) are not moved: moved triangles
+// carry their per-vertex colours, so Phong interpolates colours for them
+// instead of looking the table up per pixel.
 #ifndef slTriangleBalance_h
 #define slTriangleBalance_h
 
@@ -45,6 +48,7 @@ struct SoupMaterial
   std::uint8_t HasColors = 0;  // per-vertex colours replace Color (as in VTK)
   std::uint8_t BackfaceCulling = 0;
   std::uint8_t FrontfaceCulling = 0;
+  std::uint8_t Lighting = 1;
 };
 
 /// Triangles with everything needed to draw them, 3 vertices each.

@@ -3,7 +3,9 @@
 Runs in pvbatch (any -np) or, with $SORTLAST_SERVER_PORT set, as a pvpython
 client of a pvserver. Checks, each against an independent reference:
 - the SortLast image of a scene equals the stock RenderView's (IceT/llvmpipe
-  in parallel) within stated thresholds: Phong mean <= 2, 99th pct <= 48;
+  in parallel, FXAA off in both) within stated thresholds, in 8-bit levels of
+  the largest channel difference: Phong mean <= 0.1 and 99th percentile <= 1
+  (measured 0.010 and 0); Gouraud mean <= 2 and p99 <= 30 (1.33, 15);
 - the image is the same for every rank count: it must equal the baseline
   Testing/Data/Baseline/TestSortLastRenderView.png (made at np=1) exactly;
 - FrameStatistics: one entry per rank, triangles summing to the scene's;
@@ -86,9 +88,9 @@ for shading in ("Phong", "Gouraud", "Flat"):
     print("difference to stock RenderView, %s: mean %.3f p99 %.1f max %.0f" %
           ((shading,) + results[shading]))
 mean, p99, mx = results["Phong"]
-slt.check(mean <= 2.0 and p99 <= 48, "Phong differs from the stock view: %s" % (results["Phong"],))
-slt.check(results["Gouraud"][0] <= 4.0, "Gouraud differs from the stock view: %s" %
-          (results["Gouraud"],))
+slt.check(mean <= 0.1 and p99 <= 1, "Phong differs from the stock view: %s" % (results["Phong"],))
+slt.check(results["Gouraud"][0] <= 2.0 and results["Gouraud"][1] <= 30,
+          "Gouraud differs from the stock view: %s" % (results["Gouraud"],))
 
 # Identical for every rank count, every algorithm, full or sparse.
 view.Shading = "Phong"
@@ -118,6 +120,24 @@ for algorithm in ("Pairwise Tree", "Binary Swap", "Dynamic Pairing"):
             slt.check(sum(st["bytes_sent"]) > 0, "no bytes sent between %d ranks" % ranks)
 print("FrameStatistics:", json.dumps(stats(view)))
 
+# Load balancing: every rank rasterizes floor/ceil(T/P) triangles, same image.
+view.CompositingAlgorithm = "Pairwise Tree"
+view.SparseCompositing = 1
+view.LoadBalancing = 1
+Render(view)
+png = slt.temp_path("SortLastView_balanced_%s.png" % tag)
+SaveScreenshot(png, view, ImageResolution=[W, H])
+st = stats(view)
+print("balanced: before", st["triangles_before"], "after", st["triangles"])
+slt.check(sum(st["triangles"]) == triangles and sum(st["triangles_before"]) == triangles,
+          "balancing lost triangles: %s -> %s" % (st["triangles_before"], st["triangles"]))
+slt.check(max(st["triangles"]) - min(st["triangles"]) <= 1, "unbalanced: %s" % st["triangles"])
+# Moved triangles carry vertex colours instead of the colour texture
+# coordinate, so Phong may differ from the baseline by a level here and there.
+d = slt.image_difference(slt.read_png(png), slt.read_png(baseline))
+slt.check(d[0] <= 1.0, "balanced image differs from the baseline: %s" % (d,))
+view.LoadBalancing = 0
+
 # The synchronizer the ranks that rendered used (in client-server mode the
 # server's, reported through FrameStatistics).
 syncname = stats(view)["synchronizer"]
@@ -137,6 +157,11 @@ Render(view)
 st = stats(view)
 slt.check(sum(1 for t in st["triangles"] if t > 0) == 1, "one atom on more than one rank: %s" %
           st["triangles"])
+view.LoadBalancing = 1  # all triangles on one rank: balancing spreads them
+Render(view)
+st = stats(view)
+slt.check(max(st["triangles"]) - min(st["triangles"]) <= 1, "not spread: %s" % st["triangles"])
+view.LoadBalancing = 0
 Hide(lonely_glyph, view)
 Render(view)  # nothing visible anywhere
 slt.check(sum(stats(view)["triangles"]) == 0, "hidden geometry was rasterized")
