@@ -359,7 +359,18 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   h.X1 = exact.X1;
   h.Y1 = exact.Y1;
   const std::size_t pairs = scratchRuns.size() / 2;
-  if (b.NumberOfActive + pairs > n)
+  // Opaque: every active alpha is 255 (what an opaque renderer writes): store
+  // depths and RGB only, 7 bytes per active pixel instead of 8.
+  bool opaque = b.NumberOfActive > 0;
+  {
+    const PixelKey* act = out.data() + 4;
+    for (std::size_t i = 0; i < b.NumberOfActive && opaque; ++i)
+    {
+      opaque = (act[i] & 0xff000000ull) == 0xff000000ull;
+    }
+  }
+  const std::size_t sparseBytes = (opaque ? 7 : 8) * b.NumberOfActive + 8 * pairs;
+  if (sparseBytes > 8 * n)
   {
     h.Format = SparseHeader::Raw;
     h.Runs = 0;
@@ -374,15 +385,44 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
     }
     return SparseBound(n);
   }
-  h.Format = SparseHeader::Sparse;
+  const std::size_t A = b.NumberOfActive;
+  PixelKey* act = out.data() + 4;
   h.Runs = static_cast<std::uint32_t>(pairs);
-  h.Active = static_cast<std::uint32_t>(b.NumberOfActive);
+  h.Active = static_cast<std::uint32_t>(A);
+  if (!opaque)
+  {
+    h.Format = SparseHeader::Sparse;
+    WriteHeader(out.data(), h);
+    if (pairs)
+    {
+      std::memcpy(act + A, scratchRuns.data(), 8 * pairs);
+    }
+    return sizeof(SparseHeader) + 8 * (A + pairs);
+  }
+  h.Format = SparseHeader::SparseOpaque;
   WriteHeader(out.data(), h);
+  thread_local std::vector<unsigned char> rgb;
+  rgb.resize(3 * A);
+  for (std::size_t i = 0; i < A; ++i)
+  {
+    const std::uint32_t c = static_cast<std::uint32_t>(act[i]);
+    rgb[3 * i + 0] = static_cast<unsigned char>(c);
+    rgb[3 * i + 1] = static_cast<unsigned char>(c >> 8);
+    rgb[3 * i + 2] = static_cast<unsigned char>(c >> 16);
+  }
+  unsigned char* bytesOut = reinterpret_cast<unsigned char*>(act);
+  for (std::size_t i = 0; i < A; ++i)
+  {
+    // In place and in order: bytes [4i, 4i + 4) belong to keys already read.
+    const std::uint32_t m = static_cast<std::uint32_t>(act[i] >> 32);
+    std::memcpy(bytesOut + 4 * i, &m, 4);
+  }
+  std::memcpy(bytesOut + 4 * A, rgb.data(), 3 * A);
   if (pairs)
   {
-    std::memcpy(out.data() + 4 + b.NumberOfActive, scratchRuns.data(), 8 * pairs);
+    std::memcpy(bytesOut + 7 * A, scratchRuns.data(), 8 * pairs);
   }
-  return sizeof(SparseHeader) + 8 * (b.NumberOfActive + pairs);
+  return sizeof(SparseHeader) + 7 * A + 8 * pairs;
 }
 
 namespace
@@ -447,14 +487,33 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       k += l;
     });
   }
-  else if (h.Format == SparseHeader::Sparse)
+  else if (h.Format == SparseHeader::Sparse || h.Format == SparseHeader::SparseOpaque)
   {
-    if (bytes != sizeof(SparseHeader) + 8 * (static_cast<std::size_t>(h.Active) + h.Runs))
+    const bool opaque = h.Format == SparseHeader::SparseOpaque;
+    const std::size_t payload = (opaque ? 7 : 8) * static_cast<std::size_t>(h.Active);
+    if (h.Active > pixels || bytes != sizeof(SparseHeader) + payload + 8 * std::size_t(h.Runs))
     {
       return false;
     }
     const unsigned char* runs =
-      static_cast<const unsigned char*>(data) + sizeof(SparseHeader) + 8 * std::size_t(h.Active);
+      static_cast<const unsigned char*>(data) + sizeof(SparseHeader) + payload;
+    thread_local std::vector<PixelKey> expanded;
+    if (opaque)
+    {
+      // Back to keys: ordered depth bits, RGB, alpha 255.
+      const unsigned char* d = static_cast<const unsigned char*>(data) + sizeof(SparseHeader);
+      const unsigned char* c = d + 4 * std::size_t(h.Active);
+      expanded.resize(h.Active);
+      for (std::size_t i = 0; i < h.Active; ++i)
+      {
+        std::uint32_t m;
+        std::memcpy(&m, d + 4 * i, 4);
+        const std::uint32_t col = 0xff000000u | std::uint32_t(c[3 * i]) |
+          (std::uint32_t(c[3 * i + 1]) << 8) | (std::uint32_t(c[3 * i + 2]) << 16);
+        expanded[i] = (static_cast<PixelKey>(m) << 32) | col;
+      }
+      keys = expanded.data();
+    }
     std::size_t pos = 0;
     std::size_t used = 0;
     for (std::uint32_t r = 0; r < h.Runs; ++r)

@@ -7,6 +7,11 @@
 //   Active keys   : uint64 x header.Active   (the active pixels, in order)
 //   Runs          : uint32 pairs x header.Runs: (inactive count, active count)
 //
+// or, Format SparseOpaque, when every active pixel has alpha 255 (opaque
+// rendering): the same with the keys stored as header.Active ordered-depth
+// uint32s followed by header.Active RGB triples (7 bytes per pixel, 12.5%
+// fewer than 8; the decoder restores alpha 255).
+//
 // (IceT-like runs of inactive/active pixels; the keys come first so that they
 // stay 8-byte aligned.) The runs cover exactly header.Pixels pixels. The
 // header also carries a conservative bounding rectangle of the active pixels
@@ -51,7 +56,8 @@ struct SparseHeader
 {
   enum : std::uint32_t
   {
-    Sparse = 0x53504c31u, // "1LPS"
+    Sparse = 0x53504c31u,       // "1LPS": active pixels as 8-byte keys
+    SparseOpaque = 0x4f504c31u, // every active alpha 255: 4-byte depth + 3-byte RGB each
     Raw = 0x52504c31u
   };
   std::uint32_t Format;

@@ -293,8 +293,21 @@ void TestSparseCodec()
     for (int density = 0; density <= 5; ++density)
     {
       SoA im = RandomImage(g, w, h, density), other = RandomImage(g, w, h, 4);
+      if (density % 2 == 1)
+      {
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          im.C[4 * i + 3] = 255; // opaque: the 7-byte SparseOpaque format
+        }
+      }
       const PixelRect exact = ActiveRect(im.Z.data(), w, h);
       const PixelRect full{ 0, 0, w, h };
+      if (density == 5 && n > 1)
+      {
+        // All active and opaque: 7 bytes per pixel + one run, below Raw's 8.
+        const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, 0, n, full, enc, runs);
+        SL_CHECK(bytes == sizeof(SparseHeader) + 7 * n + 8);
+      }
       if (density == 0)
       {
         SL_CHECK(exact.Empty());
