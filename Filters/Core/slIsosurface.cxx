@@ -286,15 +286,41 @@ public:
       const bool bad = s0.RowBad[j] | s0.RowBad[j + 1] | s1.RowBad[j] | s1.RowBad[j + 1];
       if (!bad)
       {
-        unsigned q = r0[cs] | (r1[cs] << 2) | (r2[cs] << 4) | (r3[cs] << 6);
-        for (int i = cs; i < ce; ++i)
+        // Skip 8 uniform cells at a time (corners i .. i + 8 of the 4 rows
+        // all 0 or all 1), else one cell with a sliding column code.
+        auto load = [](const std::uint8_t* p) {
+          std::uint64_t w;
+          std::memcpy(&w, p, 8);
+          return w;
+        };
+        constexpr std::uint64_t ones = 0x0101010101010101ull;
+        int i = cs;
+        while (i < ce)
         {
-          const unsigned qn = r0[i + 1] | (r1[i + 1] << 2) | (r2[i + 1] << 4) | (r3[i + 1] << 6);
-          const unsigned cas = q | (qn << 1);
-          q = qn;
-          if (cas == 0 || cas == 255)
-            continue;
-          f(cas, j, i);
+          if (i + 9 <= nx)
+          {
+            const std::uint64_t a0 = load(r0 + i), a1 = load(r1 + i), a2 = load(r2 + i), a3 = load(r3 + i);
+            const std::uint64_t b0 = load(r0 + i + 1), b1 = load(r1 + i + 1), b2 = load(r2 + i + 1),
+                                b3 = load(r3 + i + 1);
+            const std::uint64_t any = a0 | a1 | a2 | a3 | b0 | b1 | b2 | b3;
+            const std::uint64_t all = a0 & a1 & a2 & a3 & b0 & b1 & b2 & b3;
+            if (any == 0 || all == ones)
+            {
+              i += 8;
+              continue;
+            }
+          }
+          const int stop = std::min(ce, i + 8);
+          unsigned q = r0[i] | (r1[i] << 2) | (r2[i] << 4) | (r3[i] << 6);
+          for (; i < stop; ++i)
+          {
+            const unsigned qn = r0[i + 1] | (r1[i + 1] << 2) | (r2[i + 1] << 4) | (r3[i + 1] << 6);
+            const unsigned cas = q | (qn << 1);
+            q = qn;
+            if (cas == 0 || cas == 255)
+              continue;
+            f(cas, j, i);
+          }
         }
       }
       else

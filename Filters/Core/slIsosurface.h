@@ -166,6 +166,7 @@ IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, c
 /// on Linux, advised to use transparent huge pages, so that the first touch
 /// costs one page fault per 2 MiB instead of per 4 KiB (a fifth of the run time
 /// on large surfaces otherwise). Release with std::free. Null on failure.
+/// Environment SORTLAST_NO_HUGE_PAGES set: plain malloc.
 void* IsoAllocateOutput(std::size_t bytes);
 
 /// Smallest fraction of an edge between a point and either end of its edge.
