@@ -254,13 +254,14 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 9;
+  constexpr int NumberOfStats = 10;
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
     static_cast<double>(in.Compositor->GetMessagesSent()),
     static_cast<double>(balance.TrianglesBefore), balanceMs,
-    static_cast<double>(balance.BytesSent) };
+    static_cast<double>(balance.BytesSent),
+    static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()) };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -332,7 +333,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   // 5. FrameStatistics as JSON (lists indexed by rank).
   std::ostringstream js;
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
-    "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent" };
+    "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent", "skipped_props" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

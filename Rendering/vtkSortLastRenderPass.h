@@ -25,7 +25,7 @@
  * FrameStatistics: after each frame, a JSON object on rank 0 (and the local
  * part on every rank) with ranks, algorithm, sparse, total_ms and per-rank
  * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
- * messages).
+ * messages, skipped_props: props not drawn, e.g. translucent ones).
  */
 #ifndef vtkSortLastRenderPass_h
 #define vtkSortLastRenderPass_h

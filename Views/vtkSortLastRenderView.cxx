@@ -41,6 +41,15 @@ void vtkSortLastRenderView::SetRemoteRenderingThreshold(double)
   this->Superclass::SetRemoteRenderingThreshold(0.0);
 }
 
+void vtkSortLastRenderView::Update()
+{
+  this->Superclass::Update();
+  // Representations ask for ordered compositing when they are translucent
+  // (opacity, RGBA colours with MapScalars off); the sort-last z-composite
+  // needs no rank order, and the translucent parts are not drawn anyway.
+  this->NeedsOrderedCompositing = false;
+}
+
 void vtkSortLastRenderView::SetUseFXAA(bool)
 {
   this->Superclass::SetUseFXAA(false);

@@ -53,6 +53,11 @@ public:
   /// Held at 0: this view always renders on the ranks that hold the data.
   void SetRemoteRenderingThreshold(double) override;
 
+  /// After the stock update, turns ordered compositing off: this view draws
+  /// translucent geometry not at all, so ParaView must not redistribute the
+  /// data (a k-d tree exchange every update) to order ranks for blending.
+  void Update() override;
+
   /// Held off: FXAA would smooth the composite on the root only when more
   /// than one rank renders, so the image would change with the rank count.
   void SetUseFXAA(bool) override;

@@ -166,6 +166,27 @@ Hide(lonely_glyph, view)
 Render(view)  # nothing visible anywhere
 slt.check(sum(stats(view)["triangles"]) == 0, "hidden geometry was rasterized")
 
+# RGBA colours shown directly make ParaView ask for ordered compositing; the
+# view must not redistribute (and so lose or move) the data for it.
+rgba = MolecularSpheres(Input=SortLastDemoScene(NumberOfAtoms=120, Seed=9))
+rgba.Level = 1
+rgba_disp = Show(rgba, view)
+ColorBy(rgba_disp, ("POINTS", "Colors"))
+rgba_disp.MapScalars = 0
+view.ResetCamera()
+Render(view)
+rgba_triangles = rgba.GetDataInformation().GetNumberOfCells()
+st = stats(view)
+slt.check(sum(st["triangles"]) == rgba_triangles, "RGBA spheres: rasterized %d of %d triangles"
+          % (sum(st["triangles"]), rgba_triangles))
+# Translucent geometry is not drawn (documented): skipped and counted.
+rgba_disp.Opacity = 0.5
+Render(view)
+st = stats(view)
+slt.check(sum(st["triangles"]) == 0 and sum(st["skipped_props"]) >= 1,
+          "translucent props: triangles %s skipped %s" % (st["triangles"], st["skipped_props"]))
+Hide(rgba, view)
+
 Show(spheres, view)
 camera(view)
 for size in ([1, 1], [2, 3], [317, 211], [W, H]):  # includes resizes mid-session
