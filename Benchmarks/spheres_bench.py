@@ -117,8 +117,8 @@ def uv_error(theta, phi):
 def best_uv(target, square=False):
     """Fewest-triangle vtkSphereSource (theta, phi) with error <= target.
 
-    Searched exhaustively over theta from a lower bound (the sagitta of the
-    equator's edges, 1 - cos(pi/theta), cannot exceed the error) to 2.5x it;
+    Searched over theta in [1.1, 2.0] x a lower bound t_lb (the sagitta of the
+    equator's edges, 1 - cos(pi/theta), cannot exceed the error);
     for each theta the smallest phi by bisection (the error falls with phi).
     square: theta = phi (what vtkMoleculeToAtomBallFilter's Resolution sets).
     """
@@ -132,7 +132,9 @@ def best_uv(target, square=False):
         e, n = uv_error(r, r)
         return dict(theta=r, phi=r, error=e, triangles=n)
     best = None
-    for t in range(max(3, int(0.8 * t_lb)), int(2.5 * t_lb) + 4):
+    # The optimum sits near theta = 1.5 t_lb (about 2.1 phi) at every level
+    # measured; [1.1, 2.0] t_lb brackets it with margin.
+    for t in range(max(3, int(1.1 * t_lb) - 2), int(2.0 * t_lb) + 4):
         if best is not None and 4 * t > best["triangles"]:
             break
         hi = p_lb

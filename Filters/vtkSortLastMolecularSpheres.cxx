@@ -395,7 +395,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     a->SetNumberOfComponents(3);
     a->SetNumberOfTuples(np);
     out.PointsD = a->GetPointer(0);
-    sortlast::AdviseHugePages(out.PointsD, 3 * sizeof(double) * std::size_t(np));
     outPoints->SetData(a);
   }
   else
@@ -404,7 +403,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     a->SetNumberOfComponents(3);
     a->SetNumberOfTuples(np);
     out.PointsF = a->GetPointer(0);
-    sortlast::AdviseHugePages(out.PointsF, 3 * sizeof(float) * std::size_t(np));
     outPoints->SetData(a);
   }
   vtkNew<vtkFloatArray> normals;
@@ -414,7 +412,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     normals->SetNumberOfComponents(3);
     normals->SetNumberOfTuples(np);
     out.Normals = normals->GetPointer(0);
-    sortlast::AdviseHugePages(out.Normals, 3 * sizeof(float) * std::size_t(np));
   }
   vtkNew<vtkUnsignedCharArray> colors;
   if (in.Colors)
@@ -423,7 +420,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     colors->SetNumberOfComponents(3);
     colors->SetNumberOfTuples(np);
     out.Colors = colors->GetPointer(0);
-    sortlast::AdviseHugePages(out.Colors, 3 * std::size_t(np));
   }
   vtkNew<vtkCellArray> polys;
   if (sortlast::Fits32BitIds(plan))
@@ -433,8 +429,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     conn->SetNumberOfTuples(3 * nt);
     out.Offsets32 = offsets->GetPointer(0);
     out.Connectivity32 = conn->GetPointer(0);
-    sortlast::AdviseHugePages(out.Offsets32, 4 * std::size_t(nt + 1));
-    sortlast::AdviseHugePages(out.Connectivity32, 12 * std::size_t(nt));
     sortlast::GenerateMolecularSpheres(in, opt, plan, out);
     polys->SetData(offsets, conn);
   }
@@ -445,8 +439,6 @@ int vtkSortLastMolecularSpheres::RequestData(
     conn->SetNumberOfTuples(3 * nt);
     out.Offsets64 = reinterpret_cast<std::int64_t*>(offsets->GetPointer(0));
     out.Connectivity64 = reinterpret_cast<std::int64_t*>(conn->GetPointer(0));
-    sortlast::AdviseHugePages(out.Offsets64, 8 * std::size_t(nt + 1));
-    sortlast::AdviseHugePages(out.Connectivity64, 24 * std::size_t(nt));
     sortlast::GenerateMolecularSpheres(in, opt, plan, out);
     polys->SetData(offsets, conn);
   }

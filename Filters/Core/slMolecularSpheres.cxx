@@ -9,9 +9,6 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 namespace sortlast
 {
@@ -403,20 +400,6 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
         std::isfinite(minBound) && maxAbs * std::ldexp(1.0, -24) > FloatRoundingShare * minBound;
   }
   return plan;
-}
-
-void AdviseHugePages(void* data, std::size_t bytes)
-{
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  const std::uintptr_t huge = std::uintptr_t(1) << 21;
-  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(data) + huge - 1) & ~(huge - 1);
-  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(huge - 1);
-  if (data && e > b)
-    madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-#else
-  (void)data;
-  (void)bytes;
-#endif
 }
 
 bool Fits32BitIds(const MolecularPlan& plan)

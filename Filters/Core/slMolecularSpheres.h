@@ -118,12 +118,6 @@ struct MolecularOutput
   std::int64_t* Offsets64 = nullptr;
 };
 
-/// Asks the kernel (Linux: madvise MADV_HUGEPAGE) to back the 2 MiB-aligned
-/// interior of a large, not yet touched output buffer with huge pages: first
-/// touch of fresh memory (page faults + zeroing) is otherwise a large share of
-/// the generation time. A hint only; no effect elsewhere or when refused.
-void AdviseHugePages(void* data, std::size_t bytes);
-
 /// True if 32-bit connectivity can index this plan's output.
 bool Fits32BitIds(const MolecularPlan& plan);
 

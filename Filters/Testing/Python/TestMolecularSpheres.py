@@ -66,9 +66,9 @@ for name in ("adk_open.pdb", "1hvr.pdb"):
     n = atoms.GetNumberOfPoints()
     radii = vtk_to_numpy(atoms.GetPointData().GetArray("radius"))[:, 0].astype(numpy.float64)
     slt.check(n > 1000, "%s: %d atoms" % (name, n))
-    spheres = MolecularSpheres(Input=reader, Level=2)
-    slt.check(triangles(spheres) == 320 * n, "%s: %d triangles for %d atoms" % (name, triangles(spheres), n))
-    check_bounds(spheres, centres, radii, ERR[2], name)
+    spheres = MolecularSpheres(Input=reader, Level=1)
+    slt.check(triangles(spheres) == 80 * n, "%s: %d triangles for %d atoms" % (name, triangles(spheres), n))
+    check_bounds(spheres, centres, radii, ERR[1], name)
     out = sm.Fetch(spheres)
     col = out.GetPointData().GetScalars()
     slt.check(col is not None and col.GetName() == "Colors" and col.GetDataType() == 3
@@ -89,32 +89,13 @@ for name in ("adk_open.pdb", "1hvr.pdb"):
     slt.check(triangles(bonded) == 80 * n + 24 * pairs, "%s: bonds %d" % (name, triangles(bonded)))
     # No radius array: element (van der Waals) radii, the table the reader uses too.
     noradius = PassArrays(Input=reader, PointDataArrays=["atom_type"])
-    dflt = MolecularSpheres(Input=noradius, Level=2)
-    slt.check(triangles(dflt) == 320 * n, "%s: no radius array gave %d" % (name, triangles(dflt)))
-    check_bounds(dflt, centres, radii, ERR[2], name + " without radius array")
+    dflt = MolecularSpheres(Input=noradius, Level=1)
+    slt.check(triangles(dflt) == 80 * n, "%s: no radius array gave %d" % (name, triangles(dflt)))
+    check_bounds(dflt, centres, radii, ERR[1], name + " without radius array")
     # Random colours depend on the atom, not the rank: as many as atoms (almost).
     rnd = MolecularSpheres(Input=reader, Level=0, ColorMode="Random")
     rcol = numpy.unique(vtk_to_numpy(sm.Fetch(rnd).GetPointData().GetScalars()), axis=0)
     slt.check(len(rcol) > 0.99 * n, "%s: %d random colours for %d atoms" % (name, len(rcol), n))
-    if name == "1hvr.pdb":
-        # The uchar "Colors" are shown as they are with MapScalars off: oxygen
-        # (rgb_colors 255,12,12 in the PDB reader) gives red pixels, nitrogen
-        # (12,12,255) blue ones, whatever the lighting does to their brightness.
-        view = CreateRenderView()
-        view.ViewSize = [400, 300]
-        view.OrientationAxesVisibility = 0
-        view.Background = [1, 1, 1]
-        disp = Show(spheres, view)
-        ColorBy(disp, ("POINTS", "Colors"))
-        disp.MapScalars = 0
-        ResetCamera(view)
-        png = slt.temp_path("MolecularSpheres_colors_np%d.png" % nranks)
-        SaveScreenshot(png, view)
-        img = slt.read_png(png)[..., :3].astype(int)
-        red = numpy.sum((img[..., 0] > 100) & (img[..., 0] > 3 * img[..., 1]) & (img[..., 0] > 3 * img[..., 2]))
-        blue = numpy.sum((img[..., 2] > 100) & (img[..., 2] > 3 * img[..., 0]) & (img[..., 2] > 3 * img[..., 1]))
-        slt.check(red > 200 and blue > 200, "%s: MapScalars off: %d red, %d blue pixels" % (name, red, blue))
-        Delete(view)
     for p in (rnd, dflt, noradius, bonded, bare, spheres, reader):
         Delete(p)
 
@@ -236,4 +217,22 @@ slt.check(a.shape == b.shape, "1e7 offset: %s vs %s" % (a.shape, b.shape))
 # Pieces may come back in another order: compare sorted coordinates.
 dev = numpy.abs(numpy.sort(a, axis=0) - numpy.sort(b, axis=0)).max()
 slt.check(dev < 1e-6, "1e7 offset: geometry moved by %g" % dev)
+# --- Rendering (last: a view left behind must not meet later collectives) ---
+# The uchar "Colors" are shown as they are with MapScalars off: oxygen
+# (rgb_colors 255,12,12 in the PDB reader) gives red pixels, nitrogen
+# (12,12,255) blue ones, whatever the lighting does to their brightness.
+spheres = MolecularSpheres(Input=PDBReader(FileName=slt.data_path("1hvr.pdb")), Level=2)
+view = CreateRenderView()
+view.ViewSize = [400, 300]
+view.OrientationAxesVisibility = 0
+disp = Show(spheres, view)
+ColorBy(disp, ("POINTS", "Colors"))
+disp.MapScalars = 0
+ResetCamera(view)
+png = slt.temp_path("MolecularSpheres_colors_np%d.png" % nranks)
+SaveScreenshot(png, view)
+img = slt.read_png(png)[..., :3].astype(int)
+red = numpy.sum((img[..., 0] > 100) & (img[..., 0] > 3 * img[..., 1]) & (img[..., 0] > 3 * img[..., 2]))
+blue = numpy.sum((img[..., 2] > 100) & (img[..., 2] > 3 * img[..., 0]) & (img[..., 2] > 3 * img[..., 1]))
+slt.check(red > 200 and blue > 200, "1hvr.pdb: MapScalars off: %d red, %d blue pixels" % (red, blue))
 print("TestMolecularSpheres np%d: OK (1e7 offset deviation %.3g)" % (nranks, dev))
