@@ -96,13 +96,15 @@ report() {
 report || echo "run_all.sh: the report generator failed, see $raw/report.log" >&2
 
 # ---- 3. the component benchmarks (their anchors side by side in their own runs)
+# Budget: these five take ~10-13 minutes together; each is stopped at its timeout (the
+# report then says so and shows that benchmark's previous result file, marked).
 if [ "$components" = 1 ] && [ "$quick" = 0 ]; then
-  export SORTLAST_BENCH_FRAMES=5
-  step view_benchmark 420 "$raw/view_benchmark.log" -- "$here/view_benchmark.sh" "$build"
-  step rasterizer_benchmark 300 "$raw/rasterizer_benchmark.log" -- "$here/rasterizer_benchmark.sh" "$build"
-  step compositor_benchmark 420 "$raw/compositor_benchmark.log" -- "$here/compositor_benchmark.sh" "$build"
-  step isosurface_benchmark 300 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build" --quick
-  step spheres_benchmark 300 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
+  export SORTLAST_BENCH_FRAMES=5 SPHERES_BENCH_QUICK=1
+  step view_benchmark 360 "$raw/view_benchmark.log" -- "$here/view_benchmark.sh" "$build"
+  step rasterizer_benchmark 240 "$raw/rasterizer_benchmark.log" -- "$here/rasterizer_benchmark.sh" "$build"
+  step compositor_benchmark 360 "$raw/compositor_benchmark.log" -- "$here/compositor_benchmark.sh" "$build"
+  step isosurface_benchmark 180 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build" --quick
+  step spheres_benchmark 150 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
 fi
 
 # ---- the report, with the component results

@@ -353,7 +353,8 @@ def component(name, stepname):
     if s and s["rc"] == 0 and mtime >= start_epoch:
         return d, "measured in this run (%s)" % step_note(stepname)
     why = "not run in this run (--quick or --skip-components)" if not s else \
-        "its step FAILED in this run (%s)" % step_note(stepname)
+        "its step FAILED in this run (%s%s)" % (step_note(stepname),
+                                                 "; rc 124 = stopped at its timeout" if s["rc"] == 124 else "")
     return d, "NOT measured in this run: %s; numbers below are from the file written %s" % (why, when)
 
 
@@ -538,9 +539,10 @@ else:
 W("## 3. Side by side: SortLast against its anchors\n")
 W("Each ratio is ours / anchor (below 1 = SortLast faster), both measured in the same run of the "
   "component benchmark, which is one command of its own (`Benchmarks/<name>_benchmark.sh`, full "
-  "tables in `Benchmarks/results/<name>.md`). run_all.sh runs them with `SORTLAST_BENCH_FRAMES=5` "
-  "and the isosurface benchmark with `--quick` (256^3 and glycine only, no 512^3) to stay "
-  "within the time budget.\n")
+  "tables in `Benchmarks/results/<name>.md`). run_all.sh runs them with `SORTLAST_BENCH_FRAMES=5`, "
+  "the isosurface benchmark with `--quick` (256^3 and glycine only, no 512^3) and the spheres "
+  "benchmark with `SPHERES_BENCH_QUICK=1` (adk_open.pdb only, no 100k / 1M atoms) to stay within "
+  "the time budget; each has a timeout, and a benchmark stopped by it is reported as such.\n")
 for name in ("view", "rasterizer", "compositor", "isosurface", "spheres"):
     W("- **%s**: %s" % (name, comp_notes.get(name, "?")))
 W("")
