@@ -219,8 +219,18 @@ slt.check(abs(top - bottom).max() > 100, "no gradient background: top %s bottom 
 colours = len(set(map(tuple, img[H // 4: 3 * H // 4, W // 4: 3 * W // 4, :3].reshape(-1, 3)[::7])))
 slt.check(colours > 50, "scalar-coloured scene looks flat: %d colours" % colours)
 
-view.InteractiveRender()  # LOD / image reduction path
+# Interactive renders: with more than one rank ParaView shrinks the viewport
+# by InteractiveRenderImageReductionFactor and scales the image back up.
+factor = view.ImageReductionFactor  # the interactive one
+view.InteractiveRender()
+st = stats(view)
+print("interactive frame: %dx%d (reduction factor %d)" % (st["width"], st["height"], factor))
+if ranks > 1:
+    slt.check(st["width"] == W // factor and st["height"] == H // factor,
+              "interactive frame %dx%d, expected %dx%d" % (st["width"], st["height"],
+                                                          W // factor, H // factor))
 Render(view)
+slt.check(stats(view)["width"] == W, "still render after an interactive one is not full size")
 
 Delete(view)
 print("TestSortLastRenderView %s OK" % tag)
