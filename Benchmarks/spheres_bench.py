@@ -161,14 +161,16 @@ def icosphere_errors():
 
 
 def timed(fn, repeats=REPEATS):
-    best = None
+    """(best wall seconds, best process CPU seconds, last output)."""
+    best = cpu = None
     out = None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        dt = time.perf_counter() - t0
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
         best = dt if best is None else min(best, dt)
-    return best, out
+        cpu = dc if cpu is None else min(cpu, dc)
+    return best, cpu, out
 
 
 def anchors(work):
@@ -221,10 +223,10 @@ def anchors(work):
             g.Modified()
             g.Update()
             return g.GetOutput()
-        dt, out = timed(run_glyph, 2 if len(r) > 200000 else REPEATS)
+        dt, dc, out = timed(run_glyph, 2 if len(r) > 200000 else REPEATS)
         tris = out.GetNumberOfPolys()
         entry = dict(name=name, atoms=int(len(r)), target_error=target * float(r.max()),
-                     glyph=dict(theta=uv["theta"], phi=uv["phi"], seconds=dt, triangles=int(tris),
+                     glyph=dict(theta=uv["theta"], phi=uv["phi"], seconds=dt, cpu_seconds=dc, triangles=int(tris),
                                 tri_per_s=tris / dt, bytes_per_tri=out.GetActualMemorySize() * 1024.0 / tris,
                                 max_error=uv["error"] * float(r.max()),
                                 has_colors=out.GetPointData().GetScalars() is not None,
@@ -250,9 +252,9 @@ def anchors(work):
                 ab.Modified()
                 ab.Update()
                 return ab.GetOutput()
-            dt, out = timed(run_ball)
+            dt, dc, out = timed(run_ball)
             tris = out.GetNumberOfPolys()
-            entry["atom_ball"] = dict(resolution=sq["theta"], seconds=dt, triangles=int(tris),
+            entry["atom_ball"] = dict(resolution=sq["theta"], seconds=dt, cpu_seconds=dc, triangles=int(tris),
                                       tri_per_s=tris / dt,
                                       bytes_per_tri=out.GetActualMemorySize() * 1024.0 / max(tris, 1),
                                       max_error=sq["error"] * float(r.max()))
@@ -322,17 +324,18 @@ def ours(work, plugin):
         entry = dict(name=name, atoms=int(len(r)), level=level)
         for threads in (1, 0):
             m = MolecularSpheres(Input=src, Level=level, NumberOfThreads=threads)
-            best = None
+            best = cpu = None
             for rep in range(2 if len(r) > 200000 else REPEATS):
                 m.Seed = rep + 1  # any property change re-executes
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 m.UpdatePipeline()
-                dt = time.perf_counter() - t0
+                dt, dc = time.perf_counter() - t0, time.process_time() - c0
                 best = dt if best is None else min(best, dt)
+                cpu = dc if cpu is None else min(cpu, dc)
             info = m.GetDataInformation()
             tris = info.GetNumberOfCells()
             key = "ours_1thread" if threads == 1 else "ours"
-            entry[key] = dict(seconds=best, triangles=int(tris), tri_per_s=tris / best,
+            entry[key] = dict(seconds=best, cpu_seconds=cpu, triangles=int(tris), tri_per_s=tris / best,
                               bytes_per_tri=info.GetMemorySize() * 1024.0 / tris,
                               max_error=levels[level]["error"] * float(r.max()),
                               threads=threads or os.cpu_count())
@@ -390,8 +393,8 @@ def report(work, outdir):
             sq["triangles"], rsq, row["balanced_error"], ub["theta"], ub["phi"], ub["triangles"], rb))
         summary["table"].append(dict(row, ico_over_uv=ratio, ico_over_square_uv=rsq, balanced_ico_over_uv=rb))
     lines += ["", "## Systems", "",
-              "| system | atoms | max error (A) | method | triangles | seconds | Mtri/s | bytes/tri | ours: tri/s ratio | ours: time ratio |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "| system | atoms | max error (A) | method | triangles | wall s | Mtri/s (wall) | CPU s | Mtri per CPU s | bytes/tri | ours: tri/s ratio (wall) | ours: tri per CPU-s ratio |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in anc["systems"]:
         o = mine[s["name"]]
         rows = [("ours (all threads)", o["ours"]), ("ours (1 thread)", o["ours_1thread"]),
@@ -402,29 +405,37 @@ def report(work, outdir):
         sysent = dict(name=s["name"], atoms=s["atoms"], methods={})
         for label, m in rows:
             tri_ratio = o["ours"]["tri_per_s"] / m["tri_per_s"]
-            time_ratio = m["seconds"] / o["ours"]["seconds"]
-            lines.append("| %s | %d | %.4g | %s | %d | %.4f | %.1f | %.1f | %.2f | %.2f |" % (
+            tpc = lambda x: x["triangles"] / max(x["cpu_seconds"], 1e-9)
+            cpu_ratio = tpc(o["ours"]) / tpc(m)
+            lines.append("| %s | %d | %.4g | %s | %d | %.4f | %.1f | %.4f | %.1f | %.1f | %.2f | %.2f |" % (
                 s["name"], s["atoms"], m["max_error"], label, m["triangles"], m["seconds"],
-                m["tri_per_s"] / 1e6, m["bytes_per_tri"], tri_ratio, time_ratio))
-            sysent["methods"][label] = dict(m, ours_tri_per_s_ratio=tri_ratio, ours_time_ratio=time_ratio)
+                m["tri_per_s"] / 1e6, m["cpu_seconds"], tpc(m) / 1e6, m["bytes_per_tri"], tri_ratio, cpu_ratio))
+            sysent["methods"][label] = dict(m, ours_tri_per_s_ratio=tri_ratio, ours_tri_per_cpu_s_ratio=cpu_ratio)
         if "skipped" in ab:
-            lines.append("| %s | %d | | vtkMoleculeToAtomBallFilter | skipped: %s | | | | | |" % (
+            lines.append("| %s | %d | | vtkMoleculeToAtomBallFilter | skipped: %s | | | | | | | |" % (
                 s["name"], s["atoms"], ab["skipped"]))
         summary["systems"].append(sysent)
     # Targets.
     g = [mine[s["name"]]["ours"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
     g1 = [mine[s["name"]]["ours_1thread"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
+    gc = [(mine[s["name"]]["ours_1thread"]["triangles"] / mine[s["name"]]["ours_1thread"]["cpu_seconds"]) /
+          (s["glyph"]["triangles"] / s["glyph"]["cpu_seconds"]) for s in anc["systems"]]
+    load = open("/proc/loadavg").read().split()[:3]
     tri = [r["ico_triangles"] / r["uv"]["triangles"] for r in anc["table"]]
     trisq = [r["ico_triangles"] / r["uv_square"]["triangles"] for r in anc["table"]]
     trib = [r["ico_triangles"] / r["uv_at_balanced"]["triangles"] for r in anc["table"]]
     summary["targets"] = dict(
-        tri_per_s_vs_glyph_min=min(g), tri_per_s_vs_glyph_1thread_min=min(g1), target_tri_per_s=10.0,
+        tri_per_s_vs_glyph_min=min(g), tri_per_s_vs_glyph_1thread_min=min(g1),
+        tri_per_cpu_s_vs_glyph_1thread_min=min(gc), target_tri_per_s=10.0, loadavg=load,
         ico_over_uv_triangles_max=max(tri), ico_over_square_uv_triangles_max=max(trisq),
         balanced_ico_over_uv_triangles_max=max(trib), target_ico_over_uv=0.5)
     lines += ["", "## Targets", "",
-              "- triangles/s vs vtkGlyph3D (target >= 10x): %s (all threads), %s (1 thread) -> %s" % (
+              "- triangles/s vs vtkGlyph3D (target >= 10x), per system (%s): wall, all threads: %s; "
+              "wall, 1 thread: %s; triangles per CPU-second, 1 thread (robust to load): %s -> %s" % (
+                  ", ".join(s["name"] for s in anc["systems"]),
                   ", ".join("%.1fx" % v for v in g), ", ".join("%.1fx" % v for v in g1),
-                  "met" if min(g) >= 10 else "NOT met"),
+                  ", ".join("%.1fx" % v for v in gc), "met" if min(g) >= 10 else "NOT met (wall, all threads)"),
+              "- load average when the report was written: %s (2 cores, shared with other builds)" % " ".join(load),
               "- icosphere / UV-sphere triangles at equal max error (target <= 0.5):",
               "  - inscribed icosphere vs VTK's best (theta, phi) UV sphere: %s -> %s" % (
                   ", ".join("L%d %.3f" % (r["level"], v) for r, v in zip(anc["table"], tri)),
