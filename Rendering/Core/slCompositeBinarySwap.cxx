@@ -53,7 +53,7 @@ bool CompositeBinarySwap::Run()
     ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N, SparseDecode::Merge) && ok;
   }
 
-  // Swap halves (sparse: of the interlaced row order).
+  // Sparse spans follow the interlaced row order.
   if (this->Options->Sparse && p2 > 1 && this->Height > 1)
   {
     if (this->InterlaceHeight != this->Height || this->InterlaceP2 != p2)
@@ -64,24 +64,10 @@ bool CompositeBinarySwap::Run()
     }
     this->RowMap = this->Interlace.data();
   }
+
+  // Leave every rank with its final span merged.
   std::size_t lo = 0, hi = this->N;
-  for (int bit = p2 / 2; bit >= 1; bit /= 2)
-  {
-    const int partner = rank ^ bit;
-    const std::size_t mid = lo + (hi - lo) / 2;
-    // The last round also writes the canonical background of the final span.
-    const SparseDecode mode = bit == 1 ? SparseDecode::MergeFinal : SparseDecode::Merge;
-    if (rank & bit)
-    {
-      ok = this->ExchangeSpan(partner, TagSwap, lo, mid, mid, hi, mode) && ok;
-      lo = mid;
-    }
-    else
-    {
-      ok = this->ExchangeSpan(partner, TagSwap, mid, hi, lo, mid, mode) && ok;
-      hi = mid;
-    }
-  }
+  ok = this->Exchange(rank, p2, &lo, &hi) && ok;
 
   // Gather to rank 0.
   if (rank != 0)
@@ -93,6 +79,29 @@ bool CompositeBinarySwap::Run()
     std::size_t b, e;
     FinalSpan(r, p2, this->N, &b, &e);
     ok = this->ReceiveSpan(r, TagGather, b, e, SparseDecode::Copy) && ok;
+  }
+  return ok;
+}
+
+bool CompositeBinarySwap::Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi)
+{
+  bool ok = true;
+  for (int bit = p2 / 2; bit >= 1; bit /= 2)
+  {
+    const int partner = rank ^ bit;
+    const std::size_t mid = *lo + (*hi - *lo) / 2;
+    // The last round also writes the canonical background of the final span.
+    const SparseDecode mode = bit == 1 ? SparseDecode::MergeFinal : SparseDecode::Merge;
+    if (rank & bit)
+    {
+      ok = this->ExchangeSpan(partner, TagSwap, *lo, mid, mid, *hi, mode) && ok;
+      *lo = mid;
+    }
+    else
+    {
+      ok = this->ExchangeSpan(partner, TagSwap, mid, *hi, *lo, mid, mode) && ok;
+      *hi = mid;
+    }
   }
   return ok;
 }

@@ -40,7 +40,12 @@ public:
   static void FinalSpan(int rank, int p2, std::size_t n, std::size_t* begin, std::size_t* end);
 
 protected:
+  /// Fold, then Exchange, then the gather to rank 0.
   bool Run() override;
+  /// The middle phase: on entry [*lo, *hi) is the whole image; on return it
+  /// is this rank's FinalSpan, merged over the P2 ranks (the last merge with
+  /// SparseDecode::MergeFinal). Binary swap: log2 P2 halving rounds.
+  virtual bool Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi);
 
 private:
   std::vector<std::int32_t> Interlace;

@@ -21,23 +21,19 @@
 #ifndef slCompositeDirectSend_h
 #define slCompositeDirectSend_h
 
-#include "slCompositor.h"
+#include "slCompositeBinarySwap.h"
 
 namespace sortlast
 {
 
-class CompositeDirectSend : public Compositor
+class CompositeDirectSend : public CompositeBinarySwap
 {
 public:
   const char* Name() const override { return "direct-send"; }
 
 protected:
-  bool Run() override;
-
-private:
-  std::vector<std::int32_t> Interlace;
-  int InterlaceHeight = -1;
-  int InterlaceP2 = 0;
+  /// Binary swap's fold, row order and gather; only the middle phase differs.
+  bool Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi) override;
 };
 
 } // namespace sortlast
