@@ -30,6 +30,12 @@ if (SORTLAST_PARAVIEW)
     ${Python3_EXECUTABLE} ${SORTLAST_TESTING_DIR}/Scripts/run_gui_test.py --
     ${SORTLAST_PARAVIEW} --dr --script=${py}/TestSortLastGUI.py --exit)
   _sortlast_finish_test(gui.SortLastRenderView "slow" 240)
+  # The same script in the Qt client connected to a 2-rank pvserver.
+  add_test(NAME gui.cs.SortLastRenderView.np2 COMMAND ${SORTLAST_RUN} --xvfb --pvserver 2
+    --timeout 240 -- ${Python3_EXECUTABLE} ${SORTLAST_TESTING_DIR}/Scripts/run_gui_test.py --
+    ${SORTLAST_PARAVIEW} --dr --server-url=cs://localhost:{port} --script=${py}/TestSortLastGUI.py
+    --exit)
+  _sortlast_finish_test(gui.cs.SortLastRenderView.np2 "slow;mpi" 240)
 else ()
   message(STATUS "SortLast: no paraview client found; GUI smoke test not added")
 endif ()

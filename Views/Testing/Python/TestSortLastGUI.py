@@ -1,4 +1,6 @@
-"""GUI smoke test, run by the Qt client: paraview --script=THIS --exit.
+"""GUI smoke test, run by the Qt client: paraview --script=THIS --exit, built-in
+or connected to a pvserver (--server-url; the statistics then come from the
+server's ranks).
 
 Loads the plugin, creates the SortLast view, renders the demo scene, saves a
 screenshot and checks it. Writes $SORTLAST_GUI_MARKER only when every check
