@@ -2,7 +2,8 @@
 # and in the Qt client (GUI smoke test).
 set(py "${CMAKE_CURRENT_SOURCE_DIR}/Python")
 
-foreach (np 1 2 3 4)
+# 7 ranks (oversubscribed): an odd count that is not a power of two.
+foreach (np 1 2 3 4 7)
   sortlast_add_pvbatch_test(NAME SortLastRenderView SCRIPT ${py}/TestSortLastRenderView.py
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
