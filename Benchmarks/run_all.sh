@@ -26,11 +26,13 @@ for arg in "$@"; do
 done
 build="$(realpath -m "$build")"
 plugin="$build/lib/paraview-5.11/plugins/SortLast/SortLast.so"
-if [ ! -f "$plugin" ]; then
-  [ -f "$build/CMakeCache.txt" ] || cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release || exit 1
-  cmake --build "$build" -j"$(nproc)" || exit 1
-fi
-[ -f "$plugin" ] || { echo "run_all.sh: no plugin at $plugin" >&2; exit 1; }
+# Build first, so the binaries match the commit the report names. A failed build (someone
+# mid-edit in a shared tree) with an older plugin present: carry on, the report says so.
+[ -f "$build/CMakeCache.txt" ] || cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release || exit 1
+build_log="$(mktemp /tmp/sortlast-suite-build.XXXXXX)"
+if cmake --build "$build" -j"$(nproc)" > "$build_log" 2>&1; then build_status="ok"
+else build_status="FAILED (see $build_log); the benchmarks ran the previous build"; fi
+[ -f "$plugin" ] || { echo "run_all.sh: no plugin at $plugin" >&2; cat "$build_log" >&2; exit 1; }
 
 out="$root/Benchmarks/results"; mkdir -p "$out"
 raw="$(mktemp -d /tmp/sortlast-suite.XXXXXX)"
@@ -51,6 +53,7 @@ echo "run_all.sh: raw results and logs in $raw" >&2
   echo "== compiler"; grep -E '^CMAKE_CXX_COMPILER:|^CMAKE_BUILD_TYPE:|^CMAKE_CXX_FLAGS_RELEASE:' "$build/CMakeCache.txt"
   c="$(grep '^CMAKE_CXX_COMPILER:' "$build/CMakeCache.txt" | cut -d= -f2)"; "${c:-c++}" --version | head -n1
   echo "== mpi"; mpirun --version 2>&1 | head -n1
+  echo "== build"; echo "$build: cmake --build $build_status; plugin built $(date -u -r "$plugin" '+%Y-%m-%d %H:%M:%S') UTC"
   echo "== git"; git -C "$root" rev-parse HEAD; git -C "$root" status --porcelain -- . | head -n 20
 } > "$raw/machine.txt" 2>&1
 
@@ -96,15 +99,15 @@ report() {
 report || echo "run_all.sh: the report generator failed, see $raw/report.log" >&2
 
 # ---- 3. the component benchmarks (their anchors side by side in their own runs)
-# Budget: these five take ~10-13 minutes together; each is stopped at its timeout (the
+# Budget: these five take ~10-15 minutes together; each is stopped at its timeout (the
 # report then says so and shows that benchmark's previous result file, marked).
 if [ "$components" = 1 ] && [ "$quick" = 0 ]; then
-  export SORTLAST_BENCH_FRAMES=5 SPHERES_BENCH_QUICK=1
+  export SORTLAST_BENCH_FRAMES=5
   step view_benchmark 360 "$raw/view_benchmark.log" -- "$here/view_benchmark.sh" "$build"
   step rasterizer_benchmark 240 "$raw/rasterizer_benchmark.log" -- "$here/rasterizer_benchmark.sh" "$build"
   step compositor_benchmark 360 "$raw/compositor_benchmark.log" -- "$here/compositor_benchmark.sh" "$build"
-  step isosurface_benchmark 180 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build" --quick
-  step spheres_benchmark 150 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
+  step isosurface_benchmark 360 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build"
+  step spheres_benchmark 300 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
 fi
 
 # ---- the report, with the component results

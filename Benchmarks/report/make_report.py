@@ -173,7 +173,8 @@ for n in sorted(scaling):
         row["proj_composite_ms"] = row["bytes_moved_busiest"] / bw
     else:
         row["proj_composite_ms"] = float("nan")
-    row["proj_ms"] = row["proj_raster_ms"] + row["proj_composite_ms"]
+    # n = 1 needs no model: its projection is its measured critical path
+    row["proj_ms"] = row["crit_ms"] if n == 1 else row["proj_raster_ms"] + row["proj_composite_ms"]
     rows3.append(row)
 if rows3 and rows3[0]["ranks"] == 1:
     r1 = rows3[0]
@@ -193,7 +194,7 @@ if rows3 and "speedup_wall" in rows3[0]:
     ax.plot(ns, [r["speedup_crit"] for r in rows3], "s-", label="measured critical path max(raster+composite)")
     ax.plot(ns, [r["speedup_proj"] for r in rows3], "^--", label="projected: one core per rank")
     ax.axvspan(cores + 0.01, max(ns) + 0.5, color="0.9", zorder=0)
-    ax.text(cores + 0.2, 0.9 * max(ns), "oversubscribed\n(> %d cores)" % cores, fontsize=8)
+    ax.text(cores + 0.3, 0.45 * max(ns), "oversubscribed: more ranks\nthan the %d cores" % cores, fontsize=8)
     ax.set_xlabel("ranks n")
     ax.set_ylabel("speedup T(1) / T(n)")
     ax.set_title("Figure 3: %d triangles, %d^2, 1 rasterizer thread/rank" %
@@ -214,7 +215,6 @@ if rows3 and "speedup_wall" in rows3[0]:
     bx.set_xticklabels([str(n) for n in ns])
     bx.set_xlabel("ranks n (left bar measured, right bar projected)")
     bx.set_ylabel("ms per frame (critical path)")
-    bx.set_yscale("log")
     bx.legend(fontsize=8)
     bx.set_title("split: rasterization and compositing")
     fig.tight_layout()
@@ -452,6 +452,8 @@ W("- Optimized VTK (PyPI wheel, the filter anchors): %s." % (section("vtk wheel"
 comp_lines = section("compiler").splitlines()
 W("- Compiler / build: %s." % "; ".join(x.strip() for x in comp_lines if x.strip()))
 W("- MPI: %s." % section("mpi"))
+if section("build"):
+    W("- Build used: %s." % section("build"))
 git = section("git").splitlines()
 W("- git commit: `%s`%s." % (git[0] if git else "?",
                             " (working tree had uncommitted changes: %d files)" % (len(git) - 1) if len(git) > 1 else ""))
@@ -539,10 +541,9 @@ else:
 W("## 3. Side by side: SortLast against its anchors\n")
 W("Each ratio is ours / anchor (below 1 = SortLast faster), both measured in the same run of the "
   "component benchmark, which is one command of its own (`Benchmarks/<name>_benchmark.sh`, full "
-  "tables in `Benchmarks/results/<name>.md`). run_all.sh runs them with `SORTLAST_BENCH_FRAMES=5`, "
-  "the isosurface benchmark with `--quick` (256^3 and glycine only, no 512^3) and the spheres "
-  "benchmark with `SPHERES_BENCH_QUICK=1` (adk_open.pdb only, no 100k / 1M atoms) to stay within "
-  "the time budget; each has a timeout, and a benchmark stopped by it is reported as such.\n")
+  "tables in `Benchmarks/results/<name>.md`). run_all.sh runs them with `SORTLAST_BENCH_FRAMES=5` "
+  "(compositor, rasterizer) to stay within the time budget; each has a timeout, and a benchmark "
+  "stopped by it is reported as such.\n")
 for name in ("view", "rasterizer", "compositor", "isosurface", "spheres"):
     W("- **%s**: %s" % (name, comp_notes.get(name, "?")))
 W("")
