@@ -283,14 +283,7 @@ void TestDegenerate()
   };
   const std::vector<std::uint32_t> tri = { 0, 1, 2, 3, 3, 3, 4, 5, 6, 7, 8, 9, 10, 8, 9, 0, 1, 99,
     11, 11, 12 };
-  RasterScene s;
-  rtest::PixelCamera(s, W, H);
-  RasterMesh m;
-  m.PointsDouble = pts.data();
-  m.NumberOfPoints = pts.size() / 3;
-  m.Triangles = tri.data();
-  m.NumberOfTriangles = tri.size() / 3;
-  s.Meshes.push_back(m);
+  const RasterScene s = rtest::ScreenScene(W, H, pts, tri);
   for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
   {
     ImageRGBAZ im;

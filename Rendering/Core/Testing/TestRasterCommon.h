@@ -93,6 +93,22 @@ inline void PixelCamera(sortlast::RasterScene& s, int w, int h)
   s.Camera.Parallel = true;
 }
 
+/// One mesh of window-coordinate triangles (double points, 3 per triangle
+/// index triple) under PixelCamera. The scene points into pts and tri.
+inline sortlast::RasterScene ScreenScene(
+  int w, int h, const std::vector<double>& pts, const std::vector<std::uint32_t>& tri)
+{
+  sortlast::RasterScene s;
+  PixelCamera(s, w, h);
+  sortlast::RasterMesh m;
+  m.PointsDouble = pts.data();
+  m.NumberOfPoints = pts.size() / 3;
+  m.Triangles = tri.data();
+  m.NumberOfTriangles = tri.size() / 3;
+  s.Meshes.push_back(m);
+  return s;
+}
+
 struct Mesh
 {
   std::vector<double> P;

@@ -41,18 +41,7 @@ Counted RenderCounted(const RasterScene& scene, int threads = 2,
   return c;
 }
 
-RasterScene ScreenScene(int w, int h, const std::vector<double>& pts, const std::vector<std::uint32_t>& tri)
-{
-  RasterScene s;
-  rtest::PixelCamera(s, w, h);
-  RasterMesh m;
-  m.PointsDouble = pts.data();
-  m.NumberOfPoints = pts.size() / 3;
-  m.Triangles = tri.data();
-  m.NumberOfTriangles = tri.size() / 3;
-  s.Meshes.push_back(m);
-  return s;
-}
+using rtest::ScreenScene;
 
 void TestRandomTriangles()
 {
