@@ -137,6 +137,12 @@ def main():
 
     env = dict(os.environ)
     children = Children()
+    # Killed from outside (ctest, a user's Ctrl-C): still take the children
+    # down, they run in sessions of their own.
+    def stop(signum, _frame):
+        raise SystemExit(128 + signum)
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
     rc = 1
     try:
         if a.xvfb:
