@@ -2,10 +2,14 @@
 // UV spheres (the layout vtkSphereSource(16, 9) gives), 1024 x 1024, headlight
 // + specular, per shading mode and thread count. Prints stage times and
 // fragment statistics. Used to tune the core; the real benchmark with the
-// llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh.
+// llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh. Not built by CMake:
+//   c++ -O3 -std=c++17 -IRendering/Core -IFilters/Core -IRendering/Core/Testing \
+//     Benchmarks/rasterizer_core_bench.cxx <build>/lib/libSortLast{Rendering,Filters}Core.a -lpthread
 //   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus]
 #include "slDemoScene.h"
 #include "slRasterizer.h"
+
+#include "TestRasterCommon.h" // rtest::LookAt
 
 #include <algorithm>
 #include <chrono>
@@ -16,30 +20,6 @@
 #include <vector>
 
 using namespace sortlast;
-
-static void LookAt(const double eye[3], const double at[3], const double up[3], double m[16])
-{
-  double f[3] = { at[0] - eye[0], at[1] - eye[1], at[2] - eye[2] };
-  double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-  for (double& v : f)
-    v /= fl;
-  double s[3] = { f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0] };
-  double sl = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-  for (double& v : s)
-    v /= sl;
-  const double u[3] = { s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0] };
-  for (int i = 0; i < 16; ++i)
-    m[i] = (i % 5 == 0);
-  for (int j = 0; j < 3; ++j)
-  {
-    m[j] = s[j];
-    m[4 + j] = u[j];
-    m[8 + j] = -f[j];
-  }
-  m[3] = -(s[0] * eye[0] + s[1] * eye[1] + s[2] * eye[2]);
-  m[7] = -(u[0] * eye[0] + u[1] * eye[1] + u[2] * eye[2]);
-  m[11] = (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]);
-}
 
 int main(int argc, char** argv)
 {
@@ -151,7 +131,7 @@ int main(int argc, char** argv)
   const double dir[3] = { 0.5, 0.4, 0.77 };
   const double eye[3] = { c[0] + d * dir[0], c[1] + d * dir[1], c[2] + d * dir[2] };
   const double up[3] = { 0, 1, 0 };
-  LookAt(eye, c, up, scene.Camera.View);
+  rtest::LookAt(eye, c, up, scene.Camera.View);
   std::copy(eye, eye + 3, scene.Camera.Position);
   const double n = d - r, f = d + r, cot = 1 / std::tan(15 * M_PI / 180);
   double* Pm = scene.Camera.Projection;
