@@ -24,6 +24,7 @@
 #include "slRasterScene.h"
 #include "slTriangleBalance.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <sstream>
@@ -33,23 +34,115 @@ namespace
 {
 // Draws the composite where something was rasterized (depth < 1) and leaves
 // the background the camera pass cleared everywhere else; depth goes to the
-// depth buffer so later depth-tested drawing agrees with the composite.
+// depth buffer so later depth-tested drawing agrees with the composite. The
+// quad covers only the active rectangle; texelFetch maps window pixels to
+// image pixels exactly (slOrigin: the image's lower-left corner in the window).
 const char* PushFS = R"GLSL(//VTK::System::Dec
 in vec2 texCoord;
 uniform sampler2D slColor;
 uniform sampler2D slDepth;
+uniform ivec2 slOrigin;
 //VTK::Output::Dec
 void main()
 {
-  float z = texture(slDepth, texCoord).r;
-  if (z >= 1.0)
+  ivec2 p = ivec2(gl_FragCoord.xy) - slOrigin;
+  float z = texelFetch(slDepth, p, 0).r;
+  // texCoord (always >= 0) is read so the quad's attribute stays bound.
+  if (z >= 1.0 || texCoord.x < -1.0)
   {
     discard;
   }
-  gl_FragData[0] = texture(slColor, texCoord);
+  gl_FragData[0] = texelFetch(slColor, p, 0);
   gl_FragDepth = z;
 }
 )GLSL";
+
+// The smallest rectangle holding every pixel with depth < 1; W == 0 if none.
+// Rows are tested in fixed-size chunks (vectorizable); the column bounds are
+// then searched only outside the bounds found so far.
+struct PixelRect
+{
+  int X = 0, Y = 0, W = 0, H = 0;
+};
+PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
+{
+  const int w = image.Width, h = image.Height;
+  int xmin = w, xmax = -1, ymin = h, ymax = -1;
+  constexpr int Chunk = 64;
+  for (int y = 0; y < h; ++y)
+  {
+    const float* row = image.Depth.data() + static_cast<std::size_t>(y) * w;
+    bool any = false;
+    for (int x = 0; x < w && !any; x += Chunk)
+    {
+      const int n = std::min(Chunk, w - x);
+      int hit = 0;
+      for (int i = 0; i < n; ++i)
+      {
+        hit |= row[x + i] < 1.0f;
+      }
+      any = hit != 0;
+    }
+    if (!any)
+    {
+      continue;
+    }
+    ymin = std::min(ymin, y);
+    ymax = y;
+    for (int x = 0; x < xmin; ++x)
+    {
+      if (row[x] < 1.0f)
+      {
+        xmin = x;
+        break;
+      }
+    }
+    for (int x = w - 1; x > xmax; --x)
+    {
+      if (row[x] < 1.0f)
+      {
+        xmax = x;
+        break;
+      }
+    }
+  }
+  PixelRect r;
+  if (ymax >= 0)
+  {
+    r.X = xmin;
+    r.Y = ymin;
+    r.W = xmax - xmin + 1;
+    r.H = ymax - ymin + 1;
+  }
+  return r;
+}
+
+// (Re)allocates a texture only when the image size changes; the frames then
+// upload just their active rectangle into it.
+void EnsureTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, int h, int comps, int type)
+{
+  t->SetContext(win);
+  if (!t->GetHandle() || static_cast<int>(t->GetWidth()) != w ||
+    static_cast<int>(t->GetHeight()) != h)
+  {
+    t->Allocate2D(w, h, comps, type);
+  }
+}
+
+void UploadRect(vtkTextureObject* t, const PixelRect& r, int rowLength, unsigned int format,
+  unsigned int type, const void* pixels)
+{
+  t->Bind();
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, rowLength);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.X);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, r.Y);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, r.X, r.Y, r.W, r.H, format, type, pixels);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+}
 
 const char* AlgorithmName(int a)
 {
@@ -272,15 +365,20 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     std::copy(mine, mine + NumberOfStats, all.begin());
   }
 
-  // 4. The composite into rank 0's framebuffer.
+  // 4. The composite into rank 0's framebuffer: only its active rectangle is
+  //    uploaded and drawn (the camera pass already cleared the rest to the
+  //    background), so an empty or small composite costs little.
+  const auto tp = std::chrono::steady_clock::now();
+  PixelRect active;
   if (rank == 0 && composited && width > 0 && height > 0)
   {
     if (!this->RankImageDirectory.empty())
     {
       WritePNG(in.Image, this->RankImageDirectory + "/composite.png");
     }
+    active = ActiveRect(in.Image);
     auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
-    if (win)
+    if (win && active.W > 0)
     {
       if (!in.Quad)
       {
@@ -301,14 +399,16 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
           in.ColorTexture = vtkTextureObject::New();
           in.DepthTexture = vtkTextureObject::New();
         }
-        in.ColorTexture->SetContext(win);
-        in.DepthTexture->SetContext(win);
-        in.ColorTexture->Create2DFromRaw(width, height, 4, VTK_UNSIGNED_CHAR, in.Image.Color.data());
-        in.DepthTexture->Create2DFromRaw(width, height, 1, VTK_FLOAT, in.Image.Depth.data());
+        EnsureTexture(in.ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
+        EnsureTexture(in.DepthTexture, win, width, height, 1, VTK_FLOAT);
+        UploadRect(in.ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
+        UploadRect(in.DepthTexture, active, width, GL_RED, GL_FLOAT, in.Image.Depth.data());
         in.ColorTexture->Activate();
         in.DepthTexture->Activate();
         in.Quad->Program->SetUniformi("slColor", in.ColorTexture->GetTextureUnit());
         in.Quad->Program->SetUniformi("slDepth", in.DepthTexture->GetTextureUnit());
+        const int origin[2] = { x0, y0 };
+        in.Quad->Program->SetUniform2i("slOrigin", origin);
 
         vtkOpenGLState* ostate = win->GetState();
         vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
@@ -321,14 +421,15 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
         ostate->vtkglDepthFunc(GL_ALWAYS);
         ostate->vtkglDepthMask(GL_TRUE);
         ostate->vtkglDisable(GL_BLEND);
-        ostate->vtkglViewport(x0, y0, width, height);
-        ostate->vtkglScissor(x0, y0, width, height);
+        ostate->vtkglViewport(x0 + active.X, y0 + active.Y, active.W, active.H);
+        ostate->vtkglScissor(x0 + active.X, y0 + active.Y, active.W, active.H);
         in.Quad->Render();
         in.ColorTexture->Deactivate();
         in.DepthTexture->Deactivate();
       }
     }
   }
+  const double pushMs = MillisecondsSince(tp);
 
   // 5. FrameStatistics as JSON (lists indexed by rank).
   std::ostringstream js;
@@ -342,7 +443,9 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
      << ", \"synchronizer\": \"" << this->Synchronizer << "\""
      << ", \"shading\": " << in.Rasterizer->GetShadingMode() << ", \"width\": " << width
      << ", \"height\": " << height << ", \"composited\": " << (composited ? "true" : "false")
-     << ", \"total_ms\": " << MillisecondsSince(frameStart);
+     << ", \"total_ms\": " << MillisecondsSince(frameStart) << ", \"push_ms\": " << pushMs
+     << ", \"active_rect\": [" << active.X << ", " << active.Y << ", " << active.W << ", "
+     << active.H << "]";
   js << ", \"load_balancing\": " << (this->LoadBalancing ? "true" : "false");
   for (int k = 0; k < NumberOfStats; ++k)
   {
