@@ -346,7 +346,12 @@ int vtkSortLastMolecularSpheres::RequestData(
   opt.Mode = static_cast<sortlast::TessellationMode>(this->TessellationMode);
   opt.Level = this->Level;
   opt.MaxLevel = this->MaxLevel;
-  opt.Placement = static_cast<sortlast::SpherePlacement>(this->SpherePlacement);
+  int placement = this->SpherePlacement;
+  if (placement == PLACEMENT_AUTO)
+    placement = this->TessellationMode == FIXED_LEVEL ? INSCRIBED : BALANCED;
+  opt.Placement = static_cast<sortlast::SpherePlacement>(placement);
+  opt.Family = static_cast<sortlast::SphereFamily>(this->SphereFamily);
+  opt.PopulateOutput = this->PopulateOutput;
   opt.WorldTolerance = this->WorldTolerance;
   opt.PixelTolerance = this->PixelTolerance;
   for (int k = 0; k < 3; ++k)
@@ -459,6 +464,7 @@ void vtkSortLastMolecularSpheres::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "Level: " << this->Level << "\n";
   os << indent << "MaxLevel: " << this->MaxLevel << "\n";
   os << indent << "SpherePlacement: " << this->SpherePlacement << "\n";
+  os << indent << "SphereFamily: " << this->SphereFamily << "\n";
   os << indent << "WorldTolerance: " << this->WorldTolerance << "\n";
   os << indent << "PixelTolerance: " << this->PixelTolerance << "\n";
   os << indent << "CameraPosition: " << this->CameraPosition[0] << " " << this->CameraPosition[1]
@@ -482,6 +488,7 @@ void vtkSortLastMolecularSpheres::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "BondResolution: " << this->BondResolution << "\n";
   os << indent << "OutputPointsPrecision: " << this->OutputPointsPrecision << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "PopulateOutput: " << this->PopulateOutput << "\n";
   os << indent << "SkippedRadiusAtoms: " << this->SkippedRadiusAtoms << "\n";
   os << indent << "SkippedPositionAtoms: " << this->SkippedPositionAtoms << "\n";
   os << indent << "SkippedBonds: " << this->SkippedBonds << "\n";

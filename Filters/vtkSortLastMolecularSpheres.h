@@ -40,10 +40,17 @@
  * PixelTolerance, for the camera CameraPosition / CameraFocalPoint /
  * CameraViewAngle / ViewportHeight or ParallelProjection + ParallelScale,
  * using a bound that holds for every point of every atom, so near atoms get
- * more triangles and far ones fewer). Both tolerance modes stop at MaxLevel;
- * atoms that would need more are counted in the warning. SpherePlacement
- * INSCRIBED keeps the mesh inside the true sphere; BALANCED halves the error
- * of every level by letting it straddle the sphere.
+ * more triangles and far ones fewer). Both tolerance modes stop at MaxLevel
+ * (20*4^MaxLevel triangles); atoms that would need more are counted in the
+ * warning. The tolerance modes choose among SphereFamily's meshes:
+ * GEODESIC_FREQUENCIES (default: frequency n, 20n^2 triangles, n = 1 ..
+ * 2^MaxLevel, so the count follows the tolerance closely, and ~12% less error
+ * per triangle than the icosphere) or ICOSPHERE_LEVELS (4x steps).
+ * SpherePlacement INSCRIBED keeps the mesh inside the true sphere; BALANCED
+ * halves the error of every mesh by letting it straddle the sphere;
+ * PLACEMENT_AUTO (default) is BALANCED in the tolerance modes (the tolerance
+ * is a two-sided distance bound: about half the triangles) and INSCRIBED at a
+ * fixed level (so the fixed-level output, and the demo, are unchanged).
  *
  * Bad input: atoms with a NaN, infinite, negative or zero radius, or a
  * NaN/infinite coordinate, and bonds to them, are skipped; one warning counts
@@ -94,7 +101,13 @@ public:
   enum
   {
     INSCRIBED = 0,
-    BALANCED = 1
+    BALANCED = 1,
+    PLACEMENT_AUTO = 2
+  };
+  enum
+  {
+    ICOSPHERE_LEVELS = 0,
+    GEODESIC_FREQUENCIES = 1
   };
   enum
   {
@@ -122,13 +135,21 @@ public:
   ///@}
 
   ///@{
-  /// INSCRIBED (default): sphere points on the true sphere, the mesh inside
+  /// INSCRIBED: sphere points on the true sphere, the mesh inside
   /// it (bounds within the atom's). BALANCED: points pushed out to
   /// R*2/(2-e) so the mesh straddles the sphere: the max distance (either
   /// side) is e/(2-e), about half, for the same triangles; the tolerance
-  /// modes then need about half the triangles.
-  vtkSetClampMacro(SpherePlacement, int, 0, 1);
+  /// modes then need about half the triangles. PLACEMENT_AUTO (default):
+  /// BALANCED in the tolerance modes, INSCRIBED at a fixed level.
+  vtkSetClampMacro(SpherePlacement, int, 0, 2);
   vtkGetMacro(SpherePlacement, int);
+  ///@}
+
+  ///@{
+  /// Meshes of the tolerance modes: GEODESIC_FREQUENCIES (default) or
+  /// ICOSPHERE_LEVELS. FIXED_LEVEL always uses the icosphere of Level.
+  vtkSetClampMacro(SphereFamily, int, 0, 1);
+  vtkGetMacro(SphereFamily, int);
   ///@}
 
   ///@{
@@ -237,6 +258,16 @@ public:
   ///@}
 
   ///@{
+  /// Map the fresh output pages with one madvise(MADV_POPULATE_WRITE) per
+  /// array range and thread before writing them (Linux 5.14+, else no
+  /// effect; default on): the same output, about half the page-fault cost,
+  /// which bounds this filter's speed.
+  vtkSetMacro(PopulateOutput, bool);
+  vtkGetMacro(PopulateOutput, bool);
+  vtkBooleanMacro(PopulateOutput, bool);
+  ///@}
+
+  ///@{
   /// What the last execution did (this rank): atoms skipped for their radius
   /// or position, bonds skipped, atoms whose tolerance MaxLevel could not
   /// meet, the largest error bound (world units; pixels for the screen mode).
@@ -258,7 +289,8 @@ protected:
   int TessellationMode = FIXED_LEVEL;
   int Level = 3;
   int MaxLevel = 6;
-  int SpherePlacement = INSCRIBED;
+  int SpherePlacement = PLACEMENT_AUTO;
+  int SphereFamily = GEODESIC_FREQUENCIES;
   double WorldTolerance = 0.01;
   double PixelTolerance = 0.5;
   double CameraPosition[3] = { 0, 0, 100 };
@@ -280,6 +312,7 @@ protected:
   int BondResolution = 8;
   int OutputPointsPrecision = POINTS_AUTOMATIC;
   int NumberOfThreads = 0;
+  bool PopulateOutput = true;
 
   vtkIdType SkippedRadiusAtoms = 0;
   vtkIdType SkippedPositionAtoms = 0;

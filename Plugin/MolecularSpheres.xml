@@ -5,7 +5,8 @@
         long_help="Atoms as tessellated spheres (and bonds as cylinders), only as finely as an error bound needs."
         short_help="Atoms as instanced icospheres with a bounded error.">
         Turns atoms into triangles: each atom is one cached unit icosphere
-        (level L: 20*4^L triangles) scaled by its radius and moved to its
+        (level L: 20*4^L triangles; the tolerance modes by default a geodesic
+        sphere of frequency n, 20*n^2 triangles) scaled by its radius and moved to its
         centre, with exact sphere normals and per-atom colours. Input: points
         as the PDB reader or the SortLast demo scene emit them (arrays radius,
         rgb_colors, atom_type, chain, residue; bonds as lines), any point set
@@ -52,14 +53,17 @@
       </IntVectorProperty>
       <IntVectorProperty name="MaxLevel" command="SetMaxLevel" number_of_elements="1" default_values="6">
         <IntRangeDomain name="range" min="0" max="8"/>
-        <Documentation>Highest level the tolerance modes may use; atoms that
-          would need more get MaxLevel and are counted in a warning.</Documentation>
+        <Documentation>Highest level the tolerance modes may use (with
+          geodesic frequencies: the highest frequency 2^MaxLevel, the same
+          triangle count); atoms that would need more get it and are counted
+          in a warning.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="SpherePlacement" command="SetSpherePlacement"
-        number_of_elements="1" default_values="0">
+        number_of_elements="1" default_values="2">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Inscribed"/>
           <Entry value="1" text="Balanced"/>
+          <Entry value="2" text="Auto"/>
         </EnumerationDomain>
         <Documentation>'Inscribed': the sphere's points lie on the true
           sphere and the triangles inside it (the error is one-sided).
@@ -67,7 +71,23 @@
           triangles straddle the true sphere, which halves the maximum
           distance for the same triangles (so the tolerance modes need about
           half the triangles); the mesh then pokes out of the true sphere by
-          up to that distance.</Documentation>
+          up to that distance. 'Auto' (the default): 'Balanced' in the
+          tolerance modes, whose tolerance is a two-sided distance bound, and
+          'Inscribed' at a fixed level.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="SphereFamily" command="SetSphereFamily"
+        number_of_elements="1" default_values="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Icosphere Levels"/>
+          <Entry value="1" text="Geodesic Frequencies"/>
+        </EnumerationDomain>
+        <Documentation>Which meshes the tolerance modes choose from.
+          'Geodesic Frequencies' (the default): the icosahedron with every face
+          split into n*n triangles (20*n^2 triangles, n from 1 to 2^MaxLevel),
+          so the triangle count follows the tolerance closely, with about 12%
+          less error than the icosphere for the same triangles. 'Icosphere
+          Levels': levels 0 to MaxLevel (steps of 4x). 'Fixed Level' always
+          uses the icosphere of Level.</Documentation>
       </IntVectorProperty>
       <DoubleVectorProperty name="WorldTolerance" command="SetWorldTolerance"
         number_of_elements="1" default_values="0.01">
@@ -211,6 +231,15 @@
         <IntRangeDomain name="range" min="0" max="256"/>
         <Documentation>Threads generating the triangles on each rank (0: all
           cores).</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="PopulateOutput" command="SetPopulateOutput"
+        number_of_elements="1" default_values="1" panel_visibility="advanced">
+        <BooleanDomain name="bool"/>
+        <Documentation>Map the fresh output memory with one
+          madvise(MADV_POPULATE_WRITE) call per array range and thread before
+          writing it (Linux 5.14 or later; elsewhere no effect): the same
+          output, about half the page-fault cost, which bounds this filter's
+          speed.</Documentation>
       </IntVectorProperty>
       <Hints>
         <ShowInMenu category="SortLast"/>

@@ -9,6 +9,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 namespace sortlast
 {
@@ -103,6 +107,33 @@ void StreamFence()
 #endif
 }
 
+// Fresh output memory costs a page fault per 4 KiB page on first touch, the
+// bound of this filter (measured here: ~0.7-2 GB/s of first-touched memory per
+// process, whatever the thread count). MADV_POPULATE_WRITE (Linux 5.14) maps
+// the whole range in one system call, about twice as fast as one fault per
+// page; pages already mapped (reused heap memory) cost only a page-table walk.
+// Only the whole pages inside [p, p+bytes) are touched, so neighbouring
+// ranges of other threads are never written; on failure (older kernels,
+// other systems) the pages fault on first write as usual.
+void PopulateForWrite(void* p, std::size_t bytes)
+{
+#if defined(__linux__)
+#ifndef MADV_POPULATE_WRITE
+#define MADV_POPULATE_WRITE 23
+#endif
+  static const std::uintptr_t page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+  if (!p || bytes < 4 * page)
+    return;
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + page - 1) / page * page;
+  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) / page * page;
+  if (e > b)
+    madvise(reinterpret_cast<void*>(b), e - b, MADV_POPULATE_WRITE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
 bool Finite3(const double* p)
 {
   return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
@@ -177,10 +208,10 @@ template <typename P, typename I>
 void Generate(const MolecularInput& in, const MolecularOptions& opt, const MolecularPlan& plan,
   P* pts, float* nrm, unsigned char* col, I* conn, I* offsets)
 {
-  const UnitSphere* unit[MaxSphereLevel + 1] = {};
-  for (int l = 0; l <= MaxSphereLevel; ++l)
+  std::vector<const UnitSphere*> unit(plan.LevelCount.size(), nullptr);
+  for (std::size_t l = 0; l < plan.LevelCount.size(); ++l)
     if (plan.LevelCount[l])
-      unit[l] = &GetUnitIcosphere(l);
+      unit[l] = &GetSphereMesh(plan.Family, int(l));
   const int threads = ThreadCount(opt.NumberOfThreads, std::size_t(plan.NumberOfPoints) * 3);
 
   // Each thread builds a batch of consecutive atoms in small cache-resident
@@ -188,6 +219,18 @@ void Generate(const MolecularInput& in, const MolecularOptions& opt, const Molec
   // output is far bigger than the caches, and ordinary stores would first
   // read every destination line).
   ParallelFor(in.NumberOfAtoms, threads, [&](std::size_t b, std::size_t e) {
+    if (opt.PopulateOutput)
+    {
+      const std::int64_t pb = plan.AtomPointOffset[b], pe = plan.AtomPointOffset[e];
+      const std::int64_t tb = plan.AtomTriangleOffset[b], te = plan.AtomTriangleOffset[e];
+      PopulateForWrite(pts + 3 * pb, std::size_t(3 * (pe - pb)) * sizeof(P));
+      if (nrm)
+        PopulateForWrite(nrm + 3 * pb, std::size_t(3 * (pe - pb)) * sizeof(float));
+      if (col)
+        PopulateForWrite(col + 3 * pb, std::size_t(3 * (pe - pb)));
+      if (conn)
+        PopulateForWrite(conn + 3 * tb, std::size_t(3 * (te - tb)) * sizeof(I));
+    }
     Buffer<P> bp;
     Buffer<float> bn;
     Buffer<unsigned char> bc;
@@ -275,6 +318,8 @@ void Generate(const MolecularInput& in, const MolecularOptions& opt, const Molec
   {
     const std::size_t nt = std::size_t(plan.NumberOfTriangles);
     ParallelFor(nt + 1, threads, [&](std::size_t b, std::size_t e) {
+      if (opt.PopulateOutput)
+        PopulateForWrite(offsets + b, (e - b) * sizeof(I));
       constexpr std::size_t chunk = 4096;
       I buf[chunk];
       for (std::size_t t = b; t < e; t += chunk)
@@ -307,6 +352,12 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
   plan.AtomTriangleOffset.assign(n + 1, 0);
   const int maxLevel = std::max(0, std::min(MaxSphereLevel, opt.MaxLevel));
   const int fixed = std::max(0, std::min(MaxSphereLevel, opt.Level));
+  plan.Family = opt.Mode == TessellationMode::FixedLevel ? SphereFamily::Icosphere : opt.Family;
+  const SphereFamily family = plan.Family;
+  const int maxIndex =
+    opt.Mode == TessellationMode::FixedLevel ? fixed : MaxMeshIndex(family, maxLevel);
+  plan.LevelCount.assign(std::size_t(maxIndex) + 1, 0);
+  plan.VertexScale.assign(std::size_t(maxIndex) + 1, 1.0);
   double maxAbs = 0;
   double minBound = std::numeric_limits<double>::infinity();
   std::int64_t np = 0, nt = 0;
@@ -329,26 +380,29 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
     int level = fixed;
     bool met = true;
     if (opt.Mode == TessellationMode::WorldTolerance)
-      level = LevelForWorldTolerance(r, opt.WorldTolerance, maxLevel, &met, opt.Placement);
+      level = LevelForWorldTolerance(r, opt.WorldTolerance, maxLevel, &met, opt.Placement, family);
     else if (opt.Mode == TessellationMode::ScreenTolerance)
     {
-      level = LevelForPixelTolerance(opt.Camera, c, r, opt.PixelTolerance, maxLevel, &met, opt.Placement);
-      const double px = PixelErrorBound(opt.Camera, c, r, level, opt.Placement);
+      level = LevelForPixelTolerance(
+        opt.Camera, c, r, opt.PixelTolerance, maxLevel, &met, opt.Placement, family);
+      const double px = PixelErrorBound(opt.Camera, c, r, level, opt.Placement, family);
       if (std::isfinite(px))
         plan.MaxPixelError = std::max(plan.MaxPixelError, px);
     }
     plan.AtomsOverBound += !met;
-    plan.AtomLevel[a] = std::int8_t(level);
+    plan.AtomLevel[a] = std::int16_t(level);
     plan.LevelCount[level]++;
-    const double err = r * SphereError(level, opt.Placement);
+    const double err = r * SphereError(family, level, opt.Placement);
     plan.MaxWorldError = std::max(plan.MaxWorldError, err);
     minBound = std::min(minBound, err);
     maxAbs = std::max(maxAbs, std::max({ std::fabs(c[0]), std::fabs(c[1]), std::fabs(c[2]) }) + 1.5 * r);
-    np += std::int64_t(IcospherePoints(level));
-    nt += std::int64_t(IcosphereTriangles(level));
+    const std::int64_t f = family == SphereFamily::Geodesic ? level : (std::int64_t(1) << level);
+    np += 10 * f * f + 2; // 10*4^L+2 or 10n^2+2
+    nt += 20 * f * f;
   }
-  for (int l = 0; l <= MaxSphereLevel; ++l)
-    plan.VertexScale[l] = plan.LevelCount[l] ? SphereVertexScale(l, opt.Placement) : 1.0;
+  for (std::size_t l = 0; l < plan.LevelCount.size(); ++l)
+    if (plan.LevelCount[l])
+      plan.VertexScale[l] = SphereVertexScale(family, int(l), opt.Placement);
   plan.AtomPointOffset[n] = np;
   plan.AtomTriangleOffset[n] = nt;
   plan.SpherePoints = np;

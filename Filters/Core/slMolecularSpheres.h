@@ -5,7 +5,7 @@
 // scale: 1 inscribed, 2/(2-e) balanced) and moved to its centre, no
 // sphere generated per atom. The level is fixed, or the smallest one whose
 // error bound meets a world tolerance or a pixel tolerance for a camera, per
-// atom. Bonds become open cylinders of BondResolution sides from each atom's
+// atom (icosphere levels, or the finer geodesic frequencies: Family). Bonds become open cylinders of BondResolution sides from each atom's
 // centre to the bond's midpoint, so each half takes its atom's colour.
 //
 // Two steps, so a caller can allocate its own arrays of exactly the right
@@ -68,6 +68,10 @@ struct MolecularOptions
   double PixelTolerance = 0.5; // ScreenTolerance: the same in pixels
   SphereCamera Camera;         // ScreenTolerance
   int MaxLevel = 6;            // cap of the tolerance modes, clamped to MaxSphereLevel
+  // Meshes of the tolerance modes: icosphere levels 0..MaxLevel, or geodesic
+  // frequencies 1..2^MaxLevel (finer steps, ~12% fewer triangles per error).
+  // FixedLevel always uses the icosphere of Level.
+  SphereFamily Family = SphereFamily::Icosphere;
   SpherePlacement Placement = SpherePlacement::Inscribed; // see slSphereTessellation.h
   bool Normals = true;
   bool Colors = true; // only if MolecularInput::Colors is given
@@ -76,11 +80,16 @@ struct MolecularOptions
   int BondResolution = 8; // sides, clamped to [3, 1024]
   PointPrecision Precision = PointPrecision::Auto;
   int NumberOfThreads = 0; // 0: std::thread::hardware_concurrency
+  // Map each thread's fresh output pages in one madvise(MADV_POPULATE_WRITE)
+  // call before writing them (Linux; elsewhere a no-op): the same bytes,
+  // fewer page-fault entries. Output is identical either way.
+  bool PopulateOutput = true;
 };
 
 struct MolecularPlan
 {
-  std::vector<std::int8_t> AtomLevel;          // -1: skipped
+  SphereFamily Family = SphereFamily::Icosphere; // of AtomLevel's indices
+  std::vector<std::int16_t> AtomLevel;         // level or frequency; -1: skipped
   std::vector<std::int64_t> AtomPointOffset;   // NumberOfAtoms + 1 (exclusive prefix sum)
   std::vector<std::int64_t> AtomTriangleOffset; // NumberOfAtoms + 1
   std::vector<std::int64_t> KeptBonds;         // indices into MolecularInput::Bonds
@@ -93,8 +102,8 @@ struct MolecularPlan
   std::size_t AtomsOverBound = 0; // tolerance not met even at MaxLevel
   double MaxWorldError = 0;       // max over kept atoms of R * SphereError(level, placement)
   double MaxPixelError = 0;       // ScreenTolerance: max of the pixel bound
-  std::size_t LevelCount[MaxSphereLevel + 1] = {};
-  double VertexScale[MaxSphereLevel + 1] = {}; // SphereVertexScale of each level used
+  std::vector<std::size_t> LevelCount; // atoms per level (or frequency), 0..max index
+  std::vector<double> VertexScale;     // SphereVertexScale of each level used
   bool DoublePoints = false;
   std::size_t KeptAtoms() const;
 };

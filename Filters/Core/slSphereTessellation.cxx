@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -136,8 +137,136 @@ std::unique_ptr<UnitSphere> Subdivide(const UnitSphere& in)
   return s;
 }
 
+double Slerp1(const double a[3], const double b[3], double t, double out[3])
+{
+  const double c = std::max(-1.0, std::min(1.0, Dot(a, b)));
+  const double w = std::acos(c), sw = std::sin(w);
+  const double wa = std::sin((1 - t) * w) / sw, wb = std::sin(t * w) / sw;
+  for (int k = 0; k < 3; ++k)
+    out[k] = wa * a[k] + wb * b[k];
+  return w;
+}
+
+// From corner X, a steps towards Y and b towards Z (a + b = m > 0): the point
+// at b/m of the arc between the points m/n along XY and XZ.
+void FromCorner(const double* x, const double* y, const double* z, int a, int b, int n, double out[3])
+{
+  const int m = a + b;
+  if (m == 0)
+  {
+    for (int k = 0; k < 3; ++k)
+      out[k] = x[k];
+    return;
+  }
+  double p[3], q[3];
+  Slerp1(x, y, double(m) / n, p);
+  Slerp1(x, z, double(m) / n, q);
+  if (b == 0)
+    for (int k = 0; k < 3; ++k)
+      out[k] = p[k];
+  else if (a == 0)
+    for (int k = 0; k < 3; ++k)
+      out[k] = q[k];
+  else
+    Slerp1(p, q, double(b) / m, out);
+}
+
+std::unique_ptr<UnitSphere> Geodesic(const UnitSphere& ico, int n)
+{
+  auto s = std::make_unique<UnitSphere>();
+  s->Level = -1;
+  s->Frequency = n;
+  const std::size_t np = std::size_t(10) * n * n + 2;
+  s->Points.reserve(3 * np);
+  s->Triangles.reserve(std::size_t(60) * n * n);
+  s->Points.assign(ico.Points.begin(), ico.Points.begin() + 36); // the 12 corners
+  auto corner = [&](std::uint32_t v) { return &ico.Points[3 * v]; };
+  // Edge points, n-1 per edge, from the lower corner id to the higher.
+  std::unordered_map<std::uint64_t, std::uint32_t> edgeBase;
+  const std::size_t nf = ico.NumberOfTriangles();
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int e = 0; e < 3; ++e)
+    {
+      std::uint32_t a = ico.Triangles[3 * f + e], b = ico.Triangles[3 * f + (e + 1) % 3];
+      if (a > b)
+        std::swap(a, b);
+      const std::uint64_t key = (std::uint64_t(a) << 32) | b;
+      if (edgeBase.count(key))
+        continue;
+      edgeBase.emplace(key, std::uint32_t(s->Points.size() / 3));
+      for (int t = 1; t < n; ++t)
+      {
+        double p[3];
+        Slerp1(corner(a), corner(b), double(t) / n, p);
+        Normalize(p);
+        s->Points.insert(s->Points.end(), p, p + 3);
+      }
+    }
+  // The point t steps from x along the edge (x, y).
+  auto edgePoint = [&](std::uint32_t x, std::uint32_t y, int t) {
+    const std::uint32_t lo = std::min(x, y), hi = std::max(x, y);
+    const std::uint32_t base = edgeBase.at((std::uint64_t(lo) << 32) | hi);
+    return x < y ? base + std::uint32_t(t - 1) : base + std::uint32_t(n - t - 1);
+  };
+  std::vector<std::uint32_t> grid(std::size_t(n + 1) * (n + 1));
+  for (std::size_t f = 0; f < nf; ++f)
+  {
+    const std::uint32_t A = ico.Triangles[3 * f], B = ico.Triangles[3 * f + 1],
+                        C = ico.Triangles[3 * f + 2];
+    // (i, j): i steps towards B, j towards C, k = n - i - j towards A.
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j)
+      {
+        const int k = n - i - j;
+        std::uint32_t id;
+        if (i == 0 && j == 0)
+          id = A;
+        else if (i == n)
+          id = B;
+        else if (j == n)
+          id = C;
+        else if (j == 0)
+          id = edgePoint(A, B, i);
+        else if (i == 0)
+          id = edgePoint(A, C, j);
+        else if (k == 0)
+          id = edgePoint(B, C, j);
+        else
+        {
+          double p[3], q[3], r[3];
+          FromCorner(corner(A), corner(B), corner(C), i, j, n, p);
+          FromCorner(corner(B), corner(C), corner(A), j, k, n, q);
+          FromCorner(corner(C), corner(A), corner(B), k, i, n, r);
+          double m[3] = { p[0] + q[0] + r[0], p[1] + q[1] + r[1], p[2] + q[2] + r[2] };
+          Normalize(m);
+          id = std::uint32_t(s->Points.size() / 3);
+          s->Points.insert(s->Points.end(), m, m + 3);
+        }
+        grid[std::size_t(i) * (n + 1) + j] = id;
+      }
+    auto g = [&](int i, int j) { return grid[std::size_t(i) * (n + 1) + j]; };
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; i + j < n; ++j)
+      {
+        const std::uint32_t t0[3] = { g(i, j), g(i + 1, j), g(i, j + 1) };
+        s->Triangles.insert(s->Triangles.end(), t0, t0 + 3);
+        if (i + j < n - 1)
+        {
+          const std::uint32_t t1[3] = { g(i + 1, j), g(i + 1, j + 1), g(i, j + 1) };
+          s->Triangles.insert(s->Triangles.end(), t1, t1 + 3);
+        }
+      }
+  }
+  ComputeError(*s);
+  return s;
+}
+
+// Built once, read without the lock afterwards.
 std::mutex CacheMutex;
 std::array<std::unique_ptr<UnitSphere>, MaxSphereLevel + 1> Cache;
+std::array<std::atomic<const UnitSphere*>, MaxSphereLevel + 1> Ready{};
+std::array<std::unique_ptr<UnitSphere>, MaxGeodesicFrequency + 1> GeoCache;
+std::array<std::atomic<const UnitSphere*>, MaxGeodesicFrequency + 1> GeoReady{};
 
 double Focal(const SphereCamera& c)
 {
@@ -173,13 +302,63 @@ double TriangleSphereGap(const double a[3], const double b[3], const double c[3]
 const UnitSphere& GetUnitIcosphere(int level)
 {
   level = std::max(0, std::min(MaxSphereLevel, level));
+  if (const UnitSphere* s = Ready[level].load(std::memory_order_acquire))
+    return *s;
   std::lock_guard<std::mutex> lock(CacheMutex);
   if (!Cache[0])
     Cache[0] = Icosahedron();
+  Ready[0].store(Cache[0].get(), std::memory_order_release);
   for (int l = 1; l <= level; ++l)
     if (!Cache[l])
+    {
       Cache[l] = Subdivide(*Cache[l - 1]);
+      Ready[l].store(Cache[l].get(), std::memory_order_release);
+    }
   return *Cache[level];
+}
+
+const UnitSphere& GetGeodesicSphere(int frequency)
+{
+  frequency = std::max(1, std::min(MaxGeodesicFrequency, frequency));
+  if (const UnitSphere* s = GeoReady[frequency].load(std::memory_order_acquire))
+    return *s;
+  const UnitSphere& ico = GetUnitIcosphere(0);
+  std::lock_guard<std::mutex> lock(CacheMutex);
+  if (!GeoCache[frequency])
+  {
+    GeoCache[frequency] = Geodesic(ico, frequency);
+    GeoReady[frequency].store(GeoCache[frequency].get(), std::memory_order_release);
+  }
+  return *GeoCache[frequency];
+}
+
+const UnitSphere& GetSphereMesh(SphereFamily family, int index)
+{
+  return family == SphereFamily::Geodesic ? GetGeodesicSphere(index) : GetUnitIcosphere(index);
+}
+
+int MinMeshIndex(SphereFamily family)
+{
+  return family == SphereFamily::Geodesic ? 1 : 0;
+}
+
+int MaxMeshIndex(SphereFamily family, int maxLevel)
+{
+  maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
+  return family == SphereFamily::Geodesic ? (1 << maxLevel) : maxLevel;
+}
+
+double SphereError(SphereFamily family, int index, SpherePlacement placement)
+{
+  const double e = GetSphereMesh(family, index).MaxError;
+  return placement == SpherePlacement::Balanced ? e / (2.0 - e) : e;
+}
+
+double SphereVertexScale(SphereFamily family, int index, SpherePlacement placement)
+{
+  return placement == SpherePlacement::Balanced
+    ? 2.0 / (2.0 - GetSphereMesh(family, index).MaxError)
+    : 1.0;
 }
 
 double IcosphereError(int level)
@@ -198,26 +377,48 @@ double SphereVertexScale(int level, SpherePlacement placement)
   return placement == SpherePlacement::Balanced ? 2.0 / (2.0 - IcosphereError(level)) : 1.0;
 }
 
-int LevelForWorldTolerance(
-  double radius, double tolerance, int maxLevel, bool* met, SpherePlacement placement)
+namespace
 {
-  maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
+// Smallest index in [lo, hi] with ok(index), assuming ok is monotone (the
+// errors fall with the index: tested for both families); hi + 1 if none.
+template <typename F>
+int FirstMeeting(int lo, int hi, F&& ok)
+{
+  if (!ok(hi))
+    return hi + 1;
+  while (lo < hi)
+  {
+    const int mid = lo + (hi - lo) / 2;
+    if (ok(mid))
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  return lo;
+}
+}
+
+int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met,
+  SpherePlacement placement, SphereFamily family)
+{
+  const int lo = MinMeshIndex(family), hi = MaxMeshIndex(family, maxLevel);
   if (met)
     *met = true;
   if (!(radius > 0))
-    return 0;
+    return lo;
   if (!(tolerance > 0) || !std::isfinite(tolerance))
   {
     if (met)
       *met = false;
-    return maxLevel;
+    return hi;
   }
-  for (int l = 0; l <= maxLevel; ++l)
-    if (radius * SphereError(l, placement) <= tolerance)
-      return l;
+  const int l = FirstMeeting(
+    lo, hi, [&](int i) { return radius * SphereError(family, i, placement) <= tolerance; });
+  if (l <= hi)
+    return l;
   if (met)
     *met = false;
-  return maxLevel;
+  return hi;
 }
 
 double ProjectedRadiusPixels(const SphereCamera& camera, const double center[3], double radius)
@@ -255,30 +456,35 @@ double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3
 }
 
 double PixelErrorBound(const SphereCamera& camera, const double center[3], double radius, int level,
-  SpherePlacement placement)
+  SpherePlacement placement, SphereFamily family)
 {
-  const double k =
-    PixelsPerWorldUnitBound(camera, center, radius * SphereVertexScale(level, placement));
-  return k == 0 ? 0.0 : radius * SphereError(level, placement) * k;
+  const double k = PixelsPerWorldUnitBound(
+    camera, center, radius * SphereVertexScale(family, level, placement));
+  return k == 0 ? 0.0 : radius * SphereError(family, level, placement) * k;
 }
 
 int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
-  double pixelTolerance, int maxLevel, bool* met, SpherePlacement placement)
+  double pixelTolerance, int maxLevel, bool* met, SpherePlacement placement, SphereFamily family)
 {
-  maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
+  const int lo = MinMeshIndex(family), hi = MaxMeshIndex(family, maxLevel);
   if (met)
     *met = true;
   if (!(radius > 0))
-    return 0;
-  if (PixelsPerWorldUnitBound(camera, center, radius * SphereVertexScale(0, placement)) == 0)
-    return 0; // wholly behind the eye
+    return lo;
+  if (PixelsPerWorldUnitBound(camera, center, radius * SphereVertexScale(family, lo, placement)) == 0)
+    return lo; // wholly behind the eye
   if (pixelTolerance > 0)
-    for (int l = 0; l <= maxLevel; ++l)
-      if (PixelErrorBound(camera, center, radius, l, placement) <= pixelTolerance)
-        return l;
+  {
+    // Finer meshes: smaller error and (balanced) a smaller ball, so the bound falls.
+    const int l = FirstMeeting(lo, hi, [&](int i) {
+      return PixelErrorBound(camera, center, radius, i, placement, family) <= pixelTolerance;
+    });
+    if (l <= hi)
+      return l;
+  }
   if (met)
     *met = false;
-  return maxLevel;
+  return hi;
 }
 
 } // namespace sortlast

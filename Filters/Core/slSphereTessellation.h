@@ -39,6 +39,22 @@
 // above e*f/d on the view axis. Parallel projection: f/d becomes
 // H/(2*ParallelScale), exactly.
 //
+// Geodesic frequencies (the finer family for the tolerance modes). Frequency
+// n splits every icosahedron face into n^2 triangles: 20n^2 triangles, 10n^2+2
+// points, so the tolerance modes step by (1+1/n)^2 instead of 4x. Edge points
+// are equal-arc (slerp) points of the icosahedron's edges, shared by the two
+// faces; a face's inner point with barycentric steps (k, i, j) towards (A, B,
+// C) is the normalised sum of the three equal-arc constructions, one from
+// each corner (from A: the arc between the points i+j steps along AB and AC,
+// at j/(i+j) of it; likewise from B and C), so the point does not depend on
+// which corner is called A. Its triangles are more nearly equal than the
+// recursive midpoint icosphere's: error x triangles ~5.0-5.1 against
+// ~5.7-5.8 (frequency 2^L has the icosphere level L's triangles and ~12% less
+// error). The error is the same exact max over the triangles as above. A
+// perfect equilateral tiling would give 8 pi / (3 sqrt 3) ~ 4.84 (circumradius
+// rc^2 = 16 pi / (3 sqrt(3) T), error ~ rc^2 / 2): no inscribed mesh does
+// much better than this family.
+//
 // Not here: anything VTK, UV spheres, adaptive (non-uniform) subdivision.
 #ifndef slSphereTessellation_h
 #define slSphereTessellation_h
@@ -52,10 +68,22 @@ namespace sortlast
 
 /// Highest level built: 20*4^8 = 1,310,720 triangles per sphere.
 constexpr int MaxSphereLevel = 8;
+/// Highest geodesic frequency: 2^MaxSphereLevel (the same triangles).
+constexpr int MaxGeodesicFrequency = 1 << MaxSphereLevel;
+
+/// Which meshes the tolerance modes choose from: the icosphere levels (4x
+/// steps) or the geodesic frequencies 1..2^MaxLevel (fine steps, less error
+/// per triangle). A mesh "index" is a level or a frequency.
+enum class SphereFamily
+{
+  Icosphere = 0,
+  Geodesic = 1
+};
 
 struct UnitSphere
 {
-  int Level = 0;
+  int Level = 0;     // icosphere level (Icosphere family), or -1
+  int Frequency = 0; // geodesic frequency (Geodesic family), or 0
   std::vector<double> Points;           // 3 per point, |p| = 1: also the exact normal
   std::vector<float> Normals;           // the same, rounded to float
   std::vector<std::uint32_t> Triangles; // 3 point ids per triangle, outward (CCW)
@@ -74,6 +102,17 @@ double TriangleSphereGap(const double a[3], const double b[3], const double c[3]
 
 /// Error of level `level` for the unit sphere (GetUnitIcosphere(level).MaxError).
 double IcosphereError(int level);
+
+/// The cached geodesic sphere of `frequency` (clamped to [1, MaxGeodesicFrequency]).
+const UnitSphere& GetGeodesicSphere(int frequency);
+
+/// The mesh `index` of a family: a level (Icosphere) or a frequency (Geodesic).
+const UnitSphere& GetSphereMesh(SphereFamily family, int index);
+
+/// Smallest index of a family (0 or 1), and the largest allowed by a level
+/// cap (maxLevel, or the frequency 2^maxLevel: the same triangle count).
+int MinMeshIndex(SphereFamily family);
+int MaxMeshIndex(SphereFamily family, int maxLevel);
 
 /// Triangles and points of level L: 20*4^L and 10*4^L+2.
 inline std::size_t IcosphereTriangles(int level)
@@ -98,11 +137,17 @@ double SphereError(int level, SpherePlacement placement);
 /// Radius at which the unit points are placed: 1 or 2/(2-e).
 double SphereVertexScale(int level, SpherePlacement placement);
 
+/// The same for the mesh `index` of a family.
+double SphereError(SphereFamily family, int index, SpherePlacement placement);
+double SphereVertexScale(SphereFamily family, int index, SpherePlacement placement);
+
 /// Smallest level in [0, maxLevel] whose error R*SphereError(L) is at most
 /// `tolerance`. If none is, returns maxLevel and sets *met = false (when given).
 /// tolerance <= 0 or not finite gives maxLevel (and *met = false unless R = 0).
+/// Geodesic family: the smallest frequency in [1, 2^maxLevel] likewise.
 int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met = nullptr,
-  SpherePlacement placement = SpherePlacement::Inscribed);
+  SpherePlacement placement = SpherePlacement::Inscribed,
+  SphereFamily family = SphereFamily::Icosphere);
 
 struct SphereCamera
 {
@@ -130,13 +175,17 @@ double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3
 /// above over the ball the mesh fills (radius R*SphereVertexScale(L)), is at
 /// most `pixelTolerance`; maxLevel and *met = false if none is. Spheres wholly
 /// behind the eye get level 0 (they are not seen) and *met = true.
+/// Geodesic family: the smallest frequency in [1, 2^maxLevel] likewise (1
+/// for spheres behind the eye).
 int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
   double pixelTolerance, int maxLevel, bool* met = nullptr,
-  SpherePlacement placement = SpherePlacement::Inscribed);
+  SpherePlacement placement = SpherePlacement::Inscribed,
+  SphereFamily family = SphereFamily::Icosphere);
 
-/// The pixel error bound of level `level` for this sphere (as above).
+/// The pixel error bound of level (or frequency) `level` for this sphere (as above).
 double PixelErrorBound(const SphereCamera& camera, const double center[3], double radius, int level,
-  SpherePlacement placement = SpherePlacement::Inscribed);
+  SpherePlacement placement = SpherePlacement::Inscribed,
+  SphereFamily family = SphereFamily::Icosphere);
 
 } // namespace sortlast
 

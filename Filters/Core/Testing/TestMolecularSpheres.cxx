@@ -9,7 +9,10 @@
 //   counted, bonds to them too; empty input gives empty output;
 // - coordinates offset by 1e7 keep their accuracy (automatic double points),
 //   and the forced float output measurably does not (the check can fail);
-// - 1 thread and 4 threads, 32- and 64-bit ids give identical output.
+// - 1 thread and 4 threads, 32- and 64-bit ids, populated (madvise) or not
+//   give identical output;
+// - the geodesic family: counts 20n^2, the same geometry checks, smallest
+//   frequency meeting the tolerance, fewer triangles than icosphere levels.
 #include "slCheck.h"
 #include "slMolecularSpheres.h"
 
@@ -307,6 +310,113 @@ int main()
     const sortlast::MolecularPlan b = sortlast::PlanMolecularSpheres(a.In(), opt);
     SL_CHECK(b.AtomsOverBound == 0 && b.MaxPixelError <= 0.5);
     SL_CHECK(b.NumberOfTriangles < r.Plan.NumberOfTriangles);
+  }
+
+  // Geodesic family (tolerance modes): counts 20n^2 per atom, geometry,
+  // normals, colours and closed surfaces like the icospheres; every atom
+  // meets the tolerance with the smallest frequency that does; fewer
+  // triangles than the icosphere levels for the same tolerance; the screen
+  // tolerance bound holds; balanced geodesic still fewer.
+  {
+    Atoms a = RandomAtoms(400, 21, 0);
+    for (std::size_t i = 0; i < a.R.size(); ++i)
+      a.R[i] = std::pow(10.0, -1.0 + 1.5 * double(i) / a.R.size());
+    sortlast::MolecularOptions opt;
+    opt.Mode = sortlast::TessellationMode::WorldTolerance;
+    opt.WorldTolerance = 0.004;
+    opt.Family = sortlast::SphereFamily::Geodesic;
+    const Result r = Run(a, opt);
+    SL_CHECK(r.Plan.Family == sortlast::SphereFamily::Geodesic);
+    bool meets = true, smallest = true;
+    std::int64_t tris = 0, pts = 0;
+    int distinct = 0;
+    for (std::size_t i = 0; i < a.R.size(); ++i)
+    {
+      const int f = r.Plan.AtomLevel[i];
+      const auto geo = sortlast::SphereFamily::Geodesic;
+      const auto ins = sortlast::SpherePlacement::Inscribed;
+      meets = meets && f >= 1 && a.R[i] * sortlast::SphereError(geo, f, ins) <= opt.WorldTolerance;
+      smallest = smallest && (f == 1 || a.R[i] * sortlast::SphereError(geo, f - 1, ins) > opt.WorldTolerance);
+      tris += 20 * std::int64_t(f) * f;
+      pts += 10 * std::int64_t(f) * f + 2;
+    }
+    for (std::size_t c : r.Plan.LevelCount)
+      distinct += c > 0;
+    SL_CHECK(meets && smallest);
+    SL_CHECK(distinct >= 8);
+    SL_CHECK(tris == r.Plan.NumberOfTriangles && pts == r.Plan.NumberOfPoints);
+    SL_CHECK(r.Plan.MaxWorldError <= opt.WorldTolerance);
+    const double worst = CheckAtoms(a, r, true, true);
+    SL_CHECK(worst < 4e-6);
+    opt.Family = sortlast::SphereFamily::Icosphere;
+    const sortlast::MolecularPlan ico = sortlast::PlanMolecularSpheres(a.In(), opt);
+    std::printf("world tolerance %.3g on %zu atoms: geodesic %lld triangles, icosphere levels %lld\n",
+      opt.WorldTolerance, a.R.size(), (long long)r.Plan.NumberOfTriangles, (long long)ico.NumberOfTriangles);
+    SL_CHECK(r.Plan.NumberOfTriangles < 0.75 * ico.NumberOfTriangles);
+    opt.Family = sortlast::SphereFamily::Geodesic;
+    opt.Placement = sortlast::SpherePlacement::Balanced;
+    const Result b = Run(a, opt);
+    SL_CHECK(b.Plan.MaxWorldError <= opt.WorldTolerance);
+    SL_CHECK(b.Plan.NumberOfTriangles < 0.6 * r.Plan.NumberOfTriangles);
+    // Balanced points at R * 2/(2-e) of their frequency.
+    double worstB = 0;
+    for (std::size_t i = 0; i < a.R.size(); ++i)
+    {
+      const double sc = sortlast::SphereVertexScale(
+        sortlast::SphereFamily::Geodesic, b.Plan.AtomLevel[i], sortlast::SpherePlacement::Balanced);
+      for (std::int64_t p = b.Plan.AtomPointOffset[i]; p < b.Plan.AtomPointOffset[i + 1]; ++p)
+      {
+        double len = 0;
+        for (int k = 0; k < 3; ++k)
+          len += (b.Point(p, k) - a.P[3 * i + k]) * (b.Point(p, k) - a.P[3 * i + k]);
+        worstB = std::max(worstB, std::fabs(std::sqrt(len) - a.R[i] * sc));
+      }
+    }
+    SL_CHECK(worstB < 4e-6);
+
+    // Screen tolerance with geodesic frequencies: the bound per atom.
+    Atoms line;
+    for (int i = 0; i < 100; ++i)
+    {
+      line.P.insert(line.P.end(), { 0.0, 0.0, -2.0 - 0.5 * i }); // |p| < 64: see CheckAtoms
+      line.R.push_back(1.0);
+      line.C.insert(line.C.end(), { 1, 2, 3 });
+    }
+    sortlast::MolecularOptions so;
+    so.Mode = sortlast::TessellationMode::ScreenTolerance;
+    so.Family = sortlast::SphereFamily::Geodesic;
+    so.PixelTolerance = 0.5;
+    so.Camera.Position[2] = 10;
+    so.Camera.ViewportHeight = 1000;
+    so.MaxLevel = 7;
+    const Result sr = Run(line, so);
+    SL_CHECK(sr.Plan.AtomsOverBound == 0 && sr.Plan.MaxPixelError <= 0.5);
+    bool each = true, monotone = true;
+    for (std::size_t i = 0; i < line.R.size(); ++i)
+    {
+      const int f = sr.Plan.AtomLevel[i];
+      each = each && sortlast::PixelErrorBound(so.Camera, &line.P[3 * i], 1.0, f,
+                       sortlast::SpherePlacement::Inscribed, sortlast::SphereFamily::Geodesic) <= 0.5;
+      monotone = monotone && (i == 0 || f <= sr.Plan.AtomLevel[i - 1]);
+    }
+    SL_CHECK(each && monotone);
+    CheckAtoms(line, sr, true, true);
+  }
+
+  // MADV_POPULATE_WRITE on or off (and 1 or 2 threads): identical output, on
+  // a system big enough for the populated ranges to hold whole pages.
+  {
+    const Atoms a = RandomAtoms(3000, 22, 0);
+    sortlast::MolecularOptions opt;
+    opt.Level = 2;
+    opt.NumberOfThreads = 2;
+    const Result on = Run(a, opt, true);
+    opt.PopulateOutput = false;
+    opt.NumberOfThreads = 1;
+    const Result off = Run(a, opt, true);
+    SL_CHECK(on.PF == off.PF && on.N == off.N && on.C == off.C);
+    SL_CHECK(on.Conn == off.Conn && on.Off == off.Off);
+    SL_CHECK(on.PF.size() * sizeof(float) > 16 * 4096);
   }
 
   // Bad atoms: skipped and counted, bonds to them too.

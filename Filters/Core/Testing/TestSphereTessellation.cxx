@@ -7,7 +7,9 @@
 // - tolerance -> level: the level meets the bound and the level below does not;
 // - screen tolerance: projecting sampled mesh points and their true sphere
 //   points through an independent pinhole / parallel camera, the measured
-//   pixel error never exceeds the tolerance.
+//   pixel error never exceeds the tolerance;
+// - the same for the geodesic frequencies (finer steps), whose errors also fall
+//   monotonically with the frequency.
 #include "slCheck.h"
 #include "slSphereTessellation.h"
 
@@ -109,12 +111,47 @@ struct Projector
   }
 };
 
+// Closed and outward: every directed edge once and its reverse once, no
+// degenerate or inward triangle, Euler characteristic 2.
+void CheckClosedOutward(const UnitSphere& s)
+{
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  int inward = 0, degenerate = 0;
+  for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+  {
+    const std::uint32_t* v = &s.Triangles[3 * t];
+    SL_CHECK(v[0] < s.NumberOfPoints() && v[1] < s.NumberOfPoints() && v[2] < s.NumberOfPoints());
+    degenerate += (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]);
+    for (int e = 0; e < 3; ++e)
+      directed[{ v[e], v[(e + 1) % 3] }]++;
+    const double* a = &s.Points[3 * v[0]];
+    const double* b = &s.Points[3 * v[1]];
+    const double* c = &s.Points[3 * v[2]];
+    const double ab[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+    const double ac[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
+    const double n[3] = { ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+      ab[0] * ac[1] - ab[1] * ac[0] };
+    inward += (n[0] * (a[0] + b[0] + c[0]) + n[1] * (a[1] + b[1] + c[1]) + n[2] * (a[2] + b[2] + c[2])) <= 0;
+  }
+  bool manifold = true;
+  for (const auto& kv : directed)
+  {
+    const auto rev = directed.find({ kv.first.second, kv.first.first });
+    manifold = manifold && kv.second == 1 && rev != directed.end() && rev->second == 1;
+  }
+  SL_CHECK(manifold);
+  SL_CHECK(inward == 0);
+  SL_CHECK(degenerate == 0);
+  const long long edges = (long long)directed.size() / 2;
+  SL_CHECK((long long)s.NumberOfPoints() - edges + (long long)s.NumberOfTriangles() == 2);
+}
+
 // Max screen distance between sampled mesh points of the sphere (center, r) at
 // `level` and the true sphere points in the same directions.
 double MeasuredPixelError(const Projector& pr, const double c[3], double r, int level, int n,
-  double vertexScale)
+  double vertexScale, sortlast::SphereFamily family = sortlast::SphereFamily::Icosphere)
 {
-  const UnitSphere& s = sortlast::GetUnitIcosphere(level);
+  const UnitSphere& s = sortlast::GetSphereMesh(family, level);
   double worst = 0;
   for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
   {
@@ -164,37 +201,8 @@ int main()
     }
     SL_CHECK(worstLen < 1e-15);
     SL_CHECK(worstNormal < 1e-7);
-    if (l > 5)
-      continue; // the edge map below is slow for the biggest levels
-    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
-    int inward = 0, degenerate = 0;
-    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
-    {
-      const std::uint32_t* v = &s.Triangles[3 * t];
-      SL_CHECK(v[0] < s.NumberOfPoints() && v[1] < s.NumberOfPoints() && v[2] < s.NumberOfPoints());
-      degenerate += (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]);
-      for (int e = 0; e < 3; ++e)
-        directed[{ v[e], v[(e + 1) % 3] }]++;
-      const double* a = &s.Points[3 * v[0]];
-      const double* b = &s.Points[3 * v[1]];
-      const double* c = &s.Points[3 * v[2]];
-      const double ab[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
-      const double ac[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
-      const double n[3] = { ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
-        ab[0] * ac[1] - ab[1] * ac[0] };
-      inward += (n[0] * (a[0] + b[0] + c[0]) + n[1] * (a[1] + b[1] + c[1]) + n[2] * (a[2] + b[2] + c[2])) <= 0;
-    }
-    bool manifold = true;
-    for (const auto& kv : directed)
-    {
-      const auto rev = directed.find({ kv.first.second, kv.first.first });
-      manifold = manifold && kv.second == 1 && rev != directed.end() && rev->second == 1;
-    }
-    SL_CHECK(manifold);
-    SL_CHECK(inward == 0);
-    SL_CHECK(degenerate == 0);
-    const long long edges = (long long)directed.size() / 2;
-    SL_CHECK((long long)s.NumberOfPoints() - edges + (long long)s.NumberOfTriangles() == 2);
+    if (l <= 5) // the edge map is slow for the biggest levels
+      CheckClosedOutward(s);
   }
 
   // Closed form vs dense sampling on random inscribed triangles. Sampling can
@@ -406,6 +414,171 @@ int main()
     for (int c : levelsSeen)
       distinct += c > 0;
     SL_CHECK(distinct >= 4);
+  }
+  // Geodesic frequencies: counts, on the sphere, closed and outward; the
+  // cached error against the measured max (dense sampling of every triangle);
+  // errors fall with the frequency (the tolerance search relies on it); error
+  // x triangles between the equilateral limit 8 pi / (3 sqrt 3) ~ 4.84 and the
+  // icosphere's, and below the icosphere at the same triangles (n = 2^L).
+  {
+    const double equilateral = 8 * M_PI / (3 * std::sqrt(3.0));
+    std::printf("frequency  triangles  error  measured  error*triangles\n");
+    double previous = 1;
+    for (int n = 1; n <= 64; ++n)
+    {
+      const UnitSphere& s = sortlast::GetGeodesicSphere(n);
+      SL_CHECK(s.Frequency == n);
+      SL_CHECK(s.NumberOfTriangles() == std::size_t(20) * n * n);
+      SL_CHECK(s.NumberOfPoints() == std::size_t(10) * n * n + 2);
+      SL_CHECK(s.MaxError < previous);
+      previous = s.MaxError;
+      const double et = s.MaxError * s.NumberOfTriangles();
+      if (n >= 2)
+        SL_CHECK(et > equilateral && et < 5.3);
+      if ((n & (n - 1)) == 0 && n >= 4)
+        SL_CHECK(s.MaxError < 0.92 * sortlast::IcosphereError(int(std::log2(n))));
+      if (n > 12 && n != 16 && n != 32 && n != 64)
+        continue;
+      double worstLen = 0;
+      for (std::size_t i = 0; i < s.NumberOfPoints(); ++i)
+        worstLen = std::max(worstLen, std::fabs(Norm(&s.Points[3 * i]) - 1));
+      SL_CHECK(worstLen < 1e-15);
+      if (n <= 32)
+        CheckClosedOutward(s);
+      const int m = n <= 4 ? 48 : (n <= 16 ? 12 : 4);
+      double measured = 0, lmax = 0;
+      for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+      {
+        const double* a = &s.Points[3 * s.Triangles[3 * t]];
+        const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+        const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+        measured = std::max(measured, SampledGap(a, b, c, m));
+        lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+      }
+      std::printf("%9d  %9zu  %.6g  %.6g  %.4f\n", n, s.NumberOfTriangles(), s.MaxError, measured, et);
+      SL_CHECK(measured <= s.MaxError + 1e-13);
+      SL_CHECK(s.MaxError - measured <= 0.5 * lmax / (double(m) * m) + 1e-13);
+    }
+    // Frequency 1 is the icosahedron.
+    SL_CHECK_NEAR(sortlast::GetGeodesicSphere(1).MaxError, sortlast::IcosphereError(0), 1e-15);
+    SL_CHECK(sortlast::MinMeshIndex(sortlast::SphereFamily::Geodesic) == 1);
+    SL_CHECK(sortlast::MaxMeshIndex(sortlast::SphereFamily::Geodesic, 6) == 64);
+    SL_CHECK(sortlast::MaxMeshIndex(sortlast::SphereFamily::Icosphere, 6) == 6);
+  }
+
+  // Geodesic, balanced: the measured two-sided distance is e/(2-e).
+  for (int n : { 3, 5, 7 })
+  {
+    const auto geo = sortlast::SphereFamily::Geodesic;
+    const auto bal = sortlast::SpherePlacement::Balanced;
+    const UnitSphere& s = sortlast::GetGeodesicSphere(n);
+    const double sc = sortlast::SphereVertexScale(geo, n, bal);
+    const int m = 32;
+    double measured = 0, lmax = 0;
+    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+    {
+      const double* a = &s.Points[3 * s.Triangles[3 * t]];
+      const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+      const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+      lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+      for (int i = 0; i <= m; ++i)
+        for (int j = 0; j <= m - i; ++j)
+        {
+          const double u = double(i) / m, v = double(j) / m, w = 1 - u - v;
+          const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
+            sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
+          measured = std::max(measured, std::fabs(Norm(p) - 1));
+        }
+    }
+    const double e = sortlast::SphereError(geo, n, bal);
+    SL_CHECK_NEAR(e, s.MaxError / (2 - s.MaxError), 1e-15);
+    SL_CHECK(measured <= e + 1e-13);
+    SL_CHECK(e - measured <= sc * 0.5 * lmax / (double(m) * m) + 1e-13);
+  }
+
+  // Geodesic world tolerance: the chosen frequency meets it, the one below not.
+  {
+    const auto geo = sortlast::SphereFamily::Geodesic;
+    std::mt19937 g(6);
+    std::uniform_real_distribution<double> lr(-2, 1), lt(-4, 0);
+    int notMet = 0, coarser = 0;
+    for (int trial = 0; trial < 1000; ++trial)
+    {
+      const double r = std::pow(10.0, lr(g)), tol = std::pow(10.0, lt(g));
+      const auto pl = trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+      bool met = false;
+      const int f = sortlast::LevelForWorldTolerance(r, tol, 5, &met, pl, geo);
+      SL_CHECK(f >= 1 && f <= 32);
+      if (met)
+      {
+        SL_CHECK(r * sortlast::SphereError(geo, f, pl) <= tol);
+        if (f > 1)
+          SL_CHECK(r * sortlast::SphereError(geo, f - 1, pl) > tol);
+        // Never more triangles than the icosphere level meeting the same tolerance.
+        bool lm = false;
+        const int l = sortlast::LevelForWorldTolerance(r, tol, 5, &lm, pl);
+        if (lm)
+        {
+          SL_CHECK(f * f <= (1 << (2 * l)));
+          coarser += f * f < (1 << (2 * l));
+        }
+      }
+      else
+      {
+        ++notMet;
+        SL_CHECK(f == 32 && r * sortlast::SphereError(geo, 32, pl) > tol);
+      }
+    }
+    SL_CHECK(notMet > 0);
+    std::printf("geodesic world tolerance: %d of 1000 atoms get fewer triangles than with icosphere levels\n", coarser);
+    SL_CHECK(coarser > 300);
+  }
+
+  // Geodesic screen tolerance: measured pixel error <= tolerance.
+  {
+    const auto geo = sortlast::SphereFamily::Geodesic;
+    std::mt19937 g(19);
+    std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
+    int checked = 0;
+    double tightest = 0;
+    for (int trial = 0; trial < 200; ++trial)
+    {
+      sortlast::SphereCamera cam;
+      for (int k = 0; k < 3; ++k)
+      {
+        cam.Position[k] = 30 * u(g);
+        cam.FocalPoint[k] = 30 * u(g);
+      }
+      cam.ViewAngle = 20 + 40 * (u(g) + 1);
+      cam.ViewportHeight = 300 + 500 * (u(g) + 1);
+      cam.Parallel = trial % 4 == 3;
+      cam.ParallelScale = 5 + 20 * (u(g) + 1);
+      const Projector pr(cam);
+      const double depth = 3 + 60 * (u(g) + 1);
+      double c[3];
+      for (int k = 0; k < 3; ++k)
+        c[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
+      const double r = std::pow(10.0, lr(g));
+      const double tol = std::pow(10.0, lp(g));
+      const auto placement =
+        trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+      bool met = false;
+      const int f = sortlast::LevelForPixelTolerance(cam, c, r, tol, 5, &met, placement, geo);
+      if (!met)
+        continue;
+      SL_CHECK(sortlast::PixelErrorBound(cam, c, r, f, placement, geo) <= tol);
+      if (f > 1)
+        SL_CHECK(sortlast::PixelErrorBound(cam, c, r, f - 1, placement, geo) > tol);
+      const double measured = MeasuredPixelError(
+        pr, c, r, f, f <= 8 ? 6 : 2, sortlast::SphereVertexScale(geo, f, placement), geo);
+      SL_CHECK(measured <= tol * (1 + 1e-9));
+      tightest = std::max(tightest, measured / tol);
+      ++checked;
+    }
+    std::printf("geodesic screen tolerance: %d atoms checked, worst measured/tolerance %.3f\n",
+      checked, tightest);
+    SL_CHECK(checked > 150);
+    SL_CHECK(tightest > 0.2);
   }
   return sortlast::test::Result();
 }

@@ -8,6 +8,8 @@ pvbatch at -np 1..4. References are independent of the filter:
 - per-atom colours: every output colour is one of the input's rgb_colors;
 - the Gaussian Cube reader's vtkMolecule: radii from vtkPeriodicTable;
 - parallel = serial: the same filter on the whole scene held by rank 0 only;
+- the default tolerance meshes (geodesic, balanced): bounds within the
+  tolerance on either side of the atoms' extents;
 - bad input: no radius array (element radii, same bounds as the PDB radii,
   which are the same van der Waals table), NaN / negative / zero radii and NaN
   positions (counted in numpy), empty input, a 1e7 offset (double points, the
@@ -144,10 +146,25 @@ for mode in (dict(TessellationMode="World Tolerance", WorldTolerance=0.02), cam,
     Delete(s)
 # World tolerance: each atom's level is the smallest meeting it (radius only).
 # Radii 1.2 .. 1.8: 1.2 gets level 2 (0.0213 <= 0.025), the others level 3.
-wt = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025)
+wt = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025,
+                      SphereFamily="Icosphere Levels", SpherePlacement="Inscribed")
 levels = numpy.array([next(l for l in range(4) if r * ERR[l] <= 0.025 or l == 3) for r in wr])
 slt.check(len(set(levels)) == 2, "demo world tolerance: levels %s" % set(levels))
 slt.check(triangles(wt) == int(numpy.sum(20 * 4 ** levels)), "demo world tolerance count")
+# The default tolerance meshes (geodesic frequencies, balanced placement):
+# the mesh straddles each sphere within the tolerance, so the output bounds
+# are the atoms' extents within +-tolerance; far fewer triangles.
+wg = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025)
+wlo = (wc - wr[:, None]).min(axis=0)
+whi = (wc + wr[:, None]).max(axis=0)
+wg.UpdatePipeline()
+gb = numpy.array(wg.GetDataInformation().GetBounds())
+slt.check(numpy.all(numpy.abs(gb[0::2] - wlo) <= 0.025 + 1e-4) and
+          numpy.all(numpy.abs(gb[1::2] - whi) <= 0.025 + 1e-4),
+          "demo geodesic balanced bounds %s vs atoms %s %s" % (gb, wlo, whi))
+slt.check(triangles(wg) < 0.45 * triangles(wt), "demo geodesic balanced: %d vs icosphere inscribed %d" % (
+    triangles(wg), triangles(wt)))
+Delete(wg)
 
 # --- Bad input ------------------------------------------------------------------
 bad = ProgrammableFilter(Input=scene)
