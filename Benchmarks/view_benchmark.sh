@@ -33,14 +33,30 @@ with open(os.path.join(out, "view.md"), "w") as f:
     f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
     f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 12 frames,"
             " camera orbiting, both views in the same pvbatch run; threads per rank = cores/np"
-            " for both (LP_NUM_THREADS and RasterizerThreads).\n\n" % (cpu, os.cpu_count()))
-    f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target |\n")
-    f.write("|---|---|---|---|---|---|---|---|\n")
+            " for both (LP_NUM_THREADS and RasterizerThreads). 1-minute load average at the end:"
+            " %.1f (above 2 = other jobs shared the 2 cores; trust the ratios more than the"
+            " times).\n\n" % (cpu, os.cpu_count(), os.getloadavg()[0]))
+    f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target |"
+            " SortLast pass ms | raster ms | composite ms | push ms | outside the pass ms |"
+            " empty frame: stock ms | empty frame: SortLast ms | floor/stock |\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
-        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s |\n" % (
+        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.1f | %.1f | %.1f | %.2f"
+                " | %.1f | %.1f | %.1f | %.3f |\n" % (
             r["scene"], r["ranks"], r["triangles"], r["size"], r["stock_ms_median"],
             r["sortlast_ms_median"], r["ratio_sortlast_over_stock"],
-            "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met"))
+            "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met",
+            r["pass_ms_median"], r["raster_ms_median"], r["composite_ms_median"],
+            r["push_ms_median"], r["sortlast_ms_median"] - r["pass_ms_median"],
+            r["stock_empty_ms_median"], r["sortlast_empty_ms_median"],
+            r["sortlast_empty_ms_median"] / r["stock_ms_median"]))
+    f.write("\nColumns: pass/raster/composite/push are medians over the frames of the view's"
+            " FrameStatistics (max over ranks; composite_ms of a rank includes waiting for its"
+            " partners); 'outside the pass' = SortLast frame - pass (ParaView's per-frame work,"
+            " the camera pass's clear, the window blit). 'empty frame' = the same view, size and"
+            " camera path with the geometry hidden: the per-frame floor no renderer can go below"
+            " in this ParaView; floor/stock = SortLast's empty frame / the stock frame, the best"
+            " ratio reachable with a free rasterizer and compositor.\n")
 print(open(os.path.join(out, "view.md")).read())
 PY
 rm -rf "$tmp"

@@ -37,12 +37,16 @@ src.UpdatePipeline()
 triangles = src.GetDataInformation().GetNumberOfCells()
 
 
-def frame_times(view, frames):
+def frame_times(view, frames, statistics=None, visible=True):
+    """Median-ready sorted frame times (ms) of `frames` orbiting renders;
+    with `statistics` (a list) also the view's FrameStatistics of each frame."""
     view.ViewSize = [a.size, a.size]
     view.OrientationAxesVisibility = 0
     Show(src, view)
     ResetCamera(view)
-    cam = GetActiveCamera() if False else view.GetActiveCamera()
+    if not visible:
+        Hide(src, view)
+    cam = view.GetActiveCamera()
     Render(view)  # first frame: geometry upload / conversion, not timed
     times = []
     for i in range(frames):
@@ -50,30 +54,53 @@ def frame_times(view, frames):
         t0 = time.perf_counter()
         Render(view)
         times.append(1000.0 * (time.perf_counter() - t0))
+        if statistics is not None:
+            view.UpdatePropertyInformation()
+            statistics.append(json.loads(view.GetProperty("FrameStatistics").GetData()))
     return sorted(times)
 
 
+med = lambda t: sorted(t)[len(t) // 2]
 stock = CreateView("RenderView")
 t_stock = frame_times(stock, a.frames)
 SaveScreenshot(slt.temp_path("bench_stock_%s_np%d.png" % (a.scene, ranks)), stock)
+# The floor: the same view and size with nothing visible (ParaView's own
+# per-frame work, clear, blit; for SortLast also the empty pass).
+t_stock_empty = frame_times(stock, a.frames, visible=False)
 Delete(stock)
 view = CreateView("SortLastRenderView")
 view.RasterizerThreads = a.threads
-t_sl = frame_times(view, a.frames)
+frames_stats = []
+t_sl = frame_times(view, a.frames, frames_stats)
 SaveScreenshot(slt.temp_path("bench_sortlast_%s_np%d.png" % (a.scene, ranks)), view)
-view.UpdatePropertyInformation()
-stats = json.loads(view.GetProperty("FrameStatistics").GetData())
+empty_stats = []
+t_sl_empty = frame_times(view, a.frames, empty_stats, visible=False)
+stats = frames_stats[-1]
+
+
+def stage(stats_list, key, reduce=max):
+    v = stats_list[0][key]
+    return med([reduce(s[key]) if isinstance(v, list) else s[key] for s in stats_list])
+
 
 if rank == 0:
-    med = lambda t: t[len(t) // 2]
     out = {"scene": a.scene, "ranks": ranks, "triangles": triangles, "size": a.size,
            "threads_per_rank": a.threads, "frames": a.frames,
            "stock_ms_median": med(t_stock), "sortlast_ms_median": med(t_sl),
            "stock_ms": t_stock, "sortlast_ms": t_sl,
            "ratio_sortlast_over_stock": med(t_sl) / med(t_stock),
+           # medians over the frames of the pass's own stages (max over ranks)
+           "pass_ms_median": stage(frames_stats, "total_ms"),
+           "raster_ms_median": stage(frames_stats, "raster_ms"),
+           "composite_ms_median": stage(frames_stats, "composite_ms"),
+           "push_ms_median": stage(frames_stats, "push_ms"),
+           "stock_empty_ms_median": med(t_stock_empty),
+           "sortlast_empty_ms_median": med(t_sl_empty),
+           "sortlast_empty_pass_ms_median": stage(empty_stats, "total_ms"),
            "last_frame_statistics": stats}
     with open(a.json, "w") as f:
         json.dump(out, f, indent=1)
-    print("%s np=%d %d triangles %dx%d: stock %.1f ms, SortLast %.1f ms, ratio %.3f" %
+    print("%s np=%d %d triangles %dx%d: stock %.1f ms, SortLast %.1f ms (pass %.1f), ratio %.3f;"
+          " empty frame: stock %.1f ms, SortLast %.1f ms" %
           (a.scene, ranks, triangles, a.size, a.size, med(t_stock), med(t_sl),
-           med(t_sl) / med(t_stock)))
+           out["pass_ms_median"], med(t_sl) / med(t_stock), med(t_stock_empty), med(t_sl_empty)))
