@@ -7,7 +7,8 @@ foreach (np 1 2 3 4 7)
   sortlast_add_pvbatch_test(NAME SortLastRenderView SCRIPT ${py}/TestSortLastRenderView.py
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
-foreach (np 2 3)
+# pvserver on 2, 3 and 4 ranks (4 oversubscribed) with a pvpython client.
+foreach (np 2 3 4)
   sortlast_add_client_server_test(NAME SortLastRenderView SCRIPT ${py}/TestSortLastRenderView.py
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
