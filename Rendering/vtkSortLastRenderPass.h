@@ -25,7 +25,11 @@
  * FrameStatistics: after each frame, a JSON object on rank 0 (and the local
  * part on every rank) with ranks, algorithm, sparse, total_ms and per-rank
  * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
- * messages, skipped_props: props not drawn, e.g. translucent ones).
+ * messages, skipped_props: props not drawn, e.g. translucent ones); push_ms
+ * (rank 0 handing the composite to OpenGL: texture upload and draw call; a
+ * deferred OpenGL such as llvmpipe executes the draw later, at the window's
+ * flush) and active_rect [x, y, w, h] (the part of the composite drawn: the
+ * bounding box of its pixels with depth < 1; only that part is uploaded).
  */
 #ifndef vtkSortLastRenderPass_h
 #define vtkSortLastRenderPass_h
