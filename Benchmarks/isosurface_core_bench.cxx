@@ -1,11 +1,14 @@
 // Times the isosurface core (sortlast::Isosurface) on a raw float32 volume.
-//   isosurface_core_bench RAW NX NY NZ ISO THREADS NORMALS(0|1) REPEAT [double]
+//   isosurface_core_bench RAW NX NY NZ ISO THREADS NORMALS(0|1) REPEAT [double] [ids64] [warm]
 // Prints one JSON object: best wall time over REPEAT runs (ms), points,
 // triangles, peak RSS (KiB, of this process: volume + output + scratch), and
 // whether the surface is closed (every directed edge once, reverse once),
 // checked on the last run outside the timing.
 // Output arrays are allocated once per run like a filter would (float points
-// unless "double"), never reused, so page faults are part of the cost as in VTK.
+// unless "double"; 32-bit triangle ids like the filter unless "ids64"), never
+// reused, so page faults are part of the cost as in VTK. "warm": the buffers
+// of the previous run are reused when large enough (a re-execution), reported
+// separately: the first run is always cold.
 #include "slIsosurface.h"
 
 #include <sys/resource.h>
@@ -31,7 +34,14 @@ int main(int argc, char** argv)
   const int threads = std::atoi(argv[6]);
   const bool normals = std::atoi(argv[7]) != 0;
   const int repeat = std::max(1, std::atoi(argv[8]));
-  const bool dbl = argc > 9 && std::string(argv[9]) == "double";
+  bool dbl = false, ids64 = false, warm = false;
+  for (int a = 9; a < argc; ++a)
+  {
+    const std::string w = argv[a];
+    dbl = dbl || w == "double";
+    ids64 = ids64 || w == "ids64";
+    warm = warm || w == "warm";
+  }
   const std::size_t n = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
   std::vector<float> v(n);
   FILE* f = std::fopen(argv[1], "rb");
@@ -69,34 +79,60 @@ int main(int argc, char** argv)
   std::unique_ptr<float[], Free> pf, nf;
   std::unique_ptr<double[], Free> pd;
   std::unique_ptr<std::int64_t[], Free> tri;
+  std::unique_ptr<std::int32_t[], Free> tri32;
+  std::size_t capP = 0, capN = 0, capT = 0; // bytes of the kept buffers (warm)
   auto alloc = [](std::size_t bytes) { return sortlast::IsoAllocateOutput(bytes); };
   for (int r = 0; r < repeat; ++r)
   {
-    pf.reset();
-    nf.reset();
-    pd.reset();
-    tri.reset();
+    if (!warm)
+    {
+      pf.reset();
+      nf.reset();
+      pd.reset();
+      tri.reset();
+      tri32.reset();
+      capP = capN = capT = 0;
+    }
     const double c0 = cpuNow();
     const auto t0 = std::chrono::steady_clock::now();
     const sortlast::IsoResult res = sortlast::Isosurface(g, { iso }, o, [&](std::int64_t p, std::int64_t t) {
       sortlast::IsoBuffers b;
+      auto need = [](std::size_t& cap, std::size_t bytes) {
+        if (bytes <= cap)
+          return false;
+        cap = bytes;
+        return true;
+      };
       if (dbl)
       {
-        pd.reset(static_cast<double*>(alloc(sizeof(double) * (3 * p + 1))));
+        if (need(capP, sizeof(double) * (3 * p + 1)))
+          pd.reset(static_cast<double*>(alloc(capP)));
         b.PointsD = pd.get();
       }
       else
       {
-        pf.reset(static_cast<float*>(alloc(sizeof(float) * (3 * p + 1))));
+        if (need(capP, sizeof(float) * (3 * p + 1)))
+          pf.reset(static_cast<float*>(alloc(capP)));
         b.PointsF = pf.get();
       }
       if (normals)
       {
-        nf.reset(static_cast<float*>(alloc(sizeof(float) * (3 * p + 1))));
+        if (need(capN, sizeof(float) * (3 * p + 1)))
+          nf.reset(static_cast<float*>(alloc(capN)));
         b.Normals = nf.get();
       }
-      tri.reset(static_cast<std::int64_t*>(alloc(sizeof(std::int64_t) * (3 * t + 1))));
-      b.Triangles = tri.get();
+      if (ids64 || p > sortlast::IsoMaxPoints32)
+      {
+        if (need(capT, sizeof(std::int64_t) * (3 * t + 1)))
+          tri.reset(static_cast<std::int64_t*>(alloc(capT)));
+        b.Triangles = tri.get();
+      }
+      else
+      {
+        if (need(capT, sizeof(std::int32_t) * (3 * t + 1)))
+          tri32.reset(static_cast<std::int32_t*>(alloc(capT)));
+        b.Triangles32 = tri32.get();
+      }
       return b;
     });
     const auto t1 = std::chrono::steady_clock::now();
@@ -125,7 +161,8 @@ int main(int argc, char** argv)
   for (std::int64_t t = 0; fits && t < nt; ++t)
     for (int k = 0; k < 3; ++k)
     {
-      const std::uint64_t a = tri[3 * t + k], b = tri[3 * t + (k + 1) % 3];
+      auto id = [&](std::int64_t i) -> std::uint64_t { return tri ? tri[i] : static_cast<std::uint32_t>(tri32[i]); };
+      const std::uint64_t a = id(3 * t + k), b = id(3 * t + (k + 1) % 3);
       directed[(a << 32) | b]++;
     }
   std::int64_t boundary = 0, nonManifold = 0;

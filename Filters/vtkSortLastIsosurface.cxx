@@ -18,6 +18,8 @@
 #include "vtkPolyData.h"
 #include "vtkSMPTools.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
+#include "vtkTypeInt32Array.h"
+#include "vtkTypeInt64Array.h"
 
 #include "slIsosurface.h"
 
@@ -331,8 +333,8 @@ int vtkSortLastIsosurface::RequestData(
     return !this->GetAbortExecute();
   };
 
-  // Output arrays on 2 MiB-aligned, huge-page-advised memory (first touch is
-  // a fifth of the run otherwise), handed to VTK to free().
+  // Output arrays allocated at their exact size after the core's counting
+  // pass (no growth, no copy), written once by the core, handed to VTK to free().
   vtkNew<vtkPoints> points;
   vtkNew<vtkFloatArray> pointsF;
   vtkNew<vtkDoubleArray> pointsD;
@@ -341,9 +343,13 @@ int vtkSortLastIsosurface::RequestData(
   vtkNew<vtkFloatArray> normals;
   normals->SetName("Normals");
   normals->SetNumberOfComponents(3);
-  vtkNew<vtkIdTypeArray> conn;
+  // Cells in vtkCellArray's 32-bit storage whenever the ids and offsets fit:
+  // 16 bytes per triangle (connectivity + offset) instead of 32, so half the
+  // fresh pages to fault in; 64-bit storage otherwise.
+  vtkNew<vtkTypeInt32Array> conn32, offsets32;
+  vtkNew<vtkTypeInt64Array> conn64, offsets64;
+  bool cells32 = true;
   std::vector<sortlast::IsoEdge> edges;
-  static_assert(sizeof(vtkIdType) == sizeof(std::int64_t), "64-bit vtkIdType expected");
   bool allocated = true;
   auto give = [&allocated](auto* array, std::size_t values) {
     using V = typename std::remove_pointer<decltype(array->GetPointer(0))>::type;
@@ -371,7 +377,11 @@ int vtkSortLastIsosurface::RequestData(
         edges.resize(np);
         b.Edges = edges.data();
       }
-      b.Triangles = reinterpret_cast<std::int64_t*>(give(conn.Get(), 3 * nt));
+      cells32 = np <= sortlast::IsoMaxPoints32 && 3 * nt <= sortlast::IsoMaxPoints32;
+      if (cells32)
+        b.Triangles32 = give(conn32.Get(), 3 * nt);
+      else
+        b.Triangles = reinterpret_cast<std::int64_t*>(give(conn64.Get(), 3 * nt));
       return b;
     });
   if (!allocated)
@@ -390,19 +400,31 @@ int vtkSortLastIsosurface::RequestData(
   if (nt == 0)
     return 1; // no crossing: empty output, quietly
 
-  vtkNew<vtkIdTypeArray> offsets;
-  vtkIdType* off = give(offsets.Get(), nt + 1);
-  if (!off)
+  vtkNew<vtkCellArray> polys;
+  auto fillOffsets = [&](auto* offsets) {
+    using V = typename std::remove_pointer<decltype(offsets->GetPointer(0))>::type;
+    V* off = give(offsets, nt + 1);
+    if (!off)
+      return false;
+    if (nt + 1 < 65536 || vtkSMPTools::GetEstimatedNumberOfThreads() <= 1)
+      for (vtkIdType i = 0; i <= nt; ++i)
+        off[i] = static_cast<V>(3 * i);
+    else
+      vtkSMPTools::For(0, nt + 1, [off](vtkIdType b, vtkIdType e) {
+        for (vtkIdType i = b; i < e; ++i)
+          off[i] = static_cast<V>(3 * i);
+      });
+    return true;
+  };
+  if (!(cells32 ? fillOffsets(offsets32.Get()) : fillOffsets(offsets64.Get())))
   {
     vtkErrorMacro("Out of memory for the isosurface.");
     return 0;
   }
-  vtkSMPTools::For(0, nt + 1, [off](vtkIdType b, vtkIdType e) {
-    for (vtkIdType i = b; i < e; ++i)
-      off[i] = 3 * i;
-  });
-  vtkNew<vtkCellArray> polys;
-  polys->SetData(offsets, conn);
+  if (cells32)
+    polys->SetData(offsets32, conn32);
+  else
+    polys->SetData(offsets64, conn64);
   if (useDouble)
     points->SetData(pointsD);
   else

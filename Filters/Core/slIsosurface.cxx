@@ -9,11 +9,15 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <thread>
 #include <type_traits>
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
 #endif
 
 namespace sortlast
@@ -77,9 +81,178 @@ struct Layout
   std::int64_t TS[3]; // tuple strides in the block
 };
 
+// Per-task scratch: two slices of classes and the edge ids of two slices and
+// one layer (bytes, typed by the task). Kept in a small process-wide pool so
+// that a re-execution (and every slab after the first) reuses warm memory
+// instead of faulting in fresh pages: for small grids that was a visible part
+// of the fixed cost. At most PoolKeepBytes stay pooled between runs.
+struct Scratch
+{
+  SliceClass S[2];
+  std::unique_ptr<unsigned char[]> Ids;
+  std::size_t IdBytes = 0;
+  std::size_t Bytes() const
+  {
+    return this->IdBytes + 2 * (this->S[0].C.capacity() + this->S[0].Lo.capacity() * 2 * sizeof(int) +
+                                 this->S[0].RowBad.capacity());
+  }
+  void* IdMemory(std::size_t bytes)
+  {
+    if (bytes > this->IdBytes)
+    {
+      this->Ids.reset(new unsigned char[bytes]);
+      this->IdBytes = bytes;
+    }
+    return this->Ids.get();
+  }
+};
+
+class ScratchPool
+{
+public:
+  static ScratchPool& Get()
+  {
+    static ScratchPool pool;
+    return pool;
+  }
+  std::unique_ptr<Scratch> Acquire()
+  {
+    {
+      std::lock_guard<std::mutex> lock(this->M);
+      if (!this->Free.empty())
+      {
+        std::unique_ptr<Scratch> s = std::move(this->Free.back());
+        this->Free.pop_back();
+        return s;
+      }
+    }
+    return std::unique_ptr<Scratch>(new Scratch);
+  }
+  void Release(std::unique_ptr<Scratch> s)
+  {
+    std::lock_guard<std::mutex> lock(this->M);
+    this->Free.push_back(std::move(s));
+  }
+  // End of a run: keep what fits in PoolKeepBytes, free the rest.
+  void Trim()
+  {
+    constexpr std::size_t PoolKeepBytes = std::size_t(4) << 20;
+    std::vector<std::unique_ptr<Scratch>> drop;
+    {
+      std::lock_guard<std::mutex> lock(this->M);
+      std::size_t kept = 0;
+      std::vector<std::unique_ptr<Scratch>> keep;
+      for (auto& s : this->Free)
+      {
+        const std::size_t b = s->Bytes();
+        if (kept + b <= PoolKeepBytes && keep.size() < 8)
+        {
+          kept += b;
+          keep.push_back(std::move(s));
+        }
+        else
+          drop.push_back(std::move(s));
+      }
+      this->Free.swap(keep);
+    }
+  }
+
+private:
+  std::mutex M;
+  std::vector<std::unique_ptr<Scratch>> Free;
+};
+
+struct ScratchLease
+{
+  std::unique_ptr<Scratch> S;
+  ScratchLease()
+    : S(ScratchPool::Get().Acquire())
+  {
+  }
+  ~ScratchLease() { ScratchPool::Get().Release(std::move(this->S)); }
+  Scratch* operator->() { return this->S.get(); }
+};
+
+// Eight classes at a time (SWAR on 64-bit words): classes are 0..2, so the
+// xor of two is 1 exactly for a crossed edge, and such bytes are counted or
+// visited without widening them.
+constexpr std::uint64_t ByteLsb = 0x0101010101010101ull;
+inline std::uint64_t Load8(const std::uint8_t* p)
+{
+  std::uint64_t w;
+  std::memcpy(&w, p, 8);
+  return w;
+}
+// Bit 0 of each byte k set when byte k of x is exactly 1.
+inline std::uint64_t CrossBits(std::uint64_t x)
+{
+  return x & ~(x >> 1) & ByteLsb;
+}
+// Edges between a[i] and b[i] for i in [s, e) that are crossed.
+inline int CrossCount(const std::uint8_t* a, const std::uint8_t* b, int s, int e)
+{
+  int n = 0, i = s;
+  for (; i + 8 <= e; i += 8)
+    n += static_cast<int>((CrossBits(Load8(a + i) ^ Load8(b + i)) * ByteLsb) >> 56);
+  for (; i < e; ++i)
+    n += (a[i] ^ b[i]) == 1;
+  return n;
+}
+// f(i) for every crossed edge between a[i] and b[i], i in [s, e), increasing.
+template <typename F>
+inline void ForCrossings(const std::uint8_t* a, const std::uint8_t* b, int s, int e, F&& f)
+{
+  int i = s;
+  for (; i + 8 <= e; i += 8)
+  {
+    std::uint64_t m = CrossBits(Load8(a + i) ^ Load8(b + i));
+    while (m)
+    {
+      f(i + (__builtin_ctzll(m) >> 3));
+      m &= m - 1;
+    }
+  }
+  for (; i < e; ++i)
+    if ((a[i] ^ b[i]) == 1)
+      f(i);
+}
+
+#if defined(__SSE2__)
+// Classes of p[0 .. 16 floor(n / 16)) into c (SSE2 is part of x86-64, so no
+// dispatch): 0 out, 1 in (v >= thr), 2 non-finite; bad |= any non-finite.
+// Returns how many were done (the caller does the rest).
+inline int ClassifyFloats(const float* p, int n, float thr, std::uint8_t* c, std::uint8_t& bad)
+{
+  const __m128 t = _mm_set1_ps(thr);
+  const __m128i expMask = _mm_set1_epi32(0x7f800000);
+  const __m128i one = _mm_set1_epi32(1);
+  __m128i anyBad = _mm_setzero_si128();
+  int i = 0;
+  for (; i + 16 <= n; i += 16)
+  {
+    __m128i q[4];
+    for (int k = 0; k < 4; ++k)
+    {
+      const __m128 v = _mm_loadu_ps(p + i + 4 * k);
+      const __m128i b = _mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(v), expMask), expMask);
+      const __m128i in = _mm_castps_si128(_mm_cmpge_ps(v, t));
+      anyBad = _mm_or_si128(anyBad, b);
+      // in and not bad -> 1, bad -> 2
+      q[k] = _mm_or_si128(_mm_and_si128(_mm_andnot_si128(b, in), one), _mm_and_si128(b, _mm_add_epi32(one, one)));
+    }
+    const __m128i lo = _mm_packs_epi32(q[0], q[1]);
+    const __m128i hi = _mm_packs_epi32(q[2], q[3]);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(c + i), _mm_packus_epi16(lo, hi));
+  }
+  if (_mm_movemask_epi8(anyBad))
+    bad = 1;
+  return i;
+}
+#endif
+
 // Vertex range [start, end) of rows r[0..n) worth visiting for edges between
 // the rows (outside it every row is constant and all rows agree).
-inline void VertexRange(const SliceClass* const* s, const int* rows, int n, int nx, int& start, int& end)
+__attribute__((always_inline)) inline void VertexRange(const SliceClass* const* s, const int* rows, int n, int nx, int& start, int& end)
 {
   int lo = nx, hi = -1;
   bool firstEq = true, lastEq = true;
@@ -179,8 +352,15 @@ public:
           return static_cast<std::uint8_t>((in & (b ^ 1)) | (b << 1));
         };
         if (sx == 1)
-          for (int i = 0; i < nx; ++i)
+        {
+          int i = 0;
+#if defined(__SSE2__)
+          if constexpr (sizeof(T) == 4)
+            i = ClassifyFloats(reinterpret_cast<const float*>(p), nx, static_cast<float>(thr), c, bad);
+#endif
+          for (; i < nx; ++i)
             c[i] = one(p[i]);
+        }
         else
           for (int i = 0; i < nx; ++i)
             c[i] = one(p[i * sx]);
@@ -195,29 +375,43 @@ public:
             c[i] = static_cast<std::uint8_t>(p[i * sx] >= thr);
       }
       s.RowBad[j] = bad;
-      int diffs = 0, cross = 0;
-      for (int i = 0; i + 1 < nx; ++i)
+      // First and last i with c[i] != c[i + 1], eight at a time.
+      const int ne = nx - 1; // x-edges of the row
+      int lo = -1, i = 0;
+      for (; i + 8 <= ne; i += 8)
       {
-        const std::uint8_t x = c[i] ^ c[i + 1];
-        diffs += x != 0;
-        cross += x == 1;
+        const std::uint64_t x = Load8(c + i) ^ Load8(c + i + 1);
+        if (x)
+        {
+          lo = i + (__builtin_ctzll(x) >> 3);
+          break;
+        }
       }
-      s.XYCrossings += cross;
-      if (diffs == 0)
+      for (; lo < 0 && i < ne; ++i)
+        if (c[i] != c[i + 1])
+          lo = i;
+      if (lo < 0)
       {
         s.Lo[j] = nx - 1;
         s.Hi[j] = -1;
+        continue;
       }
-      else
+      int hi = -1, e = ne;
+      for (; e - 8 >= lo; e -= 8)
       {
-        int lo = 0, hi = nx - 2;
-        while (c[lo] == c[lo + 1])
-          ++lo;
-        while (c[hi] == c[hi + 1])
-          --hi;
-        s.Lo[j] = lo;
-        s.Hi[j] = hi;
+        const std::uint64_t x = Load8(c + e - 8) ^ Load8(c + e - 7);
+        if (x)
+        {
+          hi = e - 8 + ((63 - __builtin_clzll(x)) >> 3);
+          break;
+        }
       }
+      for (; hi < 0 && e > lo; --e)
+        if (c[e - 1] != c[e])
+          hi = e - 1;
+      s.Lo[j] = lo;
+      s.Hi[j] = hi;
+      s.XYCrossings += CrossCount(c, c + 1, lo, hi + 1);
     }
     // y-edges inside the slice.
     for (int j = 0; j + 1 < ny; ++j)
@@ -227,11 +421,7 @@ public:
       int a, b;
       VertexRange(ss, rows, 2, nx, a, b);
       const std::uint8_t* c0 = s.C.data() + static_cast<std::size_t>(j) * nx;
-      const std::uint8_t* c1 = c0 + nx;
-      int cross = 0;
-      for (int i = a; i < b; ++i)
-        cross += (c0[i] ^ c1[i]) == 1;
-      s.XYCrossings += cross;
+      s.XYCrossings += CrossCount(c0, c0 + nx, a, b);
     }
   }
 
@@ -245,12 +435,8 @@ public:
       const int rows[2] = { j, j };
       int a, b;
       VertexRange(ss, rows, 2, nx, a, b);
-      const std::uint8_t* c0 = s0.C.data() + static_cast<std::size_t>(j) * nx;
-      const std::uint8_t* c1 = s1.C.data() + static_cast<std::size_t>(j) * nx;
-      int cross = 0;
-      for (int i = a; i < b; ++i)
-        cross += (c0[i] ^ c1[i]) == 1;
-      n += cross;
+      n += CrossCount(
+        s0.C.data() + static_cast<std::size_t>(j) * nx, s1.C.data() + static_cast<std::size_t>(j) * nx, a, b);
     }
     return n;
   }
@@ -493,49 +679,45 @@ public:
 
   // Ids (and, when Write, points) of the x- and y-edges of slice k, in the
   // fixed order: row j's x-edges, then the y-edges between rows j and j+1.
-  template <bool Write>
-  void Edges(int k, const SliceClass& s, std::int64_t* xid, std::int64_t* yid, std::int64_t& next,
+  template <bool Write, typename Id>
+  void Edges(int k, const SliceClass& s, Id* xid, Id* yid, std::int64_t& next,
     const IsoBuffers& out) const
   {
     for (int j = 0; j < this->L.N[1]; ++j)
-      this->EdgesRow<Write>(k, j, s, xid, yid, next, out);
+      this->EdgesRow<Write, Id>(k, j, s, xid, yid, next, out);
   }
 
-  template <bool Write>
-  void EdgesRow(int k, int j, const SliceClass& s, std::int64_t* xid, std::int64_t* yid, std::int64_t& next,
+  template <bool Write, typename Id>
+  void EdgesRow(int k, int j, const SliceClass& s, Id* xid, Id* yid, std::int64_t& next,
     const IsoBuffers& out) const
   {
     const int nx = this->L.N[0], ny = this->L.N[1];
     const std::size_t o = static_cast<std::size_t>(j) * nx;
     const std::uint8_t* c = s.C.data() + o;
-    for (int i = s.Lo[j]; i <= s.Hi[j]; ++i)
-      if ((c[i] ^ c[i + 1]) == 1)
-      {
-        xid[o + i] = next;
-        if (Write)
-          this->EmitPoint<0>(out, next, i, j, k);
-        ++next;
-      }
+    ForCrossings(c, c + 1, s.Lo[j], s.Hi[j] + 1, [&](int i) {
+      xid[o + i] = static_cast<Id>(next);
+      if (Write)
+        this->EmitPoint<0>(out, next, i, j, k);
+      ++next;
+    });
     if (j + 1 < ny)
     {
       const SliceClass* ss[2] = { &s, &s };
       const int rows[2] = { j, j + 1 };
       int a, b;
       VertexRange(ss, rows, 2, nx, a, b);
-      const std::uint8_t* c1 = c + nx;
-      for (int i = a; i < b; ++i)
-        if ((c[i] ^ c1[i]) == 1)
-        {
-          yid[o + i] = next;
-          if (Write)
-            this->EmitPoint<1>(out, next, i, j, k);
-          ++next;
-        }
+      ForCrossings(c, c + nx, a, b, [&](int i) {
+        yid[o + i] = static_cast<Id>(next);
+        if (Write)
+          this->EmitPoint<1>(out, next, i, j, k);
+        ++next;
+      });
     }
   }
 
   // Ids and points of the z-edges from slice k to k + 1 on row j.
-  void ZEdgesRow(int k, int j, const SliceClass& s0, const SliceClass& s1, std::int64_t* zid,
+  template <typename Id>
+  void ZEdgesRow(int k, int j, const SliceClass& s0, const SliceClass& s1, Id* zid,
     std::int64_t& next, const IsoBuffers& out) const
   {
     const int nx = this->L.N[0];
@@ -546,13 +728,11 @@ public:
     const std::size_t o = static_cast<std::size_t>(j) * nx;
     const std::uint8_t* c0 = s0.C.data() + o;
     const std::uint8_t* c1 = s1.C.data() + o;
-    for (int i = a; i < b; ++i)
-      if ((c0[i] ^ c1[i]) == 1)
-      {
-        zid[o + i] = next;
-        this->EmitPoint<2>(out, next, i, j, k);
-        ++next;
-      }
+    ForCrossings(c0, c1, a, b, [&](int i) {
+      zid[o + i] = static_cast<Id>(next);
+      this->EmitPoint<2>(out, next, i, j, k);
+      ++next;
+    });
   }
 
   // Pass 1 over slices [a, b): points owned (x/y-edges of those slices, z-edges
@@ -560,7 +740,8 @@ public:
   void Count(int a, int b, std::int64_t& points, std::int64_t& tris) const
   {
     const int nz = this->L.N[2];
-    SliceClass s[2];
+    ScratchLease lease;
+    SliceClass* s = lease->S;
     this->InitSlice(s[0]);
     this->InitSlice(s[1]);
     points = tris = 0;
@@ -580,22 +761,25 @@ public:
 
   // Pass 2 over slices [a, b): writes points [p0, p1) and triangles from t0.
   // Returns false if the counts of pass 1 are not met (a bug).
+  // Id: the point id type of the triangles written (and of the scratch ids).
+  template <typename Id>
   bool Generate(int a, int b, std::int64_t p0, std::int64_t p1, std::int64_t t0, std::int64_t t1,
-    const IsoBuffers& out) const
+    const IsoBuffers& out, Id* tout) const
   {
     const int nx = this->L.N[0], ny = this->L.N[1], nz = this->L.N[2];
     const std::size_t n = static_cast<std::size_t>(nx) * ny;
-    SliceClass s[2];
+    ScratchLease lease;
+    SliceClass* s = lease->S;
     this->InitSlice(s[0]);
     this->InitSlice(s[1]);
     // Ids: x and y of two slices, z of one layer.
-    std::unique_ptr<std::int64_t[]> idmem(new std::int64_t[5 * n]);
-    std::int64_t* xid[2] = { idmem.get(), idmem.get() + n };
-    std::int64_t* yid[2] = { idmem.get() + 2 * n, idmem.get() + 3 * n };
-    std::int64_t* zid = idmem.get() + 4 * n;
+    Id* idmem = static_cast<Id*>(lease->IdMemory(5 * n * sizeof(Id)));
+    Id* xid[2] = { idmem, idmem + n };
+    Id* yid[2] = { idmem + 2 * n, idmem + 3 * n };
+    Id* zid = idmem + 4 * n;
     std::int64_t next = p0, tri = t0;
     this->Classify(a, s[0]);
-    this->Edges<true>(a, s[0], xid[0], yid[0], next, out);
+    this->Edges<true, Id>(a, s[0], xid[0], yid[0], next, out);
     for (int k = a; k < b && k + 1 < nz; ++k)
     {
       const int c = (k - a) & 1, d = c ^ 1;
@@ -606,14 +790,13 @@ public:
       std::int64_t zNext = next;
       const bool ownXY = k + 1 < b;
       std::int64_t xyNext = ownXY ? next + this->CountZ(s[c], s[d]) : p1;
-      const std::int64_t* e[12] = { xid[c], xid[c] + nx, xid[d], xid[d] + nx, yid[c], yid[c] + 1,
+      const Id* e[12] = { xid[c], xid[c] + nx, xid[d], xid[d] + nx, yid[c], yid[c] + 1,
         yid[d], yid[d] + 1, zid, zid + 1, zid + nx, zid + nx + 1 };
-      std::int64_t* tout = out.Triangles;
       const MarchingCubesCase* cases = this->Cases;
       auto emit = [&](unsigned cas, int j, int i) {
         const MarchingCubesCase& mc = cases[cas];
         const std::size_t o = static_cast<std::size_t>(j) * nx + i;
-        std::int64_t* t = tout + 3 * tri;
+        Id* t = tout + 3 * tri;
         const int m = 3 * mc.NumberOfTriangles;
         for (int v = 0; v < m; ++v)
           t[v] = e[mc.Edges[v]][o];
@@ -623,9 +806,9 @@ public:
       {
         this->ZEdgesRow(k, j, s[c], s[d], zid, zNext, out);
         if (ownXY)
-          this->EdgesRow<true>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
+          this->EdgesRow<true, Id>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
         else
-          this->EdgesRow<false>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
+          this->EdgesRow<false, Id>(k + 1, j, s[d], xid[d], yid[d], xyNext, out);
         if (j > 0)
           this->ForCellsRow(s[c], s[d], j - 1, emit);
       }
@@ -660,6 +843,10 @@ template <typename T>
 IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<double>& values,
   const IsoOptions& opt, const IsoAllocate& allocate)
 {
+  struct TrimAtExit
+  {
+    ~TrimAtExit() { ScratchPool::Get().Trim(); }
+  } trimAtExit;
   IsoResult result;
   const std::size_t nv = values.size();
   result.PointsPerValue.assign(nv, 0);
@@ -678,16 +865,29 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
                                         : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, threads);
   const int nz = layout.N[2];
+  const std::int64_t sliceVertices = static_cast<std::int64_t>(layout.N[0]) * layout.N[1];
+  // Below this many samples per slab, a slab (and a thread) costs more than it
+  // saves: its extra boundary slice, a task, a thread wake-up.
+  const std::int64_t minSlabSamples = std::max<std::int64_t>(0, opt.MinSlabSamples);
+  std::size_t active = 0;
+  for (const auto& w : work)
+    active += w ? 1 : 0;
+  if (sliceVertices * nz * static_cast<std::int64_t>(active) < 2 * minSlabSamples)
+    threads = 1;
   // Slabs: enough for the threads and for progress, few enough that the extra
   // boundary slice each slab classifies stays cheap.
   const int wanted = std::max(8, 4 * threads);
-  const int slabLen = std::max(std::max(4, (nz + wanted - 1) / wanted), 1);
+  const int minLen =
+    static_cast<int>(std::min<std::int64_t>(nz, (minSlabSamples + sliceVertices - 1) / sliceVertices));
+  const int slabLen = std::max(std::max(4, std::max(minLen, (nz + wanted - 1) / wanted)), 1);
   const int slabs = (nz + slabLen - 1) / slabLen;
   const std::size_t items = nv * static_cast<std::size_t>(slabs);
   std::vector<std::int64_t> pts(items + 1, 0), tris(items + 1, 0);
 
   auto parallel = [&](std::size_t n, const std::function<void(std::size_t, std::size_t)>& body) {
-    if (opt.ParallelFor)
+    if (threads == 1 || n == 1)
+      body(0, n);
+    else if (opt.ParallelFor)
       opt.ParallelFor(n, body);
     else
       DefaultParallelFor(threads, n, body);
@@ -731,11 +931,18 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
   IsoBuffers out = allocate(result.NumberOfPoints, result.NumberOfTriangles);
   if (result.NumberOfTriangles == 0 && result.NumberOfPoints == 0)
     return result;
-  if ((!out.PointsD && !out.PointsF) || !out.Triangles || (opt.ComputeNormals && !out.Normals) ||
-    (opt.RecordEdges && !out.Edges))
+  if ((!out.PointsD && !out.PointsF) || (!out.Triangles && !out.Triangles32) ||
+    (opt.ComputeNormals && !out.Normals) || (opt.RecordEdges && !out.Edges))
   {
     result.Ok = false;
     result.Error = "the allocator returned no buffer";
+    return result;
+  }
+  const bool ids32 = !out.Triangles;
+  if (ids32 && result.NumberOfPoints > IsoMaxPoints32)
+  {
+    result.Ok = false;
+    result.Error = "32-bit triangles asked for more than 2^31 - 1 points";
     return result;
   }
   if (!opt.ComputeNormals)
@@ -748,8 +955,11 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
         const int s = static_cast<int>(it % slabs);
         if (!work[v])
           return;
-        if (!work[v]->Generate(s * slabLen, std::min(nz, (s + 1) * slabLen), pts[it], pts[it + 1],
-              tris[it], tris[it + 1], out))
+        const int a = s * slabLen, b = std::min(nz, (s + 1) * slabLen);
+        const bool ok = ids32
+          ? work[v]->template Generate<std::int32_t>(a, b, pts[it], pts[it + 1], tris[it], tris[it + 1], out, out.Triangles32)
+          : work[v]->template Generate<std::int64_t>(a, b, pts[it], pts[it + 1], tris[it], tris[it + 1], out, out.Triangles);
+        if (!ok)
           consistent = false;
       }))
   {
@@ -854,7 +1064,7 @@ IsoResult Isosurface(
 void* IsoAllocateOutput(std::size_t bytes)
 {
   constexpr std::size_t huge = std::size_t(2) << 20;
-  if (bytes < huge || std::getenv("SORTLAST_NO_HUGE_PAGES"))
+  if (bytes < huge || !std::getenv("SORTLAST_HUGE_PAGES"))
     return std::malloc(bytes > 0 ? bytes : 1);
   const std::size_t rounded = (bytes + huge - 1) / huge * huge;
   void* p = std::aligned_alloc(huge, rounded);

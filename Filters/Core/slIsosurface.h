@@ -102,13 +102,16 @@ struct IsoEdge
 
 /// Where pass 2 writes. Exactly one of PointsF / PointsD (3 per point);
 /// Normals (3 per point) when IsoOptions::ComputeNormals, Edges when
-/// IsoOptions::RecordEdges; Triangles (3 point ids each) always.
+/// IsoOptions::RecordEdges; exactly one of Triangles / Triangles32 (3 point
+/// ids each). Triangles32 (half the bytes, so half the fresh pages to fault
+/// in) only when there are fewer than 2^31 points, else Ok = false.
 struct IsoBuffers
 {
   float* PointsF = nullptr;
   double* PointsD = nullptr;
   float* Normals = nullptr;
   std::int64_t* Triangles = nullptr;
+  std::int32_t* Triangles32 = nullptr;
   IsoEdge* Edges = nullptr;
 };
 
@@ -120,6 +123,11 @@ struct IsoOptions
   /// Threads for the built-in std::thread loop, and the parallelism the slab
   /// count is planned for. 0: std::thread::hardware_concurrency().
   int NumberOfThreads = 0;
+  /// Smallest slab (samples per iso value): a smaller grid runs as fewer slabs
+  /// and, below two slabs' worth, on the calling thread only (each slab
+  /// classifies one extra slice, each task and thread wake-up has a fixed
+  /// cost). 0: slabs of at least 4 slices, split for the threads however small.
+  std::int64_t MinSlabSamples = std::int64_t(1) << 18;
   /// Optional: run body(b, e) over [0, n) split as it likes (e.g. vtkSMPTools).
   std::function<void(std::size_t n, const std::function<void(std::size_t, std::size_t)>& body)>
     ParallelFor;
@@ -162,12 +170,14 @@ struct IsoMesh
 };
 IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, const IsoOptions& options);
 
-/// An output buffer of `bytes` for IsoAllocate callbacks: 2 MiB aligned and,
-/// on Linux, advised to use transparent huge pages, so that the first touch
-/// costs one page fault per 2 MiB instead of per 4 KiB (a fifth of the run time
-/// on large surfaces otherwise). Release with std::free. Null on failure.
-/// Environment SORTLAST_NO_HUGE_PAGES set: plain malloc.
+/// An output buffer of `bytes` for IsoAllocate callbacks: plain malloc. Release with std::free. Null on failure. Transparent huge pages
+/// are NOT asked for by default: measured here, madvise(MADV_HUGEPAGE) made
+/// the first touch anywhere from 1.6x faster to 6x slower (direct compaction).
+/// Environment SORTLAST_HUGE_PAGES set: 2 MiB aligned and advised to use them.
 void* IsoAllocateOutput(std::size_t bytes);
+
+/// Largest point count for which IsoBuffers::Triangles32 may be used.
+constexpr std::int64_t IsoMaxPoints32 = 2147483647;
 
 /// Smallest fraction of an edge between a point and either end of its edge.
 constexpr double IsoEdgeMargin = 1.0 / 1024.0;

@@ -33,6 +33,7 @@ IsoOptions Opt(int threads = 1)
   o.NumberOfThreads = threads;
   o.ComputeNormals = true;
   o.RecordEdges = true;
+  o.MinSlabSamples = 0; // slabs and threads even on these small grids
   return o;
 }
 
@@ -493,6 +494,40 @@ void TestThreadsAndValues()
   };
   const IsoMesh custom = IsosurfaceMesh(Grid(s, dims), values, o);
   SL_CHECK(forCalls > 0 && custom.Triangles == one.Triangles);
+
+  // 32-bit triangle ids: the same ids as the 64-bit ones, at 1 and 3 threads.
+  for (int threads : { 1, 3 })
+  {
+    std::vector<double> pts;
+    std::vector<float> nrm;
+    std::vector<std::int32_t> tri32;
+    std::vector<sortlast::IsoEdge> edges;
+    const sortlast::IsoResult r32 = sortlast::Isosurface(Grid(s, dims), values, Opt(threads),
+      [&](std::int64_t np, std::int64_t nt) {
+        pts.resize(3 * np);
+        nrm.resize(3 * np);
+        edges.resize(np);
+        tri32.assign(3 * nt, -1);
+        sortlast::IsoBuffers b;
+        b.PointsD = pts.data();
+        b.Normals = nrm.data();
+        b.Edges = edges.data();
+        b.Triangles32 = tri32.data();
+        return b;
+      });
+    bool same32 = r32.Ok && tri32.size() == one.Triangles.size() && pts == one.Points && nrm == one.Normals;
+    for (std::size_t i = 0; same32 && i < tri32.size(); ++i)
+      same32 = std::int64_t(tri32[i]) == one.Triangles[i];
+    SL_CHECK(same32);
+  }
+
+  // The default slab policy (this grid is one slab, run on the calling
+  // thread: ParallelFor unused) gives the same surface.
+  forCalls = 0;
+  o.MinSlabSamples = IsoOptions().MinSlabSamples;
+  const IsoMesh oneSlab = IsosurfaceMesh(Grid(s, dims), values, o);
+  SL_CHECK(forCalls == 0 && oneSlab.Points == one.Points && oneSlab.Triangles == one.Triangles &&
+    oneSlab.Normals == one.Normals);
 }
 
 } // namespace
