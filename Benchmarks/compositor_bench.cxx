@@ -21,7 +21,8 @@
 // view (most pixels background); "zoomed": it fills the whole view.
 //
 // Output: one JSON object per line on stdout from rank 0.
-//   compositor_bench --size N --scene molecular|zoomed --frames F
+//   compositor_bench --size N --scene molecular|zoomed --frames F [--only METHOD[:full|:sparse|:sparse+hint]] [--no-icet]
+//   (--only / --no-icet are for profiling; the benchmark script runs everything)
 #include "vtkMPICommunicator.h"
 #include "vtkMPIController.h"
 #include "vtkNew.h"
@@ -314,8 +315,20 @@ int main(int argc, char* argv[])
 
   int size = 1024, frames = 5;
   std::string scene = "molecular";
-  for (int i = 1; i + 1 < argc; ++i)
+  std::string only;  // --only NAME[:full|:sparse|:sparse+hint]: one variant (for profiling)
+  bool skipIceT = false;
+  for (int i = 1; i < argc; ++i)
   {
+    if (!std::strcmp(argv[i], "--no-icet"))
+    {
+      skipIceT = true;
+      continue;
+    }
+    if (i + 1 >= argc)
+      break;
+    if (!std::strcmp(argv[i], "--only"))
+      only = argv[++i];
+    else
     if (!std::strcmp(argv[i], "--size"))
       size = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--frames"))
@@ -328,6 +341,15 @@ int main(int argc, char* argv[])
   const long long N = static_cast<long long>(size) * size;
   long long activeLocal = static_cast<long long>(mine.CountActivePixels()), activeSum = 0;
   PMPI_Allreduce(&activeLocal, &activeSum, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  // The same image with the bounds hint a renderer can give (slImage.h
+  // ImageBounds: the rectangle it drew into, cleared to the background
+  // outside); the same rectangle IceT gets as this rank's bounds below.
+  sortlast::ImageRGBAZ hinted = mine;
+  hinted.Bounds.Known = true;
+  hinted.Bounds.X0 = std::min(bounds.X0, bounds.X1);
+  hinted.Bounds.Y0 = std::min(bounds.Y0, bounds.Y1);
+  hinted.Bounds.X1 = bounds.X1;
+  hinted.Bounds.Y1 = bounds.Y1;
 
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
@@ -338,12 +360,24 @@ int main(int argc, char* argv[])
 
   for (int algorithm = 0; algorithm < 4; ++algorithm)
   {
-    for (int sparse = 0; sparse < 2; ++sparse)
+    for (int mode = 0; mode < 3; ++mode) // full, sparse, sparse + bounds hint
     {
+      const int sparse = mode > 0 ? 1 : 0;
+      const bool hint = mode == 2;
+      const char* modeName = mode == 0 ? "full" : mode == 1 ? "sparse" : "sparse+hint";
+      if (!only.empty())
+      {
+        const std::string full = std::string(names[algorithm]) + ":" + modeName;
+        if (only != names[algorithm] && only != full)
+        {
+          continue;
+        }
+      }
+      const sortlast::ImageRGBAZ& source = hint ? hinted : mine;
       comp->SetAlgorithm(algorithm);
       comp->SetSparse(sparse != 0);
       // Warm-up frame: also gives the bytes the limit moves.
-      sortlast::ImageRGBAZ im = mine;
+      sortlast::ImageRGBAZ im = source;
       bool ok = comp->Composite(im);
       long long ownSent = comp->GetBytesSent(), ownRecv = comp->GetBytesReceived();
       long long ownMax[2] = { 0, 0 }, ownV[2] = { ownSent, std::max(ownSent, ownRecv) };
@@ -361,11 +395,17 @@ int main(int argc, char* argv[])
       dstBuf.assign(words, ~0ull);
       const int partner = rank ^ 1;
       std::vector<double> ms, xms, zms, sms, ratio, ratioScan, lims, limsScan;
+      std::vector<double> stage[5]; // this rank's own stage times per frame
       Sample last{};
       for (int f = 0; f < frames; ++f)
       {
-        im = mine; // copy outside the timed region
+        im = source; // copy outside the timed region
         last = Timed([&] { ok = comp->Composite(im) && ok; });
+        stage[0].push_back(comp->GetCompositeTime());
+        stage[1].push_back(comp->GetEncodeTime());
+        stage[2].push_back(comp->GetCommunicateTime());
+        stage[3].push_back(comp->GetMergeTime());
+        stage[4].push_back(comp->GetCheckTime() + comp->GetLoadTime());
         Sample x = Timed([&] {
           if (partner < P)
           {
@@ -394,11 +434,10 @@ int main(int argc, char* argv[])
       if (std::getenv("SORTLAST_BENCH_DEBUG"))
       {
         std::fprintf(stderr,
-          "rank %d %s sparse=%d: total %.2f check %.2f load %.2f encode %.2f comm %.2f merge %.2f "
-          "store %.2f ms\n",
-          rank, names[algorithm], sparse, comp->GetCompositeTime(), comp->GetCheckTime(),
-          comp->GetLoadTime(), comp->GetEncodeTime(), comp->GetCommunicateTime(),
-          comp->GetMergeTime(), comp->GetStoreTime());
+          "rank %d %s %s: median over frames of own stages: total %.2f encode %.2f comm %.2f "
+          "merge %.2f check+load %.2f ms (min total %.2f)\n",
+          rank, names[algorithm], modeName, Median(stage[0]), Median(stage[1]), Median(stage[2]),
+          Median(stage[3]), Median(stage[4]), *std::min_element(stage[0].begin(), stage[0].end()));
       }
       bool identical = true;
       if (rank == 0)
@@ -415,7 +454,7 @@ int main(int argc, char* argv[])
       const double limit = Median(xms) + Median(zms);
       if (rank == 0)
       {
-        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, "
+        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, "
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
                     "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
@@ -423,7 +462,7 @@ int main(int argc, char* argv[])
                     "\"best_ratio_vs_limit\": %.3f, \"best_ratio_vs_limit_with_scan\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
-          scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", Median(ms),
+          scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
           ownMax[0], B, Median(xms), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),
@@ -437,6 +476,7 @@ int main(int argc, char* argv[])
   }
 
   // IceT, configured like vtkIceTCompositePass for one tile.
+  if (!skipIceT)
   {
     IceTCommunicator icomm = icetCreateMPICommunicator(MPI_COMM_WORLD);
     IceTContext ctx = icetCreateContext(icomm);

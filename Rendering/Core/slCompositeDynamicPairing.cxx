@@ -100,6 +100,10 @@ bool CompositeDynamicPairing::RunRoot()
         queue.pop_front();
         this->Pairs.emplace_back(last, 0);
         order(last, OrderSend, 0, 0);
+        if (this->Options->Sparse)
+        {
+          this->CanonicalizeOwn(); // while the last holder encodes
+        }
         ok = this->ReceiveSpan(last, TagData, 0, this->N, SparseDecode::MergeFinal) && ok;
         done(last, true);
         return ok;

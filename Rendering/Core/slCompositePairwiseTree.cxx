@@ -8,6 +8,12 @@ bool CompositePairwiseTree::Run()
   const int rank = this->Comm->Rank();
   const int size = this->Comm->Size();
   bool ok = true;
+  if (rank == 0 && size > 1 && this->Options->Sparse)
+  {
+    // The root waits for its first message anyway: make its own background
+    // canonical now, so the merges need not (MergeFinal becomes Merge).
+    this->CanonicalizeOwn();
+  }
   for (int s = 1; s < size; s <<= 1)
   {
     if (rank & s)

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 
 namespace sortlast
 {
@@ -47,14 +48,30 @@ bool Compositor::Composite(
     this->Color = image.Color.data();
     this->Depth = image.Depth.data();
     this->RowMap = nullptr;
+    this->HintKnown = false;
+    this->OutsideCanonical = false;
+    this->OwnCanonical = false;
+    this->HintRect = PixelRect();
+    if (this->ImageValid && image.Bounds.Known)
+    {
+      const ImageBounds& b = image.Bounds;
+      PixelRect r;
+      r.X0 = std::max(b.X0, 0);
+      r.Y0 = std::max(b.Y0, 0);
+      r.X1 = std::min(b.X1, this->Width);
+      r.Y1 = std::min(b.Y1, this->Height);
+      this->HintRect = r.Empty() ? PixelRect() : r;
+      this->HintKnown = true;
+      this->OutsideCanonical = std::memcmp(b.ClearColor, options.Background, 4) == 0;
+    }
+    image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
 
     if (comm.Size() <= 1)
     {
       ok = this->ImageValid;
       if (ok)
       {
-        StageTimer t(this->Stats.LoadMs);
-        CanonicalizeBackground(this->Color, this->Depth, this->N, options.Background);
+        this->CanonicalizeOwn();
       }
     }
     else
@@ -65,8 +82,8 @@ bool Compositor::Composite(
         StageTimer t(this->Stats.CheckMs);
         ok = this->AgreeOnSize();
       }
-      this->RectKnown = false;
-      this->Rect = PixelRect();
+      this->RectKnown = this->HintKnown;
+      this->Rect = this->HintRect;
       ok = ok && this->Run();
     }
   }
@@ -75,6 +92,18 @@ bool Compositor::Composite(
     *stats = this->Stats;
   }
   return ok;
+}
+
+void Compositor::CanonicalizeOwn()
+{
+  if (this->OwnCanonical || !this->ImageValid)
+  {
+    return;
+  }
+  StageTimer t(this->Stats.LoadMs);
+  this->OwnCanonical = true;
+  CanonicalizeRange(this->Color, this->Depth, this->Width, 0, this->N, this->Options->Background,
+    this->OutsideCanonical ? &this->HintRect : nullptr);
 }
 
 bool Compositor::AgreeOnSize()
@@ -166,8 +195,102 @@ bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
     return this->SendBytes(this->Color + 4 * begin, 4 * n, dest, tag) &&
       this->SendBytes(this->Depth + begin, 4 * n, dest, tag);
   }
-  const std::size_t bytes = this->Encode(begin, end);
-  return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
+  return this->SendSparseChunks(dest, tag, begin, end);
+}
+
+namespace
+{
+// Chunking of sparse whole-row spans: at least this many pixels to scan per
+// chunk (per-message cost stays small), at most this many chunks.
+constexpr std::size_t MinChunkPixels = 49152;
+constexpr std::size_t MaxChunks = 12;
+} // namespace
+
+bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end)
+{
+  const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
+  const bool whole = begin == 0 && end == this->N;
+  if (this->RowMap || end - begin < 2 * MinChunkPixels || (!this->RectKnown && !whole))
+  {
+    const std::size_t bytes = this->Encode(begin, end);
+    return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
+  }
+  // Rows to scan: the known rectangle's, else the whole span's (learning the
+  // exact rectangle on the way).
+  const bool learn = !this->RectKnown;
+  const PixelRect scan = learn ? PixelRect{ 0, 0, this->Width, this->Height } : this->Rect;
+  std::size_t yA = begin / w, yB = (end + w - 1) / w;
+  if (!scan.Empty())
+  {
+    yA = std::max(yA, static_cast<std::size_t>(scan.Y0));
+    yB = std::min(yB, static_cast<std::size_t>(scan.Y1));
+  }
+  const std::size_t scanPixels =
+    (scan.Empty() || yB <= yA) ? 0 : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0);
+  const std::size_t chunks = std::max<std::size_t>(1, std::min(MaxChunks, scanPixels / MinChunkPixels));
+  PixelRect exact;
+  bool ok = true;
+  std::size_t a = begin;
+  for (std::size_t k = 1; k <= chunks; ++k)
+  {
+    std::size_t b = end;
+    if (k < chunks)
+    {
+      b = std::min(end, std::max(a, (yA + (yB - yA) * k / chunks) * w));
+      if (b == a)
+      {
+        continue;
+      }
+    }
+    std::size_t bytes = 0;
+    {
+      StageTimer t(this->Stats.EncodeMs);
+      PixelRect bounds;
+      bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, this->SendBuffer,
+        this->RunsScratch, nullptr, &bounds);
+      exact = UnionRect(exact, bounds);
+    }
+    ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
+    a = b;
+  }
+  if (learn)
+  {
+    this->RectKnown = true;
+    this->Rect = exact;
+  }
+  return ok;
+}
+
+bool Compositor::ReceiveSparseChunks(
+  int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode)
+{
+  const std::size_t capacity = SparseBound(end - begin);
+  if (this->ReceiveBuffer.size() < capacity / 8)
+  {
+    this->ReceiveBuffer.resize(capacity / 8);
+  }
+  std::size_t pos = begin;
+  do
+  {
+    std::size_t got = 0;
+    if (!this->ReceiveBytes(this->ReceiveBuffer.data(), SparseBound(end - pos), source, tag, &got) ||
+      got < sizeof(SparseHeader))
+    {
+      return false;
+    }
+    SparseHeader h;
+    std::memcpy(&h, this->ReceiveBuffer.data(), sizeof(h));
+    if (h.Pixels > end - pos || (h.Pixels == 0 && pos < end))
+    {
+      return false;
+    }
+    if (!this->Decode(this->ReceiveBuffer.data(), got, pos, pos + h.Pixels, mode))
+    {
+      return false;
+    }
+    pos += h.Pixels;
+  } while (pos < end);
+  return true;
 }
 
 std::size_t Compositor::Encode(std::size_t begin, std::size_t end)
@@ -189,12 +312,18 @@ std::size_t Compositor::Encode(std::size_t begin, std::size_t end)
     this->SendBuffer, this->RunsScratch, this->RowMap);
 }
 
-bool Compositor::Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode)
+bool Compositor::Decode(
+  const void* data, std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode)
 {
   StageTimer t(this->Stats.MergeMs);
+  if (mode == SparseDecode::MergeFinal && this->OwnCanonical)
+  {
+    mode = SparseDecode::Merge;
+  }
   PixelRect r;
-  const bool ok = DecodeSparse(this->ReceiveBuffer.data(), bytes, this->Color, this->Depth,
-    this->Width, begin, end, mode, this->Options->Background, &r, this->RowMap);
+  const bool ok = DecodeSparse(data, bytes, this->Color, this->Depth, this->Width, begin, end,
+    mode, this->Options->Background, &r, this->RowMap,
+    this->OutsideCanonical ? &this->HintRect : nullptr);
   if (ok && this->RectKnown)
   {
     this->Rect = UnionRect(this->Rect, r);
@@ -229,16 +358,10 @@ bool Compositor::ReceiveSpan(int source, int tag, std::size_t begin, std::size_t
     MergeImageSpan(this->Color + 4 * begin, this->Depth + begin,
       reinterpret_cast<const std::uint8_t*>(this->ReceiveColor.data()),
       reinterpret_cast<const float*>(this->ReceiveDepth.data()), n,
-      mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
+      mode == SparseDecode::MergeFinal && !this->OwnCanonical ? this->Options->Background : nullptr);
     return true;
   }
-  const std::size_t capacity = SparseBound(n);
-  if (this->ReceiveBuffer.size() < capacity / 8)
-  {
-    this->ReceiveBuffer.resize(capacity / 8);
-  }
-  return this->ReceiveBytes(this->ReceiveBuffer.data(), capacity, source, tag, &got1) &&
-    this->Decode(got1, begin, end, mode);
+  return this->ReceiveSparseChunks(source, tag, begin, end, mode);
 }
 
 bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
@@ -286,7 +409,7 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
     this->ReceiveBuffer.resize(capacity / 8);
   }
   return exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), capacity, &got1) &&
-    this->Decode(got1, keepBegin, keepEnd, mode);
+    this->Decode(this->ReceiveBuffer.data(), got1, keepBegin, keepEnd, mode);
 }
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm)

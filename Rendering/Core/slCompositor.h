@@ -22,8 +22,15 @@
 //
 // Sparse (per frame, Options.Sparse): spans travel as slSparseImage.h
 // encodings (bounding rectangle + runs of active pixels) instead of whole colour
-// + depth spans.
-// The result is identical; only the bytes moved differ.
+// + depth spans; a whole-image span is sent as a few row-band chunks (one
+// message each, pipelined: the receiver merges one while the sender encodes
+// the next). The result is identical; only the bytes moved differ.
+//
+// Bounds hint (slImage.h ImageRGBAZ::Bounds, optional): when a rank's image
+// says where its active pixels are, the sparse encoder scans only that
+// rectangle, and when its clear colour is Options.Background the outside is
+// not canonicalised either. Without it the whole image is scanned. On return
+// every rank's image has Bounds reset to not known.
 //
 // Statistics (this rank, last frame): bytes and messages sent / received
 // (every message counts, including the small control messages of the size
@@ -69,7 +76,7 @@ struct CompositeStats
   int MessagesReceived = 0;
   double TotalMs = 0;       // whole Composite() call
   double CheckMs = 0;       // the collective size check
-  double LoadMs = 0;        // P = 1 only: background canonicalisation
+  double LoadMs = 0;        // canonicalising the own image up front (P = 1; rank 0 in sparse mode)
   double EncodeMs = 0;      // sparse encoding (and the active-rectangle scan)
   double CommunicateMs = 0; // inside Send / Receive / SendReceive (includes waiting)
   double MergeMs = 0;       // z-merge and decoding of received spans
@@ -128,6 +135,13 @@ protected:
   /// Receives a span from source into pixels [begin, end) (merge, merge and
   /// canonicalise, or overwrite).
   bool ReceiveSpan(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
+  /// Makes this rank's own image canonical now (inactive pixels ->
+  /// background; only inside the image's bounds hint when the outside is
+  /// known to be the background already), so that later sparse merges into
+  /// it need no final canonicalisation (MergeFinal degrades to Merge). For a
+  /// rank that would otherwise wait: rank 0 calls it before its first
+  /// receive. Idempotent within a frame.
+  void CanonicalizeOwn();
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
   bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
@@ -149,6 +163,14 @@ protected:
   /// encode covers the whole image), not before: ranks that never send, or
   /// send the whole image once, scan their image only once.
   bool RectKnown = false;
+  /// The image's bounds hint (slImage.h ImageBounds), clipped: HintKnown when
+  /// given; OutsideCanonical when, besides, its clear colour is the
+  /// background (pixels outside HintRect need no canonicalisation).
+  bool HintKnown = false;
+  bool OutsideCanonical = false;
+  PixelRect HintRect;
+  /// Set by CanonicalizeOwn(): every inactive pixel is already canonical.
+  bool OwnCanonical = false;
   /// Sparse spans only: when set, span indices are virtual (slSparseImage.h
   /// rowMap: virtual row v = real row RowMap[v]); null = real pixel indices.
   const std::int32_t* RowMap = nullptr;
@@ -159,8 +181,15 @@ protected:
   std::vector<std::uint32_t> RunsScratch;
 
 private:
-  bool Decode(std::size_t bytes, std::size_t begin, std::size_t end, SparseDecode mode);
+  bool Decode(const void* data, std::size_t bytes, std::size_t begin, std::size_t end,
+    SparseDecode mode);
   std::size_t Encode(std::size_t begin, std::size_t end);
+  /// Sparse spans without a row map travel as one or more messages (chunks
+  /// of whole rows, each a complete SparseHeader encoding of its own pixel
+  /// count), so that the receiver decodes chunk k while the sender encodes
+  /// chunk k + 1. The receiver learns each chunk's size from its header.
+  bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end);
+  bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
   bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
 };

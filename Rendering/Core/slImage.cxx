@@ -1,6 +1,7 @@
 #include "slImage.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace sortlast
 {
@@ -11,6 +12,7 @@ void ImageRGBAZ::Resize(int w, int h)
   this->Height = std::max(0, h);
   this->Color.resize(4 * this->NumberOfPixels());
   this->Depth.resize(this->NumberOfPixels());
+  this->Bounds = ImageBounds();
 }
 
 void ImageRGBAZ::Clear(const std::uint8_t rgba[4], float depth)
@@ -25,6 +27,51 @@ void ImageRGBAZ::Clear(const std::uint8_t rgba[4], float depth)
     c[4 * i + 3] = rgba[3];
   }
   std::fill(this->Depth.begin(), this->Depth.end(), depth);
+  this->Bounds = ImageBounds();
+}
+
+void ImageRGBAZ::ComputeBounds(const std::uint8_t clear[4])
+{
+  this->Bounds = ImageBounds();
+  const std::size_t n = this->NumberOfPixels();
+  if (this->Color.size() != 4 * n || this->Depth.size() != n)
+  {
+    return;
+  }
+  ImageBounds b;
+  b.X0 = this->Width;
+  b.Y0 = this->Height;
+  std::memcpy(b.ClearColor, clear, 4);
+  std::uint32_t c;
+  std::memcpy(&c, clear, 4);
+  for (int y = 0; y < this->Height; ++y)
+  {
+    for (int x = 0; x < this->Width; ++x)
+    {
+      const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(this->Width) + x;
+      std::int32_t z;
+      std::uint32_t rgba;
+      std::memcpy(&z, &this->Depth[i], 4);
+      std::memcpy(&rgba, &this->Color[4 * i], 4);
+      if (z < 0x3f800000) // active (sorts below 1.0f)
+      {
+        b.X0 = std::min(b.X0, x);
+        b.X1 = std::max(b.X1, x + 1);
+        b.Y0 = std::min(b.Y0, y);
+        b.Y1 = std::max(b.Y1, y + 1);
+      }
+      else if (z != 0x3f800000 || rgba != c)
+      {
+        return; // an inactive pixel that is not the clear value: no hint
+      }
+    }
+  }
+  if (b.X0 >= b.X1 || b.Y0 >= b.Y1)
+  {
+    b.X0 = b.Y0 = b.X1 = b.Y1 = 0;
+  }
+  b.Known = true;
+  this->Bounds = b;
 }
 
 std::size_t ImageRGBAZ::CountActivePixels() const

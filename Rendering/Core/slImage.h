@@ -18,12 +18,37 @@
 namespace sortlast
 {
 
+/// Optional hint about where an image's active pixels are (see
+/// ImageRGBAZ::Bounds). Default: not known.
+struct ImageBounds
+{
+  /// When false (the default) nothing is known: any pixel may be active.
+  bool Known = false;
+  /// Half-open rectangle [X0, X1) x [Y0, Y1) in pixels (row 0 = bottom row);
+  /// may be empty (X0 >= X1 or Y0 >= Y1: nothing was drawn) and may be larger
+  /// than the active pixels' bounding box (conservative is fine); it is
+  /// clipped to the image by its users.
+  int X0 = 0, Y0 = 0, X1 = 0, Y1 = 0;
+  /// The value of every pixel outside the rectangle: this colour and depth
+  /// exactly 1.0f (what the renderer cleared to).
+  std::uint8_t ClearColor[4] = { 0, 0, 0, 0 };
+};
+
 struct ImageRGBAZ
 {
   int Width = 0;
   int Height = 0;
   std::vector<std::uint8_t> Color; // 4 * Width * Height, RGBA
   std::vector<float> Depth;        // Width * Height, 1.0 = background
+
+  /// Optional, filled by whoever drew the image (the rasterizer may; nothing
+  /// requires it): when Bounds.Known, every pixel outside the rectangle is
+  /// exactly (Bounds.ClearColor, 1.0f). The compositor then neither scans nor
+  /// canonicalises the outside (with ClearColor equal to its background).
+  /// A wrong hint (an active pixel outside) gives a wrong composite. Resize()
+  /// and Clear() reset it to not known; code that writes pixels outside the
+  /// rectangle must update or reset it. Copied with the image.
+  ImageBounds Bounds;
 
   std::size_t NumberOfPixels() const
   {
@@ -35,6 +60,11 @@ struct ImageRGBAZ
 
   /// Fills every pixel with the colour and depth given.
   void Clear(const std::uint8_t rgba[4], float depth = 1.0f);
+
+  /// Sets Bounds to the exact bounding rectangle of the active pixels when
+  /// every other pixel is (clear, 1.0f); otherwise leaves Bounds not known.
+  /// Reads the whole image (for tests and tools; a renderer knows its bounds).
+  void ComputeBounds(const std::uint8_t clear[4]);
 
   /// Pixels whose depth is below 1 (something was drawn there).
   std::size_t CountActivePixels() const;

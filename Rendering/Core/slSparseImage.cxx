@@ -3,11 +3,42 @@
 #include <algorithm>
 #include <cstring>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sortlast
 {
 
 namespace
 {
+// Bit k set when pixel k of the cnt (<= 64) depths at z is active.
+inline std::uint64_t ActiveMask(const float* z, std::size_t cnt)
+{
+  std::uint64_t mask = 0;
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  if (cnt == 64)
+  {
+    const __m128i one = _mm_set1_epi32(0x3f800000);
+    for (; k < 64; k += 8)
+    {
+      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(z + k));
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(z + k + 4));
+      const int ma = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(a, one)));
+      const int mb = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(b, one)));
+      mask |= static_cast<std::uint64_t>(ma | (mb << 4)) << k;
+    }
+    return mask;
+  }
+#endif
+  for (; k < cnt; ++k)
+  {
+    mask |= static_cast<std::uint64_t>(DepthIsActive(z[k])) << k;
+  }
+  return mask;
+}
+
 // First index in [i, n) whose depth is active (n if none): blocks of 16
 // tested at once (a vectorizable OR-reduction), then one by one.
 inline std::size_t SkipInactive(const float* z, std::size_t i, std::size_t n)
@@ -193,7 +224,8 @@ struct RunBuilder
   }
 
   // Scans pixels [a, a + n) of the image arrays.
-  void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n)
+  void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n,
+    std::size_t, std::size_t)
   {
     const float* z = depth + a;
     const std::uint8_t* c = color + 4 * a;
@@ -233,6 +265,124 @@ struct RunBuilder
   }
 };
 
+// The opaque fast path's builder: active pixels go out as ordered depth bits
+// (into D) and RGB triples (into RGB, 1 byte of slack at the end), found with
+// 64-pixel activity bit masks; AlphaAnd tells whether every alpha was 255.
+struct OpaqueBuilder
+{
+  std::vector<std::uint32_t>& Runs;
+  unsigned char* D;
+  std::uint8_t* RGB;
+  std::size_t NumberOfActive = 0;
+  std::uint32_t I = 0;
+  std::uint32_t A = 0;
+  std::uint32_t AlphaAnd = 0xffffffffu;
+  std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
+
+  void Inactive(std::size_t k)
+  {
+    if (this->A)
+    {
+      this->Runs.push_back(this->I);
+      this->Runs.push_back(this->A);
+      this->I = 0;
+      this->A = 0;
+    }
+    this->I += static_cast<std::uint32_t>(k);
+  }
+
+  void Active(const std::uint8_t* c, const float* z, std::size_t len)
+  {
+    this->A += static_cast<std::uint32_t>(len);
+    unsigned char* d = this->D + 4 * this->NumberOfActive;
+    std::uint8_t* o = this->RGB + 3 * this->NumberOfActive;
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    const __m128i hi = _mm_set1_epi32(static_cast<int>(0x80000000u));
+    for (; j + 4 <= len; j += 4)
+    {
+      const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(z + j));
+      const __m128i m = _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), hi));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(d + 4 * j), m);
+    }
+#endif
+    for (; j < len; ++j)
+    {
+      std::uint32_t u;
+      std::memcpy(&u, z + j, 4);
+      const std::uint32_t m = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+      std::memcpy(d + 4 * j, &m, 4);
+    }
+    std::uint32_t acc = 0xffffffffu;
+    for (j = 0; j < len; ++j)
+    {
+      std::uint32_t cc;
+      std::memcpy(&cc, c + 4 * j, 4);
+      std::memcpy(o + 3 * j, &cc, 4); // the 4th byte is overwritten next
+      acc &= cc;
+    }
+    this->AlphaAnd &= acc;
+    this->NumberOfActive += len;
+  }
+
+  // Pixels [a, a + n) of the image arrays: one row piece starting at (x, y).
+  void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n,
+    std::size_t x, std::size_t y)
+  {
+    const float* z = depth + a;
+    const std::uint8_t* c = color + 4 * a;
+    std::size_t rowMin = ~std::size_t(0), rowMax = 0;
+    for (std::size_t base = 0; base < n; base += 64)
+    {
+      const std::size_t cnt = std::min<std::size_t>(64, n - base);
+      const std::uint64_t mask = ActiveMask(z + base, cnt);
+      std::size_t pos = 0;
+      while (pos < cnt)
+      {
+        const std::uint64_t m = mask >> pos;
+        if (m == 0)
+        {
+          this->Inactive(cnt - pos);
+          break;
+        }
+        const std::size_t t = static_cast<std::size_t>(__builtin_ctzll(m));
+        if (t)
+        {
+          this->Inactive(t);
+          pos += t;
+        }
+        const std::uint64_t inv = ~(mask >> pos);
+        std::size_t len = inv ? static_cast<std::size_t>(__builtin_ctzll(inv)) : 64;
+        len = std::min(len, cnt - pos);
+        this->Active(c + 4 * (base + pos), z + base + pos, len);
+        rowMin = std::min(rowMin, base + pos);
+        rowMax = std::max(rowMax, base + pos + len);
+        pos += len;
+      }
+    }
+    if (rowMax)
+    {
+      this->BX0 = std::min(this->BX0, x + rowMin);
+      this->BX1 = std::max(this->BX1, x + rowMax);
+      this->BY0 = std::min(this->BY0, y);
+      this->BY1 = std::max(this->BY1, y + 1);
+    }
+  }
+
+  void Finish()
+  {
+    if (this->I || this->A)
+    {
+      this->Runs.push_back(this->I);
+      this->Runs.push_back(this->A);
+    }
+    if (!this->NumberOfActive)
+    {
+      this->BX0 = this->BY0 = this->BX1 = this->BY1 = 0;
+    }
+  }
+};
+
 void WriteHeader(PixelKey* out, const SparseHeader& h)
 {
   std::memcpy(out, &h, sizeof(h));
@@ -240,20 +390,14 @@ void WriteHeader(PixelKey* out, const SparseHeader& h)
 
 } // namespace
 
-std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
-  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
-  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds)
+// Walks the span [begin, end) (virtual pixels with rowMap) row piece by row
+// piece: b.Inactive(k) for pixels known inactive (outside rect), b.Scan(color,
+// depth, real offset, length, x, y) for pieces inside it.
+template <typename B>
+void DriveSpan(B& b, const std::uint8_t* color, const float* depth, std::size_t w,
+  std::size_t begin, std::size_t end, const PixelRect& rect, const std::int32_t* rowMap)
 {
   const std::size_t n = end > begin ? end - begin : 0;
-  const std::size_t words = SparseBound(n) / 8;
-  if (out.size() < words)
-  {
-    out.resize(words);
-  }
-  scratchRuns.clear();
-  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
-  RunBuilder b{ scratchRuns, out.data() + 4 };
-  b.W = w;
   if (n > 0 && rowMap && !rect.Empty())
   {
     // Virtual rows: virtual pixel v lies in real row rowMap[v / w].
@@ -280,7 +424,8 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
         }
         if (c > a)
         {
-          b.Scan(color, depth, static_cast<std::size_t>(y) * w + (a - rowStart), c - a);
+          b.Scan(color, depth, static_cast<std::size_t>(y) * w + (a - rowStart), c - a, a - rowStart,
+            static_cast<std::size_t>(y));
         }
         if (segEnd > c)
         {
@@ -324,7 +469,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
         }
         if (c > a)
         {
-          b.Scan(color, depth, a, c - a);
+          b.Scan(color, depth, a, c - a, a - rowStart, y);
         }
         if (segEnd > c)
         {
@@ -338,6 +483,62 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
       }
     }
   }
+}
+
+std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds)
+{
+  const std::size_t n = end > begin ? end - begin : 0;
+  // One spare word: room for the fast path's RGB staging (below).
+  const std::size_t words = SparseBound(n) / 8 + 1;
+  if (out.size() < words)
+  {
+    out.resize(words);
+  }
+  scratchRuns.clear();
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
+  // Fast path: every active alpha 255 (what an opaque renderer writes),
+  // written straight into the SparseOpaque layout in one pass: depth bits
+  // from byte 32, RGB staged from byte 32 + 4n (3n + 1 bytes fit in the 4n + 8
+  // left), moved down behind the depths at the end.
+  {
+    unsigned char* bytesOut = reinterpret_cast<unsigned char*>(out.data() + 4);
+    std::uint8_t* rgb = bytesOut + 4 * n;
+    OpaqueBuilder ob{ scratchRuns, bytesOut, rgb };
+    DriveSpan(ob, color, depth, w, begin, end, rect, rowMap);
+    ob.Finish();
+    const std::size_t pairs = scratchRuns.size() / 2;
+    const std::size_t A = ob.NumberOfActive;
+    if (A > 0 && (ob.AlphaAnd >> 24) == 0xffu && 7 * A + 8 * pairs <= 8 * n)
+    {
+      SparseHeader h;
+      h.Format = SparseHeader::SparseOpaque;
+      h.Pixels = static_cast<std::uint32_t>(n);
+      h.Runs = static_cast<std::uint32_t>(pairs);
+      h.Active = static_cast<std::uint32_t>(A);
+      h.X0 = static_cast<int>(ob.BX0);
+      h.Y0 = static_cast<int>(ob.BY0);
+      h.X1 = static_cast<int>(ob.BX1);
+      h.Y1 = static_cast<int>(ob.BY1);
+      WriteHeader(out.data(), h);
+      if (4 * A != 4 * n)
+      {
+        std::memmove(bytesOut + 4 * A, rgb, 3 * A);
+      }
+      std::memcpy(bytesOut + 7 * A, scratchRuns.data(), 8 * pairs);
+      if (bounds)
+      {
+        *bounds = PixelRect{ h.X0, h.Y0, h.X1, h.Y1 };
+      }
+      return sizeof(SparseHeader) + 7 * A + 8 * pairs;
+    }
+    scratchRuns.clear();
+  }
+  // General path (translucent alphas, no active pixel, or Raw).
+  RunBuilder b{ scratchRuns, out.data() + 4 };
+  b.W = w;
+  DriveSpan(b, color, depth, w, begin, end, rect, rowMap);
   b.Finish();
 
   PixelRect exact;
@@ -427,6 +628,51 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
 
 namespace
 {
+inline std::uint32_t LoadU32(const void* p)
+{
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+inline void StoreU32(void* p, std::uint32_t v)
+{
+  std::memcpy(p, &v, 4);
+}
+// Depth bits back from ordered bits (slZMerge.h DepthFromOrderedBits).
+inline std::uint32_t UnorderBits(std::uint32_t m)
+{
+  return m ^ (static_cast<std::uint32_t>(static_cast<std::int32_t>(~m) >> 31) | 0x80000000u);
+}
+
+// z-merge of l opaque incoming pixels (ordered depth bits d, RGB triples c)
+// into (color, depth): the smaller key wins (slZMerge.h), every incoming
+// pixel is active.
+inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
+  const unsigned char* c, std::size_t l)
+{
+  for (std::size_t j = 0; j < l; ++j)
+  {
+    const std::uint32_t u = LoadU32(depth + j), oc = LoadU32(color + 4 * j);
+    const std::uint32_t mi = LoadU32(d + 4 * j);
+    const std::uint32_t ci = (LoadU32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
+    const std::int32_t su = static_cast<std::int32_t>(u);
+    const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
+    const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
+    StoreU32(depth + j, take ? UnorderBits(mi) : u);
+    StoreU32(color + 4 * j, take ? ci : oc);
+  }
+}
+
+inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
+  const unsigned char* c, std::size_t l)
+{
+  for (std::size_t j = 0; j < l; ++j)
+  {
+    StoreU32(depth + j, UnorderBits(LoadU32(d + 4 * j)));
+    StoreU32(color + 4 * j, (LoadU32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
+  }
+}
+
 // Calls f(real offset, length) for the real pieces of virtual pixels [v, v + len).
 template <typename F>
 inline void ForSegments(const std::int32_t* rowMap, std::size_t w, std::size_t v, std::size_t len, F&& f)
@@ -450,9 +696,43 @@ inline void ForSegments(const std::int32_t* rowMap, std::size_t w, std::size_t v
 }
 } // namespace
 
+void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
+  std::size_t n, const std::uint8_t background[4], const PixelRect* rect)
+{
+  if (!rect)
+  {
+    CanonicalizeBackground(color + 4 * offset, depth + offset, n, background);
+    return;
+  }
+  if (rect->Empty() || n == 0)
+  {
+    return;
+  }
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
+  const std::size_t x0 = static_cast<std::size_t>(std::max(rect->X0, 0));
+  const std::size_t x1 = std::min(static_cast<std::size_t>(std::max(rect->X1, 0)), w);
+  const std::size_t y0 = static_cast<std::size_t>(std::max(rect->Y0, 0));
+  const std::size_t y1 = static_cast<std::size_t>(std::max(rect->Y1, 0));
+  const std::size_t end = offset + n;
+  std::size_t p = std::max(offset, y0 * w);
+  const std::size_t stop = std::min(end, y1 * w);
+  while (p < stop)
+  {
+    const std::size_t rowStart = p - p % w;
+    const std::size_t segEnd = std::min(rowStart + w, stop);
+    const std::size_t a = std::max(p, rowStart + x0);
+    const std::size_t b = std::min(segEnd, rowStart + x1);
+    if (b > a)
+    {
+      CanonicalizeBackground(color + 4 * a, depth + a, b - a, background);
+    }
+    p = segEnd;
+  }
+}
+
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
   int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
-  PixelRect* rect, const std::int32_t* rowMap)
+  PixelRect* rect, const std::int32_t* rowMap, const PixelRect* canonicalize)
 {
   const std::size_t pixels = end > begin ? end - begin : 0;
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
@@ -497,23 +777,10 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
     }
     const unsigned char* runs =
       static_cast<const unsigned char*>(data) + sizeof(SparseHeader) + payload;
-    thread_local std::vector<PixelKey> expanded;
-    if (opaque)
-    {
-      // Back to keys: ordered depth bits, RGB, alpha 255.
-      const unsigned char* d = static_cast<const unsigned char*>(data) + sizeof(SparseHeader);
-      const unsigned char* c = d + 4 * std::size_t(h.Active);
-      expanded.resize(h.Active);
-      for (std::size_t i = 0; i < h.Active; ++i)
-      {
-        std::uint32_t m;
-        std::memcpy(&m, d + 4 * i, 4);
-        const std::uint32_t col = 0xff000000u | std::uint32_t(c[3 * i]) |
-          (std::uint32_t(c[3 * i + 1]) << 8) | (std::uint32_t(c[3 * i + 2]) << 16);
-        expanded[i] = (static_cast<PixelKey>(m) << 32) | col;
-      }
-      keys = expanded.data();
-    }
+    // Opaque: ordered depth bits and RGB triples, merged straight from the
+    // message (a 4-byte load per triple: the runs follow, so it stays inside).
+    const unsigned char* od = static_cast<const unsigned char*>(data) + sizeof(SparseHeader);
+    const unsigned char* oc = od + 4 * std::size_t(h.Active);
     std::size_t pos = 0;
     std::size_t used = 0;
     for (std::uint32_t r = 0; r < h.Runs; ++r)
@@ -533,23 +800,41 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
           }
           else
           {
-            CanonicalizeBackground(color + 4 * r, depth + r, l, background);
+            CanonicalizeRange(color, depth, width, r, l, background, canonicalize);
           }
         });
       }
       pos += ia[0];
-      const PixelKey* k = keys + used;
-      ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
-        if (mode == SparseDecode::Copy)
-        {
-          WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
-        }
-        else
-        {
-          MergeKeysIntoImage(color + 4 * r, depth + r, k, l, nullptr);
-        }
-        k += l;
-      });
+      if (opaque)
+      {
+        std::size_t k = used;
+        ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
+          if (mode == SparseDecode::Copy)
+          {
+            WriteOpaque(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l);
+          }
+          else
+          {
+            MergeOpaque(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l);
+          }
+          k += l;
+        });
+      }
+      else
+      {
+        const PixelKey* k = keys + used;
+        ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
+          if (mode == SparseDecode::Copy)
+          {
+            WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
+          }
+          else
+          {
+            MergeKeysIntoImage(color + 4 * r, depth + r, k, l, nullptr);
+          }
+          k += l;
+        });
+      }
       pos += ia[1];
       used += ia[1];
     }

@@ -105,10 +105,18 @@ enum class SparseDecode
 /// arrays are given. `background` is needed for MergeFinal and Copy. On
 /// success *rect (if given) is the sender's rectangle. False (destination
 /// partly written) if the data is malformed or its pixel count is not
-/// end - begin.
+/// end - begin. With MergeFinal and `canonicalize`, only inactive
+/// destination pixels inside that rectangle are canonicalised (the caller
+/// knows the others already are).
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
   int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
-  PixelRect* rect = nullptr, const std::int32_t* rowMap = nullptr);
+  PixelRect* rect = nullptr, const std::int32_t* rowMap = nullptr,
+  const PixelRect* canonicalize = nullptr);
+
+/// CanonicalizeBackground (slZMerge.h) of the real pixels [offset, offset +
+/// n) of an image `width` wide, restricted to `rect` when it is given.
+void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
+  std::size_t n, const std::uint8_t background[4], const PixelRect* rect);
 
 } // namespace sortlast
 

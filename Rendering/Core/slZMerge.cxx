@@ -1,5 +1,9 @@
 #include "slZMerge.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 #define SL_MULTIVERSION __attribute__((target_clones("avx2", "default")))
 #else
@@ -152,6 +156,35 @@ void CanonicalizeBackground(
   std::size_t i = 0;
   // Blocks of 16: usually already canonical (the renderer cleared to the
   // background), so only read; fix a block only when some pixel needs it.
+#if defined(__SSE2__)
+  {
+    const __m128i one = _mm_set1_epi32(0x3f800000);
+    const __m128i bgv = _mm_set1_epi32(static_cast<int>(bg));
+    for (; i + 16 <= n; i += 16)
+    {
+      __m128i need = _mm_setzero_si128();
+      for (int k = 0; k < 16; k += 4)
+      {
+        const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(depth + i + k));
+        const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(color + 4 * (i + k)));
+        const __m128i active = _mm_cmplt_epi32(u, one);
+        const __m128i ok = _mm_and_si128(_mm_cmpeq_epi32(u, one), _mm_cmpeq_epi32(c, bgv));
+        need = _mm_or_si128(need, _mm_andnot_si128(_mm_or_si128(active, ok), _mm_set1_epi32(-1)));
+      }
+      if (_mm_movemask_epi8(need))
+      {
+        for (std::size_t k = i; k < i + 16; ++k)
+        {
+          if (static_cast<std::int32_t>(Load32(depth + k)) >= 0x3f800000)
+          {
+            Store32(depth + k, 0x3f800000u);
+            Store32(color + 4 * k, bg);
+          }
+        }
+      }
+    }
+  }
+#endif
   for (; i + 16 <= n; i += 16)
   {
     std::uint32_t u[16], c[16];

@@ -10,6 +10,9 @@
 // reused over frames switching full/sparse; sizes disagreeing (false on every
 // rank, no message left behind); dynamic pairing under shuffled arrival
 // orders; the kernels (against scalar definitions) and the sparse codec.
+// Every case also runs with a bounds hint on the inputs (slImage.h
+// ImageBounds, clear colour = background or not), and the hint is shown to be
+// used (a pixel outside it is not sent).
 //
 //   TestCompositor          the quick set
 //   TestCompositor large    adds 8192 x 8192 at P = 2
@@ -98,18 +101,78 @@ std::vector<std::unique_ptr<Compositor>> MakeCompositors(CompositeAlgorithm a, i
 
 int failuresReported = 0;
 
+// The inputs with a bounds hint (slImage.h ImageBounds) as a renderer would
+// give it: outside a rectangle around the active pixels (exact, or grown by a
+// random margin; clipped) every pixel is set to (clear, 1.0f); inside, the
+// inactive pixels keep their garbage. `clear` is the background (the outside
+// needs no canonicalisation) or, with otherClear, another colour (it does).
+// The reference does not change: inactive pixels come out as background.
+std::vector<ImageRGBAZ> Hinted(
+  const std::vector<ImageRGBAZ>& in, const std::uint8_t bg[4], bool otherClear, unsigned seed)
+{
+  std::mt19937 g(seed);
+  std::vector<ImageRGBAZ> out = in;
+  for (ImageRGBAZ& im : out)
+  {
+    const PixelRect exact = ActiveRect(im.Depth.data(), im.Width, im.Height);
+    PixelRect r = exact;
+    if (!exact.Empty() && g() % 2)
+    {
+      r.X0 = std::max(0, r.X0 - static_cast<int>(g() % 4));
+      r.Y0 = std::max(0, r.Y0 - static_cast<int>(g() % 4));
+      r.X1 = std::min(im.Width, r.X1 + static_cast<int>(g() % 4));
+      r.Y1 = std::min(im.Height, r.Y1 + static_cast<int>(g() % 4));
+    }
+    std::uint8_t clear[4] = { bg[0], bg[1], bg[2], bg[3] };
+    if (otherClear)
+    {
+      clear[0] ^= 0x5a;
+      clear[3] ^= 0xff;
+    }
+    for (int y = 0; y < im.Height; ++y)
+    {
+      for (int x = 0; x < im.Width; ++x)
+      {
+        if (x >= r.X0 && x < r.X1 && y >= r.Y0 && y < r.Y1)
+        {
+          continue;
+        }
+        const std::size_t i = static_cast<std::size_t>(y) * im.Width + x;
+        im.Depth[i] = 1.0f;
+        std::memcpy(&im.Color[4 * i], clear, 4);
+      }
+    }
+    im.Bounds.Known = true;
+    im.Bounds.X0 = r.X0;
+    im.Bounds.Y0 = r.Y0;
+    im.Bounds.X1 = r.X1;
+    im.Bounds.Y1 = r.Y1;
+    std::memcpy(im.Bounds.ClearColor, clear, 4);
+    if (g() % 4 == 0 && !r.Empty()) // out-of-range rectangles are clipped
+    {
+      im.Bounds.X0 -= 5;
+      im.Bounds.Y1 += 7;
+    }
+  }
+  return out;
+}
+
 void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
 {
   const int P = static_cast<int>(c.Inputs.size());
+  const std::vector<ImageRGBAZ> hinted[2] = { Hinted(c.Inputs, bg, false, 7u * P + 1),
+    Hinted(c.Inputs, bg, true, 7u * P + 2) };
   for (CompositeAlgorithm a : Algorithms)
   {
     auto comps = MakeCompositors(a, P);
-    for (int sparse = 0; sparse < 2; ++sparse)
+    for (int variant = 0; variant < 6; ++variant)
     {
+      const int sparse = variant % 2;
+      const int hint = variant / 2; // 0 none, 1 hint with clear = background, 2 other clear
       CompositeOptions o;
       o.Sparse = sparse != 0;
       std::memcpy(o.Background, bg, 4);
-      Frame f = RunFrame(c.Inputs, comps, o);
+      Frame f = RunFrame(hint ? hinted[hint - 1] : c.Inputs, comps, o);
       const bool same = test::SameBytes(f.Result, c.Reference);
       const bool allTrue = std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; });
       SL_CHECK(same);
@@ -117,8 +180,12 @@ void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
       SL_CHECK(f.Pending == 0);
       if ((!same || !allTrue || f.Pending) && failuresReported++ < 20)
       {
-        std::printf("  case %s P=%d %s %s: same=%d allTrue=%d pending=%zu\n", what, P,
-          CompositeAlgorithmName(a), sparse ? "sparse" : "full", same, allTrue, f.Pending);
+        std::printf("  case %s P=%d %s %s hint %d: same=%d allTrue=%d pending=%zu\n", what, P,
+          CompositeAlgorithmName(a), sparse ? "sparse" : "full", hint, same, allTrue, f.Pending);
+      }
+      if (f.Result.Bounds.Known)
+      {
+        SL_CHECK(!"the composite's bounds hint must be reset");
       }
     }
   }
@@ -720,6 +787,77 @@ void TestStats()
   }
 }
 
+void TestHintUsed()
+{
+  // The hint is trusted in sparse mode: a (wrongly) active pixel outside a
+  // rank's rectangle is not sent, so it does not reach the composite; in
+  // full mode, and without the hint, it does. Also ComputeBounds.
+  const std::uint8_t bg[4] = { 0, 0, 0, 0 };
+  test::SceneParams p;
+  p.Width = 400;
+  p.Height = 300;
+  p.Ranks = 2;
+  p.GarbageBackground = false;
+  Case c = MakeCase(p, bg);
+  std::vector<ImageRGBAZ> in = c.Inputs;
+  for (ImageRGBAZ& im : in)
+  {
+    im.ComputeBounds(bg);
+    SL_CHECK(im.Bounds.Known);
+    const PixelRect exact = ActiveRect(im.Depth.data(), im.Width, im.Height);
+    SL_CHECK(im.Bounds.X0 == exact.X0 && im.Bounds.Y0 == exact.Y0 && im.Bounds.X1 == exact.X1 &&
+      im.Bounds.Y1 == exact.Y1);
+  }
+  // rank 1: an active pixel in a corner outside its rectangle
+  ImageRGBAZ& r1 = in[1];
+  std::size_t corner = ~std::size_t(0);
+  for (int cy : { 0, p.Height - 1 })
+  {
+    for (int cx : { 0, p.Width - 1 })
+    {
+      const bool inside =
+        cx >= r1.Bounds.X0 && cx < r1.Bounds.X1 && cy >= r1.Bounds.Y0 && cy < r1.Bounds.Y1;
+      if (!inside && corner == ~std::size_t(0))
+      {
+        corner = static_cast<std::size_t>(cy) * p.Width + cx;
+      }
+    }
+  }
+  SL_CHECK(corner != ~std::size_t(0));
+  corner = corner == ~std::size_t(0) ? 0 : corner;
+  r1.Depth[corner] = 0.0f;
+  const std::uint8_t red[4] = { 255, 0, 0, 255 };
+  std::memcpy(&r1.Color[4 * corner], red, 4);
+  for (CompositeAlgorithm a : Algorithms)
+  {
+    auto comps = MakeCompositors(a, 2);
+    CompositeOptions o;
+    o.Sparse = true;
+    Frame f = RunFrame(in, comps, o);
+    SL_CHECK(f.Result.Depth[corner] == 1.0f); // not sent: the hint was used
+    SL_CHECK(!f.Result.Bounds.Known);
+    o.Sparse = false;
+    f = RunFrame(in, comps, o);
+    SL_CHECK(f.Result.Depth[corner] == 0.0f); // full mode moves every pixel
+    std::vector<ImageRGBAZ> noHint = in;
+    noHint[1].Bounds = ImageBounds();
+    o.Sparse = true;
+    f = RunFrame(noHint, comps, o);
+    SL_CHECK(f.Result.Depth[corner] == 0.0f);
+  }
+  // ComputeBounds refuses images whose inactive pixels are not the clear value.
+  ImageRGBAZ g = c.Inputs[0];
+  g.Color[4 * (g.NumberOfPixels() - 1)] ^= 1;
+  g.ComputeBounds(bg);
+  SL_CHECK(!g.Bounds.Known);
+  g.Resize(3, 3);
+  g.Clear(bg);
+  g.ComputeBounds(bg);
+  SL_CHECK(g.Bounds.Known && g.Bounds.X0 >= g.Bounds.X1); // empty: nothing drawn
+  g.Clear(bg);
+  SL_CHECK(!g.Bounds.Known); // Clear resets the hint
+}
+
 void TestLarge()
 {
   // 8192 x 8192 at P = 2: pairwise tree full, binary swap sparse.
@@ -762,6 +900,7 @@ int main(int argc, char* argv[])
   TestMismatch();
   TestArrivalOrder();
   TestStats();
+  TestHintUsed();
   if (argc > 1 && std::string(argv[1]) == "large")
   {
     TestLarge();
