@@ -16,6 +16,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -154,13 +156,72 @@ int main(int argc, char** argv)
     o.Shading = sh;
     ImageRGBAZ im;
     RasterStats best;
+    double bestCpu = 0; // process CPU time of the frame (less sensitive to a loaded machine)
     best.TotalMs = 1e30;
     for (int fr = 0; fr < frames; ++fr)
     {
       RasterStats s;
+      timespec c0, c1;
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
       rz.Render(scene, o, im, &s);
-      if (s.TotalMs < best.TotalMs)
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
+      const double cpu = (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6;
+      bestCpu = fr == 0 ? cpu : std::min(bestCpu, cpu);
+      if (fr == 0)
         best = s;
+      // each stage's minimum over the frames (the machine is shared)
+      best.TotalMs = std::min(best.TotalMs, s.TotalMs);
+      best.TransformMs = std::min(best.TransformMs, s.TransformMs);
+      best.ShadeMs = std::min(best.ShadeMs, s.ShadeMs);
+      best.SetupMs = std::min(best.SetupMs, s.SetupMs);
+      best.RasterMs = std::min(best.RasterMs, s.RasterMs);
+    }
+    std::uint64_t hash = 1469598103934665603ull; // FNV-1a of colour + depth bytes
+    auto mix = [&hash](const void* data, std::size_t n) {
+      const unsigned char* c = static_cast<const unsigned char*>(data);
+      for (std::size_t i = 0; i < n; ++i)
+        hash = (hash ^ c[i]) * 1099511628211ull;
+    };
+    mix(im.Color.data(), im.Color.size());
+    mix(im.Depth.data(), im.Depth.size() * sizeof(float));
+    std::printf("image hash %016llx\n", static_cast<unsigned long long>(hash));
+    {
+      // setup alone (an extra pass that draws nothing): the fused
+      // setup + raster pass is then split into the two
+      RasterOptions mo = o;
+      mo.MeasureSetup = true;
+      double setup = 1e30, raster = 1e30;
+      for (int fr = 0; fr < std::max(3, frames / 2); ++fr)
+      {
+        RasterStats s;
+        rz.Render(scene, mo, im, &s);
+        setup = std::min(setup, s.SetupMs);
+        raster = std::min(raster, s.RasterMs);
+      }
+      best.SetupMs = setup;
+      best.RasterMs = raster;
+    }
+    // every SIMD level must give the same bytes
+    for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
+    {
+      RasterOptions lo = o;
+      lo.Simd = level;
+      ImageRGBAZ other;
+      rz.Render(scene, lo, other);
+      std::size_t diff = 0, first = 0;
+      for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
+      {
+        if (std::memcmp(&im.Color[4 * i], &other.Color[4 * i], 4) != 0 || im.Depth[i] != other.Depth[i])
+        {
+          if (diff++ == 0)
+            first = i;
+        }
+      }
+      if (diff)
+        std::printf("SIMD level %d differs from the default in %zu pixels, first (%zu, %zu): "
+                    "rgba %08x vs %08x depth %.9g vs %.9g\n",
+          int(level), diff, first % 1024, first / 1024, *reinterpret_cast<const unsigned*>(&im.Color[4 * first]),
+          *reinterpret_cast<const unsigned*>(&other.Color[4 * first]), im.Depth[first], other.Depth[first]);
     }
     std::vector<std::uint32_t> cnt(1024 * 1024, 0);
     o.CoverageCounter = cnt.data();
@@ -168,9 +229,9 @@ int main(int argc, char** argv)
     double frags = 0;
     for (auto v : cnt)
       frags += v;
-    std::printf("shading %d threads %d: total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
+    std::printf("shading %d threads %d: cpu %.2f total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
                 "rasterized %zu empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
-      int(sh), threads, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
+      int(sh), threads, bestCpu, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
       best.TrianglesRasterized, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
       im.CountActivePixels());
   }

@@ -1,3 +1,9 @@
+// The vector loops must round exactly like the scalar ones (identical
+// images at every SIMD level): no fused multiply-add, which the AVX-512
+// target would otherwise allow the compiler to form. (Before every include,
+// so inlining is not blocked by differing options.)
+#pragma GCC optimize("fp-contract=off")
+
 #include "slRasterizer.h"
 
 #include "slRasterClip.h"
@@ -15,6 +21,10 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SL_RASTER_AVX2 1
+#include <immintrin.h>
 #endif
 
 namespace sortlast
@@ -89,6 +99,294 @@ inline void FaceNormal(const float* p0, const float* p1, const float* p2, float 
   n[1] *= il;
   n[2] *= il;
 }
+
+#if SL_RASTER_AVX2
+// The pixel loop of a small triangle (vertices within 64 pixels of each
+// other, so every edge value over the box and 8 pixels past it fits 30 bits),
+// 8 pixels of a row per step in AVX2 lanes. Same arithmetic, in the same
+// order and without FMA, as the scalar fragment loop in RasterTriangle, so the
+// bytes written are identical (tested: TestRasterCoverage "simd").
+struct SmallArgs
+{
+  std::uint8_t* Color;
+  float* Depth;
+  std::uint32_t* Visibility;
+  float* Bary;
+  std::uint32_t* Counter;
+  int Width;
+  bool PhongFrame;
+  bool Linear;
+  int X0, X1, Y0, Y1;
+  std::int32_t E[3], Sx[3], Sy[3], Bias[3]; // edge values at (X0, Y0) centre, steps
+  float ZOrigin, DzDx, DzDy;
+  int MinY;
+  float InvA, IW[3];
+  float C0[4], D1[4], D2[4]; // colour + 0.5, differences
+  std::uint32_t Rgba0, Vis;
+};
+
+template <int Mode, bool Count>
+__attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
+{
+  // Everything in locals: the masked stores below would otherwise make the
+  // compiler reload args after each one (it may alias).
+  std::uint8_t* const __restrict color = args.Color;
+  float* const __restrict depth = args.Depth;
+  std::uint32_t* const __restrict visibility = args.Visibility;
+  float* const __restrict bary = args.Bary;
+  std::uint32_t* const __restrict counter = args.Counter;
+  const int W = args.Width, X0 = args.X0, X1 = args.X1, Y0 = args.Y0, Y1 = args.Y1, MinY = args.MinY;
+  const bool phongFrame = args.PhongFrame, linear = args.Linear;
+  const std::int32_t E0 = args.E[0], E1 = args.E[1], E2 = args.E[2];
+  const std::int32_t Sx0 = args.Sx[0], Sx1 = args.Sx[1], Sx2 = args.Sx[2];
+  const std::int32_t Sy0 = args.Sy[0], Sy1 = args.Sy[1], Sy2 = args.Sy[2];
+  const float zOrigin = args.ZOrigin, dzdyS = args.DzDy;
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i vsx0 = _mm256_mullo_epi32(iota, _mm256_set1_epi32(Sx0));
+  const __m256i vsx1 = _mm256_mullo_epi32(iota, _mm256_set1_epi32(Sx1));
+  const __m256i vsx2 = _mm256_mullo_epi32(iota, _mm256_set1_epi32(Sx2));
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), v255 = _mm256_set1_ps(255.0f);
+  const __m256 dzdx = _mm256_set1_ps(args.DzDx), invA = _mm256_set1_ps(args.InvA);
+  const __m256 iw0 = _mm256_set1_ps(args.IW[0]), iw1 = _mm256_set1_ps(args.IW[1]),
+               iw2 = _mm256_set1_ps(args.IW[2]);
+  const __m256i bias1 = _mm256_set1_epi32(args.Bias[1]), bias2 = _mm256_set1_epi32(args.Bias[2]);
+  const __m256i vrgba0 = _mm256_set1_epi32(static_cast<int>(args.Rgba0));
+  const __m256i vvis = _mm256_set1_epi32(static_cast<int>(args.Vis));
+  __m256 c0[4], d1[4], d2[4];
+  for (int c = 0; c < 4; ++c)
+  {
+    c0[c] = _mm256_set1_ps(args.C0[c]);
+    d1[c] = _mm256_set1_ps(args.D1[c]);
+    d2[c] = _mm256_set1_ps(args.D2[c]);
+  }
+  for (int y = Y0; y <= Y1; ++y)
+  {
+    const std::int32_t r = y - Y0;
+    const std::int32_t er0 = E0 + r * Sy0, er1 = E1 + r * Sy1, er2 = E2 + r * Sy2;
+    const __m256 zrow = _mm256_set1_ps(zOrigin + dzdyS * static_cast<float>(y - MinY));
+    const std::size_t rowBase = static_cast<std::size_t>(y) * W;
+    for (int xs = X0; xs <= X1; xs += 8)
+    {
+      const std::int32_t off = xs - X0;
+      const __m256i l0 = _mm256_add_epi32(_mm256_set1_epi32(er0 + off * Sx0), vsx0);
+      const __m256i l1 = _mm256_add_epi32(_mm256_set1_epi32(er1 + off * Sx1), vsx1);
+      const __m256i l2 = _mm256_add_epi32(_mm256_set1_epi32(er2 + off * Sx2), vsx2);
+      const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(X1 - xs + 1), iota);
+      const __m256i cov =
+        _mm256_andnot_si256(_mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(l0, l1), l2), 31), valid);
+      // No branch on coverage or on the depth test below: both are
+      // unpredictable (overdraw), masked loads and stores instead.
+      const std::size_t i = rowBase + xs;
+      if (Count)
+      {
+        for (int m = _mm256_movemask_ps(_mm256_castsi256_ps(cov)); m; m &= m - 1)
+        {
+          ++counter[i + __builtin_ctz(static_cast<unsigned>(m))];
+        }
+      }
+      const __m256i xi = _mm256_add_epi32(_mm256_set1_epi32(off), iota);
+      __m256 z = _mm256_add_ps(zrow, _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(xi)));
+      z = _mm256_min_ps(_mm256_max_ps(z, zero), one);
+      const __m256 d = _mm256_maskload_ps(depth + i, cov);
+      const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, _CMP_LE_OQ)), cov);
+      _mm256_maskstore_ps(depth + i, pass, z);
+      int* cp = reinterpret_cast<int*>(color + 4 * i);
+      if (Mode != 2 && phongFrame)
+      {
+        _mm256_maskstore_epi32(reinterpret_cast<int*>(visibility + i), pass, _mm256_setzero_si256());
+      }
+      if (Mode == 0)
+      {
+        _mm256_maskstore_epi32(cp, pass, vrgba0);
+        continue;
+      }
+      const __m256 w1 = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(l1, bias1)), invA);
+      const __m256 w2 = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(l2, bias2)), invA);
+      __m256 b1 = w1, b2 = w2;
+      if (!linear)
+      {
+        const __m256 w0 = _mm256_sub_ps(_mm256_sub_ps(one, w1), w2);
+        const __m256 q0 = _mm256_mul_ps(w0, iw0), q1 = _mm256_mul_ps(w1, iw1), q2 = _mm256_mul_ps(w2, iw2);
+        const __m256 sc = _mm256_div_ps(one, _mm256_add_ps(_mm256_add_ps(q0, q1), q2));
+        b1 = _mm256_mul_ps(q1, sc);
+        b2 = _mm256_mul_ps(q2, sc);
+      }
+      __m256i packed = _mm256_setzero_si256();
+      for (int c = 0; c < 4; ++c)
+      {
+        const __m256 v =
+          _mm256_add_ps(c0[c], _mm256_add_ps(_mm256_mul_ps(b1, d1[c]), _mm256_mul_ps(b2, d2[c])));
+        const __m256i q = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(v, zero), v255));
+        packed = _mm256_or_si256(packed, _mm256_slli_epi32(q, 8 * c));
+      }
+      _mm256_maskstore_epi32(cp, pass, packed);
+      if (Mode == 2)
+      {
+        _mm256_maskstore_epi32(reinterpret_cast<int*>(visibility + i), pass, vvis);
+        // interleave b1, b2 per pixel: pixels 0-3 then 4-7
+        const __m256 lo = _mm256_unpacklo_ps(b1, b2), hi = _mm256_unpackhi_ps(b1, b2);
+        const __m256i mlo = _mm256_unpacklo_epi32(pass, pass), mhi = _mm256_unpackhi_epi32(pass, pass);
+        _mm256_maskstore_ps(bary + 2 * i, _mm256_permute2x128_si256(mlo, mhi, 0x20),
+          _mm256_permute2f128_ps(lo, hi, 0x20));
+        _mm256_maskstore_ps(bary + 2 * i + 8, _mm256_permute2x128_si256(mlo, mhi, 0x31),
+          _mm256_permute2f128_ps(lo, hi, 0x31));
+      }
+    }
+  }
+}
+
+// The same pixel loop with 16 AVX-512 lanes as a block of LW x (16 / LW)
+// pixels (4 x 4 for boxes up to 4 pixels wide, 8 x 2 up to 8, else 16 x 1),
+// so small triangles use most lanes. Same arithmetic as the scalar loop.
+#define SL_AVX512 __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq")))
+template <int LW>
+SL_AVX512 inline __m512 LoadBlock(const float* p, int W, __mmask16 m)
+{
+  if (LW == 16)
+  {
+    return _mm512_maskz_loadu_ps(m, p);
+  }
+  else if (LW == 8)
+  {
+    const __m256 a = _mm256_maskz_loadu_ps(static_cast<__mmask8>(m), p);
+    const __m256 b = _mm256_maskz_loadu_ps(static_cast<__mmask8>(m >> 8), p + W);
+    return _mm512_insertf32x8(_mm512_castps256_ps512(a), b, 1);
+  }
+  else
+  {
+    __m512 v = _mm512_castps128_ps512(_mm_maskz_loadu_ps(static_cast<__mmask8>(m & 0xf), p));
+    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 4) & 0xf), p + W), 1);
+    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 8) & 0xf), p + 2 * W), 2);
+    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>(m >> 12), p + 3 * W), 3);
+    return v;
+  }
+}
+
+template <int LW>
+SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
+{
+  if (LW == 16)
+  {
+    _mm512_mask_storeu_ps(p, m, v);
+  }
+  else if (LW == 8)
+  {
+    _mm256_mask_storeu_ps(p, static_cast<__mmask8>(m), _mm512_castps512_ps256(v));
+    _mm256_mask_storeu_ps(p + W, static_cast<__mmask8>(m >> 8), _mm512_extractf32x8_ps(v, 1));
+  }
+  else
+  {
+    _mm_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xf), _mm512_castps512_ps128(v));
+    _mm_mask_storeu_ps(p + W, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(v, 1));
+    _mm_mask_storeu_ps(p + 2 * W, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(v, 2));
+    _mm_mask_storeu_ps(p + 3 * W, static_cast<__mmask8>(m >> 12), _mm512_extractf32x4_ps(v, 3));
+  }
+}
+
+template <int Mode, bool Count, int LW>
+SL_AVX512 void RasterSmall512(const SmallArgs& args)
+{
+  constexpr int LH = 16 / LW;
+  std::uint8_t* const __restrict color = args.Color;
+  float* const __restrict depth = args.Depth;
+  std::uint32_t* const __restrict visibility = args.Visibility;
+  std::uint32_t* const __restrict counter = args.Counter;
+  const int W = args.Width, X0 = args.X0, X1 = args.X1, Y0 = args.Y0, Y1 = args.Y1, MinY = args.MinY;
+  const bool phongFrame = args.PhongFrame, linear = args.Linear;
+  const std::int32_t E0 = args.E[0], E1 = args.E[1], E2 = args.E[2];
+  const std::int32_t Sx0 = args.Sx[0], Sx1 = args.Sx[1], Sx2 = args.Sx[2];
+  const std::int32_t Sy0 = args.Sy[0], Sy1 = args.Sy[1], Sy2 = args.Sy[2];
+  const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i lx = _mm512_and_si512(iota, _mm512_set1_epi32(LW - 1));
+  const __m512i ly = _mm512_srli_epi32(iota, LW == 16 ? 4 : (LW == 8 ? 3 : 2));
+  auto lane = [&](std::int32_t sx, std::int32_t sy) SL_AVX512 {
+    return _mm512_add_epi32(
+      _mm512_mullo_epi32(lx, _mm512_set1_epi32(sx)), _mm512_mullo_epi32(ly, _mm512_set1_epi32(sy)));
+  };
+  const __m512i vo0 = lane(Sx0, Sy0), vo1 = lane(Sx1, Sy1), vo2 = lane(Sx2, Sy2);
+  const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), v255 = _mm512_set1_ps(255.0f);
+  const __m512 dzdx = _mm512_set1_ps(args.DzDx), dzdy = _mm512_set1_ps(args.DzDy);
+  const __m512 zorig = _mm512_set1_ps(args.ZOrigin), invA = _mm512_set1_ps(args.InvA);
+  const __m512 iw0 = _mm512_set1_ps(args.IW[0]), iw1 = _mm512_set1_ps(args.IW[1]),
+               iw2 = _mm512_set1_ps(args.IW[2]);
+  const __m512i bias1 = _mm512_set1_epi32(args.Bias[1]), bias2 = _mm512_set1_epi32(args.Bias[2]);
+  const __m512i vrgba0 = _mm512_set1_epi32(static_cast<int>(args.Rgba0));
+  __m512 c0[4], d1[4], d2[4];
+  for (int c = 0; c < 4; ++c)
+  {
+    c0[c] = _mm512_set1_ps(args.C0[c]);
+    d1[c] = _mm512_set1_ps(args.D1[c]);
+    d2[c] = _mm512_set1_ps(args.D2[c]);
+  }
+  for (int y = Y0; y <= Y1; y += LH)
+  {
+    const std::int32_t r = y - Y0;
+    const std::int32_t er0 = E0 + r * Sy0, er1 = E1 + r * Sy1, er2 = E2 + r * Sy2;
+    const __m512i yl = _mm512_add_epi32(_mm512_set1_epi32(y - MinY), ly);
+    // z = (ZOrigin + DzDy (y - MinY)) + DzDx (x - X0), as the scalar loop
+    const __m512 zrow = _mm512_add_ps(zorig, _mm512_mul_ps(dzdy, _mm512_cvtepi32_ps(yl)));
+    const __mmask16 rowsValid =
+      _mm512_cmplt_epi32_mask(ly, _mm512_set1_epi32(Y1 - y + 1));
+    const std::size_t rowBase = static_cast<std::size_t>(y) * W;
+    for (int xs = X0; xs <= X1; xs += LW)
+    {
+      const std::int32_t off = xs - X0;
+      const __m512i l0 = _mm512_add_epi32(_mm512_set1_epi32(er0 + off * Sx0), vo0);
+      const __m512i l1 = _mm512_add_epi32(_mm512_set1_epi32(er1 + off * Sx1), vo1);
+      const __m512i l2 = _mm512_add_epi32(_mm512_set1_epi32(er2 + off * Sx2), vo2);
+      const __mmask16 valid =
+        _mm512_mask_cmplt_epi32_mask(rowsValid, lx, _mm512_set1_epi32(X1 - xs + 1));
+      const __mmask16 cov = _mm512_mask_cmpge_epi32_mask(
+        valid, _mm512_or_si512(_mm512_or_si512(l0, l1), l2), _mm512_setzero_si512());
+      const std::size_t i = rowBase + xs;
+      if (Count)
+      {
+        for (unsigned m = cov; m; m &= m - 1)
+        {
+          const int j = __builtin_ctz(m);
+          ++counter[i + static_cast<std::size_t>(j / LW) * W + (j % LW)];
+        }
+      }
+      const __m512i xi = _mm512_add_epi32(_mm512_set1_epi32(off), lx);
+      __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(dzdx, _mm512_cvtepi32_ps(xi)));
+      z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
+      const __m512 d = LoadBlock<LW>(depth + i, W, cov);
+      const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, _CMP_LE_OQ);
+      StoreBlock<LW>(depth + i, W, pass, z);
+      float* cp = reinterpret_cast<float*>(color + 4 * i);
+      if (phongFrame)
+      {
+        StoreBlock<LW>(reinterpret_cast<float*>(visibility + i), W, pass, zero);
+      }
+      if (Mode == 0)
+      {
+        StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(vrgba0));
+        continue;
+      }
+      const __m512 w1 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l1, bias1)), invA);
+      const __m512 w2 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l2, bias2)), invA);
+      __m512 b1 = w1, b2 = w2;
+      if (!linear)
+      {
+        const __m512 w0 = _mm512_sub_ps(_mm512_sub_ps(one, w1), w2);
+        const __m512 q0 = _mm512_mul_ps(w0, iw0), q1 = _mm512_mul_ps(w1, iw1), q2 = _mm512_mul_ps(w2, iw2);
+        const __m512 sc = _mm512_div_ps(one, _mm512_add_ps(_mm512_add_ps(q0, q1), q2));
+        b1 = _mm512_mul_ps(q1, sc);
+        b2 = _mm512_mul_ps(q2, sc);
+      }
+      __m512i packed = _mm512_setzero_si512();
+      for (int c = 0; c < 4; ++c)
+      {
+        const __m512 v =
+          _mm512_add_ps(c0[c], _mm512_add_ps(_mm512_mul_ps(b1, d1[c]), _mm512_mul_ps(b2, d2[c])));
+        const __m512i q = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(v, zero), v255));
+        packed = _mm512_or_si512(packed, _mm512_slli_epi32(q, 8 * c));
+      }
+      StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed));
+    }
+  }
+}
+#endif
 } // namespace
 
 struct Rasterizer::Internals
@@ -106,10 +404,6 @@ struct Rasterizer::Internals
 
   struct ThreadData
   {
-    // Setup records are binned by value: each band reads its triangles
-    // sequentially (an index list into one array made the raster pass wait
-    // on cache misses).
-    std::vector<std::vector<SetupTriangle>> Bins;
     std::vector<PhongRecord> Phong;
     std::size_t Count = 0;
     std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
@@ -122,14 +416,24 @@ struct Rasterizer::Internals
   const RasterScene* Scene = nullptr;
   RasterShading Shading = RasterShading::Gouraud;
   int Width = 0, Height = 0, BandHeight = 32, NumBands = 0;
+  // Setup + raster are fused: every thread sets up every triangle and draws
+  // the rows of the bands it owns (band b belongs to thread b % RasterThreads;
+  // one thread owns the whole image as one band), so no setup record is
+  // stored (binning by value cost a write and a read of ~80 bytes per
+  // triangle, and the stores stalled on forwarding).
+  int RasterThreads = 1, RasterBandHeight = 32;
+  bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
+  bool UseAvx2 = false;
+  bool UseAvx512 = false;
 
   void SetupRange(int t, std::size_t gbegin, std::size_t gend);
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
     const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
     const float* const p[3], const float* u);
-  void RasterBand(int band);
+  void ClearBand(int band);
+  void DrawTriangle(int t, const SetupTriangle& tri);
   void ShadeBand(int band);
   template <int Mode, bool Count>
   void RasterTriangle(int t, const SetupTriangle& tri, int y0, int y1);
@@ -164,6 +468,22 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
       ++td.Culled;
     }
     return;
+  }
+  if (this->RasterThreads > 1)
+  {
+    // Does one of this thread's bands meet the triangle's rows? (Thread 0
+    // still counts every triangle for the statistics.)
+    const int nt = this->RasterThreads;
+    const int b0 = tri.MinY / this->RasterBandHeight, b1 = tri.MaxY / this->RasterBandHeight;
+    const int first = b0 + ((t - b0 % nt) + nt) % nt;
+    if (first > b1)
+    {
+      if (t == 0)
+      {
+        ++td.Count;
+      }
+      return;
+    }
   }
   const float zo[3] = { z[order[0]], z[order[1]], z[order[2]] };
   for (int k = 0; k < 3; ++k)
@@ -230,11 +550,9 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
     }
   }
   ++td.Count;
-  const int b0 = tri.MinY / this->BandHeight;
-  const int b1 = tri.MaxY / this->BandHeight;
-  for (int b = b0; b <= b1; ++b)
+  if (!this->NoDraw)
   {
-    td.Bins[b].push_back(tri);
+    this->DrawTriangle(t, tri);
   }
 }
 
@@ -525,6 +843,71 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     }
     return;
   }
+#if SL_RASTER_AVX2
+  if (this->UseAvx2)
+  {
+    const std::int32_t ex0 = std::min(tri.X[0], std::min(tri.X[1], tri.X[2]));
+    const std::int32_t ex1 = std::max(tri.X[0], std::max(tri.X[1], tri.X[2]));
+    const std::int32_t ey0 = std::min(tri.Y[0], std::min(tri.Y[1], tri.Y[2]));
+    const std::int32_t ey1 = std::max(tri.Y[0], std::max(tri.Y[1], tri.Y[2]));
+    if (ex1 - ex0 <= 64 * RasterSubpixelScale && ey1 - ey0 <= 64 * RasterSubpixelScale)
+    {
+      SmallArgs a;
+      a.Color = color;
+      a.Depth = depth;
+      a.Visibility = this->Visibility.empty() ? nullptr : this->Visibility.data();
+      a.Bary = this->Bary.empty() ? nullptr : this->Bary.data();
+      a.Counter = this->Counter;
+      a.Width = W;
+      a.PhongFrame = phongFrame;
+      a.Linear = linear;
+      a.X0 = x0;
+      a.X1 = x1;
+      a.Y0 = y0;
+      a.Y1 = y1;
+      for (int k = 0; k < 3; ++k)
+      {
+        a.E[k] = static_cast<std::int32_t>(e[k]);
+        a.Sx[k] = static_cast<std::int32_t>(sx[k]);
+        a.Sy[k] = static_cast<std::int32_t>(sy[k]);
+        a.Bias[k] = static_cast<std::int32_t>(bias[k]);
+      }
+      a.ZOrigin = tri.ZOrigin;
+      a.DzDx = dzdx;
+      a.DzDy = tri.DzDy;
+      a.MinY = tri.MinY;
+      a.InvA = invA;
+      a.IW[0] = iw0;
+      a.IW[1] = iw1;
+      a.IW[2] = iw2;
+      float u0[4], u1[4], u2[4];
+      Unpack(tri.Rgba[0], u0);
+      Unpack(tri.Rgba[1], u1);
+      Unpack(tri.Rgba[2], u2);
+      for (int j = 0; j < 4; ++j)
+      {
+        a.C0[j] = u0[j] + 0.5f;
+        a.D1[j] = u1[j] - u0[j];
+        a.D2[j] = u2[j] - u0[j];
+      }
+      a.Rgba0 = tri.Rgba[0];
+      a.Vis = vis;
+      if (Mode != 2 && this->UseAvx512)
+      {
+        const int w = x1 - x0 + 1;
+        if (w <= 4)
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 4>(a);
+        else if (w <= 8)
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 8>(a);
+        else
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 16>(a);
+        return;
+      }
+      RasterSmallAvx2<Mode, Count>(a);
+      return;
+    }
+  }
+#endif
   if (x1 - x0 < 8 && y1 - y0 < 8)
   {
     // Small triangle: one 64-bit coverage mask for the whole box (8 bits a
@@ -625,50 +1008,51 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   }
 }
 
-void Rasterizer::Internals::RasterBand(int band)
+void Rasterizer::Internals::ClearBand(int band)
 {
-  const int y0 = band * this->BandHeight;
-  const int y1 = std::min(this->Height, y0 + this->BandHeight) - 1;
+  const int y0 = band * this->RasterBandHeight;
+  const int y1 = std::min(this->Height, y0 + this->RasterBandHeight) - 1;
   const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
   const std::size_t p1 = static_cast<std::size_t>(y1 + 1) * this->Width;
   std::memset(this->Image->Color.data() + 4 * p0, 0, 4 * (p1 - p0));
   std::fill(this->Image->Depth.begin() + p0, this->Image->Depth.begin() + p1, 1.0f);
-  const bool phong = this->Shading == RasterShading::Phong;
-  if (phong)
+  if (this->Shading == RasterShading::Phong)
   {
     std::fill(this->Visibility.begin() + p0, this->Visibility.begin() + p1, 0u);
   }
-  for (std::size_t t = 0; t < this->Threads.size(); ++t)
+}
+
+void Rasterizer::Internals::DrawTriangle(int t, const SetupTriangle& tri)
+{
+  const bool phong = this->Shading == RasterShading::Phong;
+  const bool flatTri = tri.Rgba[0] == tri.Rgba[1] && tri.Rgba[1] == tri.Rgba[2];
+  const int mode = (phong && (tri.Extra & PhongFlag)) ? 2 : (flatTri ? 0 : 1);
+  const int nt = this->RasterThreads, bh = this->RasterBandHeight;
+  const int b1 = tri.MaxY / bh;
+  for (int b = tri.MinY / bh + ((t - (tri.MinY / bh) % nt) + nt) % nt; b <= b1; b += nt)
   {
-    const ThreadData& td = this->Threads[t];
-    for (const SetupTriangle& tri : td.Bins[band])
+    const int ya = std::max(b * bh, static_cast<int>(tri.MinY));
+    const int yb = std::min(b * bh + bh - 1, static_cast<int>(tri.MaxY));
+    if (this->Counter)
     {
-      const int ya = std::max(y0, static_cast<int>(tri.MinY));
-      const int yb = std::min(y1, static_cast<int>(tri.MaxY));
-      const bool flatTri = tri.Rgba[0] == tri.Rgba[1] && tri.Rgba[1] == tri.Rgba[2];
-      const int mode = (phong && (tri.Extra & PhongFlag)) ? 2 : (flatTri ? 0 : 1);
-      if (this->Counter)
-      {
-        if (mode == 0)
-          this->RasterTriangle<0, true>(static_cast<int>(t), tri, ya, yb);
-        else if (mode == 1)
-          this->RasterTriangle<1, true>(static_cast<int>(t), tri, ya, yb);
-        else
-          this->RasterTriangle<2, true>(static_cast<int>(t), tri, ya, yb);
-      }
+      if (mode == 0)
+        this->RasterTriangle<0, true>(t, tri, ya, yb);
+      else if (mode == 1)
+        this->RasterTriangle<1, true>(t, tri, ya, yb);
       else
-      {
-        if (mode == 0)
-          this->RasterTriangle<0, false>(static_cast<int>(t), tri, ya, yb);
-        else if (mode == 1)
-          this->RasterTriangle<1, false>(static_cast<int>(t), tri, ya, yb);
-        else
-          this->RasterTriangle<2, false>(static_cast<int>(t), tri, ya, yb);
-      }
+        this->RasterTriangle<2, true>(t, tri, ya, yb);
+    }
+    else
+    {
+      if (mode == 0)
+        this->RasterTriangle<0, false>(t, tri, ya, yb);
+      else if (mode == 1)
+        this->RasterTriangle<1, false>(t, tri, ya, yb);
+      else
+        this->RasterTriangle<2, false>(t, tri, ya, yb);
     }
   }
 }
-
 
 void Rasterizer::Internals::ShadeBand(int band)
 {
@@ -774,6 +1158,17 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   I.BandHeight = std::max(1, options.BandHeight);
   I.NumBands = (scene.Height + I.BandHeight - 1) / I.BandHeight;
   I.Counter = options.CoverageCounter;
+#if SL_RASTER_AVX2
+  static const bool hasAvx2 = __builtin_cpu_supports("avx2");
+  static const bool hasAvx512 = hasAvx2 && __builtin_cpu_supports("avx512f") &&
+    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+    __builtin_cpu_supports("avx512dq");
+  I.UseAvx2 = options.Simd >= RasterSimd::AVX2 && hasAvx2;
+  I.UseAvx512 = options.Simd >= RasterSimd::AVX512 && hasAvx512;
+#else
+  I.UseAvx2 = false;
+  I.UseAvx512 = false;
+#endif
   I.Image = &image;
 
   // ---- transform
@@ -857,51 +1252,53 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   const auto t2 = Clock::now();
   st.ShadeMs = Ms(t1, t2);
 
-  // ---- setup + binning: contiguous triangle ranges keep submission order
+  // ---- setup + raster, fused: each thread sets up every triangle in
+  // submission order and draws into the bands it owns
+  I.RasterThreads = std::max(1, std::min(nt, I.NumBands));
+  I.RasterBandHeight = I.RasterThreads == 1 ? std::max(1, scene.Height) : I.BandHeight;
+  const int rasterBands = (scene.Height + I.RasterBandHeight - 1) / I.RasterBandHeight;
   I.Threads.resize(nt);
-  for (auto& td : I.Threads)
-  {
-    td.Count = 0;
-    td.Phong.clear();
-    td.Bins.resize(I.NumBands);
-    for (auto& b : td.Bins)
+  auto resetThreads = [&I]() {
+    for (auto& td : I.Threads)
     {
-      b.clear();
+      td.Count = 0;
+      td.Phong.clear();
+      td.Rejected = td.Clipped = td.Culled = td.Empty = 0;
     }
-    td.Rejected = td.Clipped = td.Culled = td.Empty = 0;
-  }
-  RunThreads(nt, [&](int t) {
-    const std::size_t b = ntri * t / nt, e = ntri * (t + 1) / nt;
-    I.SetupRange(t, b, e);
-  });
-  const auto t3 = Clock::now();
-  st.SetupMs = Ms(t2, t3);
-  for (const auto& td : I.Threads)
-  {
-    st.TrianglesRejected += td.Rejected;
-    st.TrianglesClipped += td.Clipped;
-    st.TrianglesCulled += td.Culled;
-    st.TrianglesEmpty += td.Empty;
-    st.TrianglesRasterized += td.Count;
-  }
-
-  // ---- raster
+  };
+  resetThreads();
   if (options.Shading == RasterShading::Phong)
   {
     I.Visibility.resize(image.NumberOfPixels());
     I.Bary.resize(2 * image.NumberOfPixels());
   }
+  auto tSetup = t2;
+  if (options.MeasureSetup)
   {
-    std::atomic<int> next(0);
-    RunThreads(std::min(nt, I.NumBands), [&](int) {
-      for (int b; (b = next.fetch_add(1)) < I.NumBands;)
-      {
-        I.RasterBand(b);
-      }
-    });
+    // the same setup once more, drawing nothing, to time it alone
+    I.NoDraw = true;
+    RunThreads(I.RasterThreads, [&](int t) { I.SetupRange(t, 0, ntri); });
+    I.NoDraw = false;
+    resetThreads();
+    const auto tEnd = Clock::now();
+    st.SetupMs = Ms(t2, tEnd);
+    tSetup = tEnd;
   }
+  RunThreads(I.RasterThreads, [&](int t) {
+    for (int b = t; b < rasterBands; b += I.RasterThreads)
+    {
+      I.ClearBand(b);
+    }
+    I.SetupRange(t, 0, ntri);
+  });
   const auto t4 = Clock::now();
-  st.RasterMs = Ms(t3, t4);
+  st.RasterMs = std::max(0.0, Ms(tSetup, t4) - st.SetupMs);
+  // every thread saw every triangle: thread 0's counts are the frame's
+  st.TrianglesRejected = I.Threads[0].Rejected;
+  st.TrianglesClipped = I.Threads[0].Clipped;
+  st.TrianglesCulled = I.Threads[0].Culled;
+  st.TrianglesEmpty = I.Threads[0].Empty;
+  st.TrianglesRasterized = I.Threads[0].Count;
 
   // ---- deferred per-pixel lighting (Phong)
   if (options.Shading == RasterShading::Phong)
@@ -915,7 +1312,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     });
     st.ShadeMs += Ms(t4, Clock::now());
   }
-  st.TotalMs = Ms(tStart, Clock::now());
+  st.TotalMs = Ms(tStart, Clock::now()) - (options.MeasureSetup ? st.SetupMs : 0.0);
   I.Scene = nullptr;
   I.Image = nullptr;
   if (stats)

@@ -46,6 +46,14 @@
 namespace sortlast
 {
 
+enum class RasterSimd : int
+{
+  Scalar = 0, // portable loops (SSE2 at most)
+  AVX2 = 1,   // 8 lanes: one row of 8 pixels
+  AVX512 = 2, // 16 lanes: 4 x 4, 8 x 2 or 16 x 1 pixel blocks
+  Best = 3    // the widest the CPU has
+};
+
 struct RasterOptions
 {
   RasterShading Shading = RasterShading::Gouraud;
@@ -54,6 +62,13 @@ struct RasterOptions
   // Tests: if set (Width * Height entries, bottom row first), every fragment
   // that passes the coverage test (before the depth test) increments its pixel.
   std::uint32_t* CoverageCounter = nullptr;
+  // Widest vector pixel loops allowed; the CPU's support is checked at run
+  // time. The output is identical for every level (tests compare them).
+  RasterSimd Simd = RasterSimd::Best;
+  // Benchmarks: run the setup once more without drawing, to report its time
+  // alone (RasterStats::SetupMs; RasterMs is then the rest of the fused
+  // setup + raster pass). Off: SetupMs is 0 and RasterMs holds both.
+  bool MeasureSetup = false;
 };
 
 struct RasterStats

@@ -6,10 +6,12 @@
 //  - watertightness: a jittered grid covering the viewport (every pixel hit
 //    exactly once), a fan around a point, and a closed icosphere in
 //    perspective (every pixel hit 0 or 2 times);
-//  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images.
+//  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images;
+//  - the same counts and bytes from the scalar, AVX2 and AVX-512 pixel loops.
 #include "TestRasterCommon.h"
 #include "slCheck.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 
@@ -38,6 +40,18 @@ Counted RenderCounted(const RasterScene& scene, int threads = 2,
   std::string err;
   const bool ok = r.Render(scene, o, c.Image, &c.Stats, &err);
   SL_CHECK(ok);
+  // The widest vector loops the CPU has drew it; the narrower ones and the
+  // portable scalar loops must give the same counts and bytes.
+  for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2 })
+  {
+    std::vector<std::uint32_t> count(c.Count.size(), 0);
+    RasterOptions lo = o;
+    lo.Simd = level;
+    lo.CoverageCounter = count.data();
+    ImageRGBAZ im;
+    SL_CHECK(r.Render(scene, lo, im));
+    SL_CHECK(count == c.Count && im.Color == c.Image.Color && im.Depth == c.Image.Depth);
+  }
   return c;
 }
 
@@ -395,6 +409,95 @@ void TestThreadsAndSizes()
   }
   SL_CHECK(clear);
 }
+
+// Scalar, AVX2 and AVX-512 pixel loops (whichever the CPU has; the rest fall
+// back) give identical bytes: triangles from sub-pixel to 90 pixels (the
+// vector loops take those within 64 pixels), in perspective with a strong
+// 1/w gradient (perspective-correct colours), per-vertex colours, at the
+// image's edges (masked loads past the last row), every shading mode, 1 and
+// 2 threads, odd band heights.
+void TestSimdLevels()
+{
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const int w = 173, h = 91;
+  std::vector<double> pts;
+  std::vector<float> nrm;
+  std::vector<std::uint8_t> col;
+  std::vector<std::uint32_t> tri;
+  for (int t = 0; t < 3000; ++t)
+  {
+    const double size = t % 10 == 0 ? 90 : (t % 3 == 0 ? 12 : 3.5);
+    const double cx = -5 + (w + 10) * U(rng), cy = -5 + (h + 10) * U(rng), cz = -0.9 + 1.8 * U(rng);
+    for (int k = 0; k < 3; ++k)
+    {
+      // z within [-1, 1] (PixelCamera's range); the perspective view below
+      // stretches it
+      pts.insert(pts.end(), { cx + size * (U(rng) - 0.5), cy + size * (U(rng) - 0.5),
+                              std::max(-0.99, std::min(0.99, cz + 0.6 * (U(rng) - 0.5))) });
+      const double a = 6.28 * U(rng), b = 0.3 + 0.7 * U(rng);
+      nrm.insert(nrm.end(), { float(b * std::cos(a)), float(b * std::sin(a)), float(std::sqrt(1 - b * b)) });
+      col.insert(col.end(), { std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), 255 });
+      tri.push_back(static_cast<std::uint32_t>(tri.size()));
+    }
+  }
+  for (int persp = 0; persp < 2; ++persp)
+  {
+    RasterScene s = ScreenScene(w, h, pts, tri);
+    if (persp)
+    {
+      // the same points seen in perspective from close by: large 1/w ratios
+      const double eye[3] = { w / 2.0, h / 2.0, 60 }, at[3] = { w / 2.0, h / 2.0, 0 }, up[3] = { 0, 1, 0 };
+      rtest::LookAt(eye, at, up, s.Camera.View);
+      // model matrix: z scaled by 40 (points 20..100 from the eye)
+      s.Meshes[0].Matrix[10] = 40;
+      rtest::Perspective(110, double(w) / h, 1, 200, s.Camera.Projection);
+      std::copy(eye, eye + 3, s.Camera.Position);
+      s.Camera.Parallel = false;
+    }
+    s.Meshes[0].Normals = nrm.data();
+    s.Meshes[0].Colors = col.data();
+    s.Meshes[0].Material.Specular = 0.4;
+    s.Meshes[0].Material.SpecularPower = 10;
+    s.Lights.push_back(RasterLight());
+    for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+    {
+      for (int threads = 1; threads <= 2; ++threads)
+      {
+        ImageRGBAZ ref;
+        std::size_t mismatches = 0;
+        for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
+        {
+          RasterOptions o;
+          o.NumberOfThreads = threads;
+          o.Shading = sh;
+          o.BandHeight = 13;
+          o.Simd = level;
+          Rasterizer r;
+          ImageRGBAZ im;
+          SL_CHECK(r.Render(s, o, im));
+          if (level == RasterSimd::Scalar)
+          {
+            ref = im;
+            SL_CHECK(im.CountActivePixels() > static_cast<std::size_t>(w * h / 2));
+            continue;
+          }
+          for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
+          {
+            mismatches += (im.Depth[i] != ref.Depth[i] ||
+                            !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4,
+                              ref.Color.begin() + 4 * i))
+              ? 1
+              : 0;
+          }
+        }
+        std::printf("simd levels: perspective %d shading %d threads %d: %zu pixels differ from scalar\n",
+          persp, int(sh), threads, mismatches);
+        SL_CHECK(mismatches == 0);
+      }
+    }
+  }
+}
 } // namespace
 
 int main()
@@ -405,5 +508,6 @@ int main()
   TestFan();
   TestClosedSphere();
   TestThreadsAndSizes();
+  TestSimdLevels();
   return sortlast::test::Result();
 }
