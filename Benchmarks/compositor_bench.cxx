@@ -395,7 +395,8 @@ int main(int argc, char* argv[])
       dstBuf.assign(words, ~0ull);
       const int partner = rank ^ 1;
       std::vector<double> ms, xms, zms, sms, ratio, ratioScan, lims, limsScan;
-      std::vector<double> stage[5]; // this rank's own stage times per frame
+      std::vector<double> stage[5];
+      std::vector<double> x1ms, ratio1; // one-way exchange // this rank's own stage times per frame
       Sample last{};
       for (int f = 0; f < frames; ++f)
       {
@@ -415,6 +416,21 @@ int main(int argc, char* argv[])
           }
         });
         Sample z = Timed([&] { ZMin(dstBuf.data(), recvBuf.data(), words); });
+        // The same bytes one way only (odd rank -> even rank), the pattern of
+        // a pairwise step: reported beside the two-way limit.
+        Sample x1 = Timed([&] {
+          if (partner < P && (rank & 1))
+          {
+            PMPI_Send(sendBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 78, MPI_COMM_WORLD);
+          }
+          else if (partner < P)
+          {
+            PMPI_Recv(recvBuf.data(), static_cast<int>(8 * words), MPI_BYTE, partner, 78, MPI_COMM_WORLD,
+              MPI_STATUS_IGNORE);
+          }
+        });
+        x1ms.push_back(x1.Ms);
+        ratio1.push_back(last.Ms / std::max(1e-6, x1.Ms + z.Ms));
         double scan = 0;
         if (sparse)
         {
@@ -457,14 +473,14 @@ int main(int argc, char* argv[])
         std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, "
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
-                    "\"limit_exchange_ms\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
+                    "\"limit_exchange_ms\": %.3f, \"limit_oneway_exchange_ms\": %.3f, \"ratio_vs_oneway_limit\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
                     "\"ratio_vs_limit\": %.3f, \"ratio_vs_limit_with_scan\": %.3f, "
                     "\"best_ratio_vs_limit\": %.3f, \"best_ratio_vs_limit_with_scan\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
-          ownMax[0], B, Median(xms), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
+          ownMax[0], B, Median(xms), Median(x1ms), Median(ratio1), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(limsScan.begin(), limsScan.end())),
           identical ? "true" : "false",

@@ -61,13 +61,22 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           " MPI_Sendrecv between rank pairs, all pairs at once, + one streaming 64-bit z-min over"
           " them, measured in the same run. It ignores round dependencies, so it is a lower bound"
           " no real algorithm reaches exactly. For sparse rows a second ratio adds one read pass"
-          " over the rank's depth buffer (depth scan), which any sparse encoder needs.\n"
+          " over the rank's depth buffer (depth scan), which a sparse encoder without a bounds hint"
+          " needs. 'one-way limit' = the same bytes sent one way (odd rank to even rank, the"
+          " pattern of a pairwise step) + the z-min, also measured after every frame.\n"
+          "- modes: full (whole colour + depth spans), sparse (active pixels + runs; the encoder"
+          " scans the whole image), sparse+hint (the same with the image's bounds hint"
+          " (slImage.h ImageBounds) set to the rectangle the rank drew into, the rectangle IceT"
+          " gets as its bounds; a renderer may fill it, nothing requires it). Same output bytes.\n"
           "- IceT: libIceTCore/IceTMPI of Debian's ParaView 5.11 (-O0), icetCompositeImage on the"
           " same buffers, strategy SEQUENTIAL + single-image AUTOMATIC, RGBA_UBYTE + FLOAT depth,"
           " COMPOSITE_ONE_BUFFER off, FLOATING_VIEWPORT on, per-rank bounds = the rank's active"
           " rectangle. IceT always compresses (it is sparse internally).\n"
           "- 'same bytes' = every variant of ours gave the identical composite (hash); 'IceT diff' ="
           " pixels where IceT's composite differs from ours.\n")
+def mode_of(r):
+    return "full" if not r["sparse"] else ("sparse+hint" if r.get("bounds_hint") else "sparse")
+MODES = ("full", "sparse", "sparse+hint")
 for (scene, size, P) in configs:
     rs = [r for r in rows if (r["scene"], r["size"], r["P"]) == (scene, size, P)]
     icet = next((r for r in rs if r["method"] == "icet"), None)
@@ -77,74 +86,89 @@ for (scene, size, P) in configs:
     md.append("\n## %s, %d^2, P = %d%s\n" % (scene, size, P, " (oversubscribed)" if P > cores else ""))
     md.append("Active pixels: %.1f%% of the composite, %.1f%% of a rank's image on average.\n"
               % (100 * cov, 100 * rcov))
-    md.append("| method | mode | ms | limit ms | ms / limit | best / best | ms / (limit + depth scan) |"
-              " bytes (busiest rank) | bytes / IceT | msgs | same bytes |")
-    md.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    md.append("| method | mode | ms | min ms | limit ms | ms / limit | best / best | ms / (limit + depth scan) |"
+              " ms / one-way limit | bytes (busiest rank) | bytes / IceT | msgs | same bytes |")
+    md.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in ours:
+        mode = mode_of(r)
         # median over frames of (method / limit measured right after it)
         ratio_t = r.get("ratio_vs_limit", r["ms"] / r["limit_ms"] if r["limit_ms"] > 0 else float("nan"))
         ratio_b = r["bytes_max_rank"] / icet["bytes_max_rank"] if icet and icet["bytes_max_rank"] else float("nan")
-        scan = r.get("depth_scan_ms", 0)
         ratio_s = r.get("ratio_vs_limit_with_scan", float("nan")) if r["sparse"] else float("nan")
+        ratio_1 = r.get("ratio_vs_oneway_limit", float("nan"))
         best = r.get("best_ratio_vs_limit", float("nan"))
-        md.append("| %s | %s | %.2f | %.2f | %.2f | %.2f | %s | %d | %.2f | %d | %s |" % (
-            r["method"], "sparse" if r["sparse"] else "full", r["ms"], r["limit_ms"], ratio_t, best,
-            ("%.2f" % ratio_s) if r["sparse"] else "",
+        md.append("| %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %s | %.2f | %d | %.2f | %d | %s |" % (
+            r["method"], mode, r["ms"], r.get("ms_min", float("nan")), r["limit_ms"], ratio_t, best,
+            ("%.2f" % ratio_s) if r["sparse"] else "", ratio_1,
             r["bytes_max_rank"], ratio_b, r["msgs_max_rank"], "yes" if r["identical_to_first"] and r["ok"] else "NO"))
         summary["time_vs_limit"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
-                                         "sparse": r["sparse"], "ratio": ratio_t, "best_ratio": best,
+                                         "mode": mode, "sparse": r["sparse"], "ratio": ratio_t,
+                                         "best_ratio": best, "ratio_oneway": ratio_1,
                                          "ratio_with_scan": ratio_s if r["sparse"] else ratio_t})
         summary["bytes_vs_icet"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
-                                         "sparse": r["sparse"], "ratio": ratio_b})
+                                         "mode": mode, "sparse": r["sparse"], "ratio": ratio_b})
     if icet:
-        md.append("| IceT (%s) | sparse | %.2f | | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
+        md.append("| IceT (%s) | sparse | %.2f | %.2f | | | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
             "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
-            icet["ms"], icet["bytes_max_rank"], icet["msgs_max_rank"], icet["pixels_differing_from_ours"]))
+            icet["ms"], icet.get("ms_min", float("nan")), icet["bytes_max_rank"], icet["msgs_max_rank"],
+            icet["pixels_differing_from_ours"]))
     for m in ("pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send"):
-        f = next((r for r in ours if r["method"] == m and not r["sparse"]), None)
-        s = next((r for r in ours if r["method"] == m and r["sparse"]), None)
+        f = next((r for r in ours if r["method"] == m and mode_of(r) == "full"), None)
+        s = next((r for r in ours if r["method"] == m and mode_of(r) == "sparse"), None)
         if f and s and s["bytes_max_rank"]:
             summary["sparse_vs_full_bytes"].append({"scene": scene, "size": size, "P": P, "method": m,
                 "ratio_busiest": f["bytes_max_rank"] / s["bytes_max_rank"],
                 "ratio_total": f["bytes_total"] / max(1, s["bytes_total"])})
     if icet:
-        ms_ratios = ", ".join("%s %s %.2f" % (r["method"], "sparse" if r["sparse"] else "full",
-                              r["ms"] / icet["ms"]) for r in ours)
+        ms_ratios = ", ".join("%s %s %.2f" % (r["method"], mode_of(r), r["ms"] / icet["ms"]) for r in ours)
         md.append("\nTime / IceT time (IceT is -O0, so this proves little): " + ms_ratios + "\n")
 
 def fmt(x):
     return "%.2f" % x
+def med(v):
+    v = sorted(v)
+    return v[len(v) // 2] if v else float("nan")
 md.append("\n## Targets\n")
 bi = [b for b in summary["bytes_vs_icet"] if b["sparse"]]
-md.append("- No more bytes than IceT at each P (busiest rank). Sparse variants: %d of %d configurations"
-          " at or below IceT (worst ratio %s); full variants never compress, worst %s (they move whole"
-          " spans by design; use Sparse)." % (
+md.append("- No more bytes than IceT at each P (busiest rank). Compare IceT with our SPARSE modes (IceT"
+          " always compresses; our full modes move whole spans by design). Sparse variants: %d of %d"
+          " configurations at or below IceT (worst ratio %s); full variants: worst %s." % (
               sum(1 for b in bi if b["ratio"] <= 1.0), len(bi), fmt(max(b["ratio"] for b in bi)),
               fmt(max(b["ratio"] for b in summary["bytes_vs_icet"] if not b["sparse"]))))
 best = {}
-for b in summary["bytes_vs_icet"]:
+for b in bi:
     k = (b["scene"], b["size"], b["P"])
     best[k] = min(best.get(k, 9e9), b["ratio"])
-md.append("  Best of ours per configuration / IceT: " + ", ".join(
+md.append("  Best sparse of ours per configuration / IceT: " + ", ".join(
     "%s %d^2 P=%d: %s" % (k[0], k[1], k[2], fmt(v)) for k, v in sorted(best.items())) + ".")
 tl = [t for t in summary["time_vs_limit"] if t["P"] <= cores]
-md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of %d within; ratios: %s." % (
+md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of %d within (median of"
+          " per-frame ratios), %d of %d by best / best." % (
     cores, sum(1 for t in tl if t["ratio"] <= 1.5), len(tl),
-    ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"], "sparse" if t["sparse"] else "full",
-                                   fmt(t["ratio"])) for t in tl)))
-md.append("  Best-of-frames (fastest frame of the method / fastest limit frame, the estimate least"
-          " hurt by other processes): %d of %d within 1.5x; ratios: %s." % (
-              sum(1 for t in tl if t["best_ratio"] <= 1.5), len(tl),
-              ", ".join("%s %d^2 %s %s %s" % (t["scene"], t["size"], t["method"],
-                        "sparse" if t["sparse"] else "full", fmt(t["best_ratio"])) for t in tl)))
+    sum(1 for t in tl if t["best_ratio"] <= 1.5), len(tl)))
+md.append("\n  | scene | size | method | " + " | ".join("%s (median / best)" % m for m in MODES) + " |")
+md.append("  |---|---|---|" + "---|" * len(MODES))
+for (scene, size) in sorted({(t["scene"], t["size"]) for t in tl}, key=lambda k: (k[0] != "molecular", k[1])):
+    for m in ("pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send"):
+        cells = []
+        for mode in MODES:
+            t = next((t for t in tl if (t["scene"], t["size"], t["method"], t["mode"]) == (scene, size, m, mode)), None)
+            cells.append("%s / %s" % (fmt(t["ratio"]), fmt(t["best_ratio"])) if t else "")
+        md.append("  | %s | %d^2 | %s | %s |" % (scene, size, m, " | ".join(cells)))
+for mode in MODES:
+    v = [t for t in tl if t["mode"] == mode]
+    if v:
+        md.append("\n  %s, P <= %d: median ratio %s, median best/best %s, median vs the one-way limit %s." % (
+            mode, cores, fmt(med([t["ratio"] for t in v])), fmt(med([t["best_ratio"] for t in v])),
+            fmt(med([t["ratio_oneway"] for t in v]))))
 md.append("  With one read pass over the depth buffer added to the limit for sparse rows (finding"
-          " the active pixels needs it): %d of %d within 1.5x." % (
+          " the active pixels needs it without a hint): %d of %d within 1.5x." % (
               sum(1 for t in tl if t["ratio_with_scan"] <= 1.5), len(tl)))
 tlo = [t for t in summary["time_vs_limit"] if t["P"] > cores]
 if tlo:
     md.append("  Oversubscribed (P > %d): %d of %d within 1.5x (median ratio %s)." % (
         cores, sum(1 for t in tlo if t["ratio"] <= 1.5), len(tlo),
-        fmt(sorted(t["ratio"] for t in tlo)[len(tlo) // 2])))
+        fmt(med([t["ratio"] for t in tlo]))))
 sv = [s for s in summary["sparse_vs_full_bytes"] if s["scene"] == "molecular"]
 md.append("- Sparse >= 3x fewer bytes than full on the molecular scene (busiest rank): %d of %d; "
           "ratios: %s." % (sum(1 for s in sv if s["ratio_busiest"] >= 3), len(sv),
