@@ -284,6 +284,21 @@ int main(int argc, char* argv[])
       med = f;
     }
   }
+  {
+    // The core fuses setup and raster: split them with frames that run the
+    // setup once more alone (MeasureSetup), medians of those.
+    r->SetMeasureSetup(true);
+    std::vector<double> su, ra;
+    for (int f = 0; f < frames; ++f)
+    {
+      r->Render(ren, size, size, im);
+      su.push_back(r->GetSetupTime());
+      ra.push_back(r->GetRasterTime());
+    }
+    r->SetMeasureSetup(false);
+    med.Setup = Median(su);
+    med.Raster = Median(ra);
+  }
   // the other shading modes, same frames
   double modeMs[3] = { 0, oursMed, 0 };
   for (int mode : { 0, 2 })

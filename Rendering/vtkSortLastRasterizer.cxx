@@ -653,6 +653,7 @@ bool vtkSortLastRasterizer::RenderScene(
   sortlast::RasterOptions options;
   options.Shading = static_cast<sortlast::RasterShading>(this->ShadingMode);
   options.NumberOfThreads = this->NumberOfThreads;
+  options.MeasureSetup = this->MeasureSetup;
   sortlast::RasterStats st;
   std::string error;
   if (!in.Rasterizer.Render(scene, options, image, &st, &error))
@@ -678,6 +679,7 @@ void vtkSortLastRasterizer::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ShadingMode: " << this->ShadingMode << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "ComputePointNormals: " << this->ComputePointNormals << "\n";
+  os << indent << "MeasureSetup: " << this->MeasureSetup << "\n";
   os << indent << "NumberOfTriangles: " << this->NumberOfTriangles << "\n";
   os << indent << "NumberOfRasterizedTriangles: " << this->NumberOfRasterizedTriangles << "\n";
   os << indent << "NumberOfSkippedProps: " << this->NumberOfSkippedProps << "\n";

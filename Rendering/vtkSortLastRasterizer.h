@@ -95,6 +95,15 @@ public:
   vtkBooleanMacro(ComputePointNormals, bool);
   ///@}
 
+  ///@{
+  /// Benchmarks: time the triangle setup alone with an extra pass that draws
+  /// nothing (default off). The core fuses setup and raster, so without it
+  /// SetupTime is 0 and RasterTime holds both; with it, TotalTime includes
+  /// the extra pass.
+  vtkSetMacro(MeasureSetup, bool);
+  vtkGetMacro(MeasureSetup, bool);
+  ///@}
+
   /// Rasterizes the visible opaque actors of `ren` with its active camera at
   /// aspect width/height and its lights into `image`, resized to width x
   /// height. Uncovered pixels: RGBA 0,0,0,0, depth 1. Width or height <= 0
@@ -127,7 +136,7 @@ public:
   ///@{
   /// Stage times of the last Render in milliseconds: ConvertTime is reading
   /// the VTK scene (cache hits are nearly free), then the core's stages;
-  /// TotalTime is the whole call.
+  /// TotalTime is the whole call. SetupTime: see MeasureSetup.
   vtkGetMacro(ConvertTime, double);
   vtkGetMacro(TransformTime, double);
   vtkGetMacro(SetupTime, double);
@@ -146,6 +155,7 @@ protected:
   int ShadingMode = GOURAUD;
   int NumberOfThreads = 0;
   bool ComputePointNormals = false;
+  bool MeasureSetup = false;
 
   vtkIdType NumberOfTriangles = 0;
   vtkIdType NumberOfRejectedTriangles = 0;
