@@ -274,6 +274,10 @@ int vtkSortLastRenderPass::GetNumberOfThreads()
 void vtkSortLastRenderPass::Render(const vtkRenderState* s)
 {
   const auto frameStart = std::chrono::steady_clock::now();
+  // Wall clock of the start, gathered so that rank 0 can report how late each
+  // rank began this frame (one host: exact; several: as good as their clock sync).
+  const double startEpochMs = std::chrono::duration<double, std::milli>(
+    std::chrono::system_clock::now().time_since_epoch()).count();
   vtkInternals& in = *this->Internals;
   vtkRenderer* ren = s->GetRenderer();
   this->NumberOfRenderedProps = 0;
@@ -347,14 +351,14 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 10;
+  constexpr int NumberOfStats = 11;
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
     static_cast<double>(in.Compositor->GetMessagesSent()),
     static_cast<double>(balance.TrianglesBefore), balanceMs,
     static_cast<double>(balance.BytesSent),
-    static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()) };
+    static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()), startEpochMs };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -363,6 +367,10 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   else
   {
     std::copy(mine, mine + NumberOfStats, all.begin());
+  }
+  for (int r = ranks - 1; r >= 0; --r)
+  {
+    all[NumberOfStats * r + NumberOfStats - 1] -= all[NumberOfStats - 1]; // relative to rank 0
   }
 
   // 4. The composite into rank 0's framebuffer: only its active rectangle is
@@ -434,7 +442,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   // 5. FrameStatistics as JSON (lists indexed by rank).
   std::ostringstream js;
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
-    "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent", "skipped_props" };
+    "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent",
+    "skipped_props", "start_offset_ms" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

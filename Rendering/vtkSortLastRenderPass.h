@@ -25,7 +25,9 @@
  * FrameStatistics: after each frame, a JSON object on rank 0 (and the local
  * part on every rank) with ranks, algorithm, sparse, total_ms and per-rank
  * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
- * messages, skipped_props: props not drawn, e.g. translucent ones); push_ms
+ * messages, skipped_props: props not drawn, e.g. translucent ones;
+ * start_offset_ms: when the rank began the frame, after rank 0, by the wall
+ * clocks; a rank's composite_ms includes waiting for later starters); push_ms
  * (rank 0 handing the composite to OpenGL: texture upload and draw call; a
  * deferred OpenGL such as llvmpipe executes the draw later, at the window's
  * flush) and active_rect [x, y, w, h] (the part of the composite drawn: the
