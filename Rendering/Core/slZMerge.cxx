@@ -83,13 +83,71 @@ inline std::uint32_t DepthBitsOfKey(PixelKey k)
 }
 } // namespace
 
+#if defined(__SSE2__)
+namespace
+{
+// Four pixels' keys as signed-comparable (high, low) halves: high = the
+// ordered depth bits ^ 0x80000000, low = packed RGBA ^ 0x80000000, and both
+// 0x7fffffff for inactive pixels (BackgroundKey); an active high is always
+// below 0x3f800000, so the order is the key order of slZMerge.h.
+struct Keys4
+{
+  __m128i Hi, Lo, Active;
+};
+inline Keys4 KeysOf4(__m128i u, __m128i c)
+{
+  const __m128i one = _mm_set1_epi32(0x3f800000);
+  const __m128i top = _mm_set1_epi32(static_cast<int>(0x80000000u));
+  const __m128i max = _mm_set1_epi32(0x7fffffff);
+  Keys4 k;
+  k.Active = _mm_cmplt_epi32(u, one);
+  const __m128i hi = _mm_xor_si128(u, _mm_srli_epi32(_mm_srai_epi32(u, 31), 1));
+  const __m128i lo = _mm_xor_si128(c, top);
+  k.Hi = _mm_or_si128(_mm_and_si128(k.Active, hi), _mm_andnot_si128(k.Active, max));
+  k.Lo = _mm_or_si128(_mm_and_si128(k.Active, lo), _mm_andnot_si128(k.Active, max));
+  return k;
+}
+inline __m128i Select(__m128i m, __m128i a, __m128i b) // m ? a : b
+{
+  return _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b));
+}
+} // namespace
+#endif
+
 SL_MULTIVERSION
 void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inColor,
   const float* inDepth, std::size_t n, const std::uint8_t* background)
 {
+  std::size_t i0 = 0;
+#if defined(__SSE2__)
+  {
+    const __m128i bgv = _mm_set1_epi32(background ? static_cast<int>(Load32(background)) : 0);
+    const __m128i onev = _mm_set1_epi32(0x3f800000);
+    for (; i0 + 4 <= n; i0 += 4)
+    {
+      __m128i* pz = reinterpret_cast<__m128i*>(depth + i0);
+      __m128i* pc = reinterpret_cast<__m128i*>(color + 4 * i0);
+      const __m128i u = _mm_loadu_si128(pz), c = _mm_loadu_si128(pc);
+      const __m128i ui = _mm_loadu_si128(reinterpret_cast<const __m128i*>(inDepth + i0));
+      const __m128i ci = _mm_loadu_si128(reinterpret_cast<const __m128i*>(inColor + 4 * i0));
+      const Keys4 k = KeysOf4(u, c), ki = KeysOf4(ui, ci);
+      const __m128i take = _mm_or_si128(_mm_cmplt_epi32(ki.Hi, k.Hi),
+        _mm_and_si128(_mm_cmpeq_epi32(ki.Hi, k.Hi), _mm_cmplt_epi32(ki.Lo, k.Lo)));
+      __m128i z = Select(take, ui, u), col = Select(take, ci, c);
+      if (background)
+      {
+        const __m128i active = Select(take, ki.Active, k.Active);
+        z = Select(active, z, onev);
+        col = Select(active, col, bgv);
+      }
+      _mm_storeu_si128(pz, z);
+      _mm_storeu_si128(pc, col);
+    }
+  }
+#endif
   if (!background)
   {
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = i0; i < n; ++i)
     {
       const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
       const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
@@ -100,7 +158,7 @@ void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inCol
     return;
   }
   const std::uint32_t bg = Load32(background), one = 0x3f800000u;
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = i0; i < n; ++i)
   {
     const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
     const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
