@@ -298,7 +298,7 @@ struct RunBuilder
 };
 
 // The opaque fast path's builder: active pixels go out as ordered depth bits
-// (into D) and RGB triples (into RGB, 1 byte of slack at the end), found with
+// (into D) and RGB triples (into RGB, 2 bytes of slack at the end), found with
 // 64-pixel activity bit masks; AlphaAnd tells whether every alpha was 255.
 struct OpaqueBuilder
 {
@@ -329,24 +329,43 @@ struct OpaqueBuilder
     unsigned char* d = this->D + 4 * this->NumberOfActive;
     std::uint8_t* o = this->RGB + 3 * this->NumberOfActive;
     std::size_t j = 0;
+    std::uint32_t acc = 0xffffffffu;
 #if defined(__SSE2__)
-    const __m128i hi = _mm_set1_epi32(static_cast<int>(0x80000000u));
-    for (; j + 4 <= len; j += 4)
     {
-      const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(z + j));
-      const __m128i m = _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), hi));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(d + 4 * j), m);
+      const __m128i hi = _mm_set1_epi32(static_cast<int>(0x80000000u));
+      const __m128i rgbMask = _mm_set1_epi64x(0x00ffffff00ffffffll);
+      const __m128i lowMask = _mm_set1_epi64x(0x0000000000ffffffll);
+      const __m128i highMask = _mm_set1_epi64x(0x0000ffffff000000ll);
+      __m128i alpha = _mm_set1_epi32(-1);
+      for (; j + 4 <= len; j += 4)
+      {
+        const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(z + j));
+        const __m128i m = _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), hi));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(d + 4 * j), m);
+        // RGBA x 4 -> RGB x 4: per 64-bit lane (p0 | p1 << 32) the 48 bits
+        // (p0 & 0xffffff) | (p1 & 0xffffff) << 24; two 8-byte stores (the 2
+        // bytes beyond each are overwritten next; the staging area has slack).
+        const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 4 * j));
+        alpha = _mm_and_si128(alpha, px);
+        const __m128i t = _mm_and_si128(px, rgbMask);
+        const __m128i packed = _mm_or_si128(
+          _mm_and_si128(t, lowMask), _mm_and_si128(_mm_srli_epi64(t, 8), highMask));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o + 3 * j), packed);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o + 3 * j + 6), _mm_srli_si128(packed, 8));
+      }
+      alignas(16) std::uint32_t a4[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(a4), alpha);
+      acc = a4[0] & a4[1] & a4[2] & a4[3];
     }
 #endif
-    for (; j < len; ++j)
+    for (std::size_t q = j; q < len; ++q)
     {
       std::uint32_t u;
-      std::memcpy(&u, z + j, 4);
+      std::memcpy(&u, z + q, 4);
       const std::uint32_t m = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
-      std::memcpy(d + 4 * j, &m, 4);
+      std::memcpy(d + 4 * q, &m, 4);
     }
-    std::uint32_t acc = 0xffffffffu;
-    for (j = 0; j < len; ++j)
+    for (; j < len; ++j)
     {
       std::uint32_t cc;
       std::memcpy(&cc, c + 4 * j, 4);
@@ -532,7 +551,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
   // Fast path: every active alpha 255 (what an opaque renderer writes),
   // written straight into the SparseOpaque layout in one pass: depth bits
-  // from byte 32, RGB staged from byte 32 + 4n (3n + 1 bytes fit in the 4n + 8
+  // from byte 32, RGB staged from byte 32 + 4n (3n + 2 bytes fit in the 4n + 8
   // left), moved down behind the depths at the end.
   {
     unsigned char* bytesOut = reinterpret_cast<unsigned char*>(out.data() + 4);
