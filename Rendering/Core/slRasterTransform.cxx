@@ -1,10 +1,20 @@
+// The AVX-512 vertex loop must round exactly like the scalar one: no fused
+// multiply-add (before every include, so inlining is not blocked).
+#pragma GCC optimize("fp-contract=off")
+
 #include "slRasterTransform.h"
 
 #include "slRasterSetup.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define SL_TRANSFORM_AVX512 1
+#include <immintrin.h>
+#endif
 
 namespace sortlast
 {
@@ -239,9 +249,195 @@ void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::s
   }
 }
 
-void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
-  std::size_t begin, std::size_t end, RasterVertices& out)
+#if SL_TRANSFORM_AVX512
+namespace
 {
+// 8 vertices per step in double (AVX-512), the scalar loop's expressions in
+// the same order, so every output bit agrees with it (tested through the
+// rasterizer's Simd levels). Returns how many vertices it did (a multiple
+// of 8); the caller finishes the rest.
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::size_t TransformAvx512(
+  const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height, std::size_t begin,
+  std::size_t end, RasterVertices& out)
+{
+  if (end - begin < 8 || 3 * end > 0x7fffffffu)
+  {
+    return 0;
+  }
+  const double* MV = frame.ModelView;
+  const double* C = frame.ClipMatrix;
+  const float* NM = frame.NormalMatrix;
+  const std::uint32_t constant = static_cast<std::uint32_t>(mesh.Color[0]) |
+    (static_cast<std::uint32_t>(mesh.Color[1]) << 8) |
+    (static_cast<std::uint32_t>(mesh.Color[2]) << 16) |
+    (static_cast<std::uint32_t>(mesh.Color[3]) << 24);
+  const double gx = RasterGuardBandPixels / std::max(1, width);
+  const double gy = RasterGuardBandPixels / std::max(1, height);
+  const bool affineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
+  __m512d mv[16], c[16];
+  for (int k = 0; k < 16; ++k)
+  {
+    mv[k] = _mm512_set1_pd(MV[k]);
+    c[k] = _mm512_set1_pd(C[k]);
+  }
+  __m512 nm[9];
+  for (int k = 0; k < 9; ++k)
+  {
+    nm[k] = _mm512_set1_ps(NM[k]);
+  }
+  const __m256i idx3 = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
+  const __m512i idx3z = _mm512_castsi256_si512(idx3);
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
+  const __m512d inf = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+  const __m512d vgx = _mm512_set1_pd(-gx), vgxp = _mm512_set1_pd(gx);
+  const __m512d vgy = _mm512_set1_pd(-gy), vgyp = _mm512_set1_pd(gy);
+  const __m512d minW = _mm512_set1_pd(RasterMinW);
+  const __m512d vw = _mm512_set1_pd(static_cast<double>(width)), vh = _mm512_set1_pd(static_cast<double>(height));
+  const __m512d scale = _mm512_set1_pd(RasterSubpixelScale), bias = _mm512_set1_pd(1073741824.0);
+  const __m512i ibias = _mm512_set1_epi64(1073741824LL);
+  const __m512i pairIdx = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  const __m512d absMask = _mm512_castsi512_pd(_mm512_set1_epi64(0x7fffffffffffffffLL));
+  auto mad4 = [](const __m512d* m, __m512d p0, __m512d p1, __m512d p2)
+    __attribute__((target("avx512f"))) {
+      // m0 p0 + m1 p1 + m2 p2 + m3, left to right
+      return _mm512_add_pd(
+        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(m[0], p0), _mm512_mul_pd(m[1], p1)), _mm512_mul_pd(m[2], p2)),
+        m[3]);
+    };
+  std::size_t i = begin;
+  for (; i + 8 <= end; i += 8)
+  {
+    const std::size_t o = frame.VertexBase + i;
+    __m512d p0, p1, p2;
+    if (mesh.PointsDouble)
+    {
+      const double* b = mesh.PointsDouble + 3 * i;
+      p0 = _mm512_i32gather_pd(idx3, b, 8);
+      p1 = _mm512_i32gather_pd(idx3, b + 1, 8);
+      p2 = _mm512_i32gather_pd(idx3, b + 2, 8);
+    }
+    else
+    {
+      const float* b = mesh.PointsFloat + 3 * i;
+      p0 = _mm512_cvtps_pd(_mm256_i32gather_ps(b, idx3, 4));
+      p1 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 1, idx3, 4));
+      p2 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 2, idx3, 4));
+    }
+    const __m512d ex = mad4(mv + 0, p0, p1, p2), ey = mad4(mv + 4, p0, p1, p2), ez = mad4(mv + 8, p0, p1, p2);
+    const __m512d cx = mad4(c + 0, p0, p1, p2), cy = mad4(c + 4, p0, p1, p2), cz = mad4(c + 8, p0, p1, p2),
+                  cw = mad4(c + 12, p0, p1, p2);
+    const __m512d asum = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_and_pd(cx, absMask),
+      _mm512_and_pd(cy, absMask)), _mm512_and_pd(cz, absMask)), _mm512_and_pd(cw, absMask));
+    const __mmask8 finite = _mm512_cmp_pd_mask(asum, inf, _CMP_LT_OQ);
+    const __m512d ncw = _mm512_sub_pd(zero, cw);
+    __m256i oc = _mm256_setzero_si256();
+    auto bit = [&oc](__mmask8 m, int b) __attribute__((target("avx2,avx512f,avx512vl"))) {
+      oc = _mm256_mask_or_epi32(oc, m, oc, _mm256_set1_epi32(b));
+    };
+    bit(_mm512_cmp_pd_mask(cx, ncw, _CMP_LT_OQ), OutLeft);
+    bit(_mm512_cmp_pd_mask(cx, cw, _CMP_GT_OQ), OutRight);
+    bit(_mm512_cmp_pd_mask(cy, ncw, _CMP_LT_OQ), OutBottom);
+    bit(_mm512_cmp_pd_mask(cy, cw, _CMP_GT_OQ), OutTop);
+    bit(_mm512_cmp_pd_mask(cz, ncw, _CMP_LT_OQ), OutNear);
+    bit(_mm512_cmp_pd_mask(cz, cw, _CMP_GT_OQ), OutFar);
+    bit(_mm512_cmp_pd_mask(cx, _mm512_mul_pd(vgx, cw), _CMP_LT_OQ), OutGuardLeft);
+    bit(_mm512_cmp_pd_mask(cx, _mm512_mul_pd(vgxp, cw), _CMP_GT_OQ), OutGuardRight);
+    bit(_mm512_cmp_pd_mask(cy, _mm512_mul_pd(vgy, cw), _CMP_LT_OQ), OutGuardBottom);
+    bit(_mm512_cmp_pd_mask(cy, _mm512_mul_pd(vgyp, cw), _CMP_GT_OQ), OutGuardTop);
+    bit(_mm512_cmp_pd_mask(cw, minW, _CMP_LT_OQ), OutW);
+    oc = _mm256_mask_mov_epi32(_mm256_set1_epi32(OutNaN), finite, oc);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(&out.Outcode[o]), _mm256_cvtepi32_epi16(oc));
+    const __mmask8 drawable = _mm256_testn_epi32_mask(oc, _mm256_set1_epi32(OutClipMask | OutNaN));
+    if (drawable)
+    {
+      // ClipToWindow
+      const __m512d iw = _mm512_div_pd(one, cw);
+      const __m512d xw = _mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(cx, iw), half), half), vw);
+      const __m512d yw = _mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(cy, iw), half), half), vh);
+      auto snap = [&](__m512d v) __attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) {
+        const __m512i q = _mm512_cvttpd_epi64(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(v, scale), half), bias));
+        return _mm512_cvtepi64_epi32(_mm512_sub_epi64(q, ibias));
+      };
+      const __m256i fx = snap(xw), fy = snap(yw);
+      const __m512i fxy = _mm512_permutex2var_epi32(_mm512_castsi256_si512(fx), pairIdx, _mm512_castsi256_si512(fy));
+      const __mmask16 m2 = static_cast<__mmask16>(_pdep_u32(drawable, 0x5555u) | _pdep_u32(drawable, 0xaaaau));
+      _mm512_mask_storeu_epi32(&out.Fixed[2 * o], m2, fxy);
+      __m512d zw = _mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(cz, iw), half), half);
+      zw = _mm512_mask_mov_pd(zw, _mm512_cmp_pd_mask(zw, zero, _CMP_LT_OQ), zero);
+      zw = _mm512_mask_mov_pd(zw, _mm512_cmp_pd_mask(zw, one, _CMP_GT_OQ), one);
+      _mm256_mask_storeu_ps(&out.WindowZ[o], drawable, _mm512_cvtpd_ps(zw));
+      _mm256_mask_storeu_ps(&out.InvW[o], drawable, _mm512_cvtpd_ps(iw));
+    }
+    __m256 epx, epy, epz;
+    if (affineMV)
+    {
+      epx = _mm512_cvtpd_ps(ex);
+      epy = _mm512_cvtpd_ps(ey);
+      epz = _mm512_cvtpd_ps(ez);
+    }
+    else
+    {
+      const __m512d ew = mad4(mv + 12, p0, p1, p2);
+      const __m512d iew =
+        _mm512_mask_div_pd(zero, _mm512_cmp_pd_mask(ew, zero, _CMP_NEQ_UQ), one, ew);
+      epx = _mm512_cvtpd_ps(_mm512_mul_pd(ex, iew));
+      epy = _mm512_cvtpd_ps(_mm512_mul_pd(ey, iew));
+      epz = _mm512_cvtpd_ps(_mm512_mul_pd(ez, iew));
+    }
+    float* ep = &out.EyePosition[3 * o];
+    _mm256_i32scatter_ps(ep, idx3, epx, 4);
+    _mm256_i32scatter_ps(ep + 1, idx3, epy, 4);
+    _mm256_i32scatter_ps(ep + 2, idx3, epz, 4);
+    float* en = &out.EyeNormal[3 * o];
+    if (mesh.Normals)
+    {
+      const float* nb = mesh.Normals + 3 * i;
+      const __m256 n0 = _mm256_i32gather_ps(nb, idx3, 4), n1 = _mm256_i32gather_ps(nb + 1, idx3, 4),
+                   n2 = _mm256_i32gather_ps(nb + 2, idx3, 4);
+      auto row = [&](int r) __attribute__((target("avx2,avx512f,avx512vl"))) {
+        return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm512_castps512_ps256(nm[3 * r]), n0),
+                               _mm256_mul_ps(_mm512_castps512_ps256(nm[3 * r + 1]), n1)),
+          _mm256_mul_ps(_mm512_castps512_ps256(nm[3 * r + 2]), n2));
+      };
+      const __m256 nx = row(0), ny = row(1), nz = row(2);
+      const __m256 l2 =
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, nx), _mm256_mul_ps(ny, ny)), _mm256_mul_ps(nz, nz));
+      const __m256 il = _mm256_mask_div_ps(_mm256_setzero_ps(),
+        _mm256_cmp_ps_mask(l2, _mm256_setzero_ps(), _CMP_GT_OQ), _mm256_set1_ps(1.0f), _mm256_sqrt_ps(l2));
+      _mm256_i32scatter_ps(en, idx3, _mm256_mul_ps(nx, il), 4);
+      _mm256_i32scatter_ps(en + 1, idx3, _mm256_mul_ps(ny, il), 4);
+      _mm256_i32scatter_ps(en + 2, idx3, _mm256_mul_ps(nz, il), 4);
+    }
+    else
+    {
+      std::memset(en, 0, 24 * sizeof(float));
+    }
+    if (mesh.Colors)
+    {
+      std::memcpy(&out.Rgba[o], mesh.Colors + 4 * i, 32); // RGBA8 little-endian = the packed word
+    }
+    else
+    {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(&out.Rgba[o]), _mm256_set1_epi32(static_cast<int>(constant)));
+    }
+  }
+  (void)idx3z;
+  return i - begin;
+}
+} // namespace
+#endif
+
+void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
+  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512)
+{
+#if SL_TRANSFORM_AVX512
+  if (avx512)
+  {
+    begin += TransformAvx512(mesh, frame, width, height, begin, end, out);
+  }
+#else
+  (void)avx512;
+#endif
   const double* MV = frame.ModelView;
   const double* C = frame.ClipMatrix;
   const float* NM = frame.NormalMatrix;

@@ -86,9 +86,10 @@ struct RasterVertices
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame);
 
 /// Transforms vertices [begin, end) of one mesh (indices local to the mesh)
-/// for a width x height viewport.
+/// for a width x height viewport. avx512: 8 vertices at a time in AVX-512
+/// (the caller checks the CPU); every output bit is the same either way.
 void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
-  std::size_t begin, std::size_t end, RasterVertices& out);
+  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512 = false);
 
 /// Clip coordinates of mesh point i in double (the clipper recomputes them
 /// rather than storing them per vertex).

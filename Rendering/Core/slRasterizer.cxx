@@ -622,6 +622,42 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         const std::int32_t fx[3] = { V.Fixed[2 * v[0]], V.Fixed[2 * v[1]], V.Fixed[2 * v[2]] };
         const std::int32_t fy[3] = { V.Fixed[2 * v[0] + 1], V.Fixed[2 * v[1] + 1],
           V.Fixed[2 * v[2] + 1] };
+        {
+          // Early out, before anything else is read: the classification of
+          // SetupFixed (zero area, facing, no pixel centre in the box) and,
+          // with several threads, whether this thread owns one of its rows.
+          const std::int64_t a = static_cast<std::int64_t>(fx[1] - fx[0]) * (fy[2] - fy[0]) -
+            static_cast<std::int64_t>(fx[2] - fx[0]) * (fy[1] - fy[0]);
+          if (a == 0 || (a < 0 ? mesh.BackfaceCulling : mesh.FrontfaceCulling))
+          {
+            ++td.Culled;
+            continue;
+          }
+          const int h = RasterSubpixelScale / 2;
+          const std::int32_t minx = std::min(fx[0], std::min(fx[1], fx[2]));
+          const std::int32_t maxx = std::max(fx[0], std::max(fx[1], fx[2]));
+          const std::int32_t miny = std::min(fy[0], std::min(fy[1], fy[2]));
+          const std::int32_t maxy = std::max(fy[0], std::max(fy[1], fy[2]));
+          const std::int32_t px0 = std::max(0, (minx - h + RasterSubpixelScale - 1) >> RasterSubpixelBits);
+          const std::int32_t px1 = std::min(this->Width - 1, (maxx - h) >> RasterSubpixelBits);
+          const std::int32_t py0 = std::max(0, (miny - h + RasterSubpixelScale - 1) >> RasterSubpixelBits);
+          const std::int32_t py1 = std::min(this->Height - 1, (maxy - h) >> RasterSubpixelBits);
+          if (px0 > px1 || py0 > py1)
+          {
+            ++td.Empty;
+            continue;
+          }
+          if (this->RasterThreads > 1)
+          {
+            const int nrt = this->RasterThreads;
+            const int b0 = py0 / this->RasterBandHeight, b1 = py1 / this->RasterBandHeight;
+            if (b0 + ((t - b0 % nrt) + nrt) % nrt > b1)
+            {
+              td.Count += t == 0 ? 1 : 0;
+              continue;
+            }
+          }
+        }
         const float z[3] = { V.WindowZ[v[0]], V.WindowZ[v[1]], V.WindowZ[v[2]] };
         const float iw[3] = { V.InvW[v[0]], V.InvW[v[1]], V.InvW[v[2]] };
         float u[3] = { 0, 0, 0 };
@@ -1162,7 +1198,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   static const bool hasAvx2 = __builtin_cpu_supports("avx2");
   static const bool hasAvx512 = hasAvx2 && __builtin_cpu_supports("avx512f") &&
     __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
-    __builtin_cpu_supports("avx512dq");
+    __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("bmi2");
   I.UseAvx2 = options.Simd >= RasterSimd::AVX2 && hasAvx2;
   I.UseAvx512 = options.Simd >= RasterSimd::AVX512 && hasAvx512;
 #else
@@ -1209,7 +1245,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       {
         const VertexChunk& k = chunks[c];
         TransformVertices(scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, k.Begin,
-          k.End, I.V);
+          k.End, I.V, I.UseAvx512);
       }
     });
   }
