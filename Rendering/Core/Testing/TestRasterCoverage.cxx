@@ -410,8 +410,8 @@ void TestThreadsAndSizes()
   SL_CHECK(clear);
 }
 
-// Scalar, AVX2 and AVX-512 pixel loops (whichever the CPU has; the rest fall
-// back) give identical bytes: triangles from sub-pixel to 90 pixels (the
+// Scalar, AVX2 and AVX-512 pixel and vertex loops (whichever the CPU has;
+// the rest fall back) give identical bytes: triangles from sub-pixel to 90 pixels (the
 // vector loops take those within 64 pixels), in perspective with a strong
 // 1/w gradient (perspective-correct colours), per-vertex colours, at the
 // image's edges (masked loads past the last row), every shading mode, 1 and
@@ -441,6 +441,7 @@ void TestSimdLevels()
       tri.push_back(static_cast<std::uint32_t>(tri.size()));
     }
   }
+  const std::vector<float> ptsF(pts.begin(), pts.end());
   for (int persp = 0; persp < 2; ++persp)
   {
     RasterScene s = ScreenScene(w, h, pts, tri);
@@ -449,8 +450,11 @@ void TestSimdLevels()
       // the same points seen in perspective from close by: large 1/w ratios
       const double eye[3] = { w / 2.0, h / 2.0, 60 }, at[3] = { w / 2.0, h / 2.0, 0 }, up[3] = { 0, 1, 0 };
       rtest::LookAt(eye, at, up, s.Camera.View);
-      // model matrix: z scaled by 40 (points 20..100 from the eye)
+      // model matrix: z scaled by 40 (points 20..100 from the eye); float
+      // points (the vertex loops read both kinds)
       s.Meshes[0].Matrix[10] = 40;
+      s.Meshes[0].PointsDouble = nullptr;
+      s.Meshes[0].PointsFloat = ptsF.data();
       rtest::Perspective(110, double(w) / h, 1, 200, s.Camera.Projection);
       std::copy(eye, eye + 3, s.Camera.Position);
       s.Camera.Parallel = false;
