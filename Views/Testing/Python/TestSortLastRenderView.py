@@ -231,6 +231,19 @@ if ranks > 1:
                                                           W // factor, H // factor))
 Render(view)
 slt.check(stats(view)["width"] == W, "still render after an interactive one is not full size")
+still_triangles = sum(stats(view)["triangles"])
+
+# LOD: with the threshold at 0 MB every interactive render draws ParaView's
+# decimated LOD geometry (vtkPVLODActor picks the mapper), still renders the
+# full geometry again.
+view.LODThreshold = 0.0
+view.LODResolution = 0.2
+view.InteractiveRender()
+lod_triangles = sum(stats(view)["triangles"])
+slt.check(0 < lod_triangles < 0.9 * still_triangles,
+          "LOD interactive frame drew %d triangles, still %d" % (lod_triangles, still_triangles))
+Render(view)
+slt.check(sum(stats(view)["triangles"]) == still_triangles, "still render after LOD is not full")
 
 Delete(view)
 print("TestSortLastRenderView %s OK" % tag)
