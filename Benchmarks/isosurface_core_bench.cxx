@@ -135,6 +135,15 @@ int main(int argc, char** argv)
       }
       return b;
     });
+    // Trim the triangles to the final count as the filter does (the core was
+    // given a capacity; realloc shrinks in place).
+    if (res.Ok && !warm && res.NumberOfTriangles > 0)
+    {
+      if (tri)
+        tri.reset(static_cast<std::int64_t*>(std::realloc(tri.release(), sizeof(std::int64_t) * 3 * res.NumberOfTriangles)));
+      if (tri32)
+        tri32.reset(static_cast<std::int32_t*>(std::realloc(tri32.release(), sizeof(std::int32_t) * 3 * res.NumberOfTriangles)));
+    }
     const auto t1 = std::chrono::steady_clock::now();
     bestCpu = std::min(bestCpu, cpuNow() - c0);
     if (r == 0)

@@ -24,6 +24,8 @@
 #include "slIsosurface.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <memory>
 #include <cmath>
 #include <type_traits>
 #include <vector>
@@ -351,6 +353,12 @@ int vtkSortLastIsosurface::RequestData(
   bool cells32 = true;
   std::vector<sortlast::IsoEdge> edges;
   bool allocated = true;
+  struct Free
+  {
+    void operator()(void* p) const { std::free(p); }
+  };
+  std::unique_ptr<void, Free> connMem;
+  std::size_t connBytes = 0;
   auto give = [&allocated](auto* array, std::size_t values) {
     using V = typename std::remove_pointer<decltype(array->GetPointer(0))>::type;
     V* mem = static_cast<V*>(sortlast::IsoAllocateOutput(sizeof(V) * std::max<std::size_t>(values, 1)));
@@ -377,11 +385,17 @@ int vtkSortLastIsosurface::RequestData(
         edges.resize(np);
         b.Edges = edges.data();
       }
+      // nt is a capacity (on one thread a bound, 4 per point): the buffer is
+      // trimmed to the final count below; its unwritten pages are never touched.
       cells32 = np <= sortlast::IsoMaxPoints32 && 3 * nt <= sortlast::IsoMaxPoints32;
-      if (cells32)
-        b.Triangles32 = give(conn32.Get(), 3 * nt);
+      connBytes = (cells32 ? sizeof(std::int32_t) : sizeof(std::int64_t)) * std::max<std::size_t>(3 * nt, 1);
+      connMem.reset(sortlast::IsoAllocateOutput(connBytes));
+      if (!connMem)
+        allocated = false;
+      else if (cells32)
+        b.Triangles32 = static_cast<std::int32_t*>(connMem.get());
       else
-        b.Triangles = reinterpret_cast<std::int64_t*>(give(conn64.Get(), 3 * nt));
+        b.Triangles = static_cast<std::int64_t*>(connMem.get());
       return b;
     });
   if (!allocated)
@@ -400,6 +414,20 @@ int vtkSortLastIsosurface::RequestData(
   if (nt == 0)
     return 1; // no crossing: empty output, quietly
 
+  // Trim the connectivity to its final size (in place: no copy) and hand it to VTK.
+  {
+    const std::size_t bytes = (cells32 ? sizeof(std::int32_t) : sizeof(std::int64_t)) * 3 * nt;
+    void* mem = bytes < connBytes ? std::realloc(connMem.get(), bytes) : connMem.get();
+    if (mem)
+      connMem.release();
+    else
+      mem = connMem.release(); // could not shrink: keep the larger block
+    if (cells32)
+      conn32->SetArray(static_cast<std::int32_t*>(mem), 3 * nt, 0, vtkAbstractArray::VTK_DATA_ARRAY_FREE);
+    else
+      conn64->SetArray(
+        static_cast<vtkTypeInt64*>(mem), 3 * nt, 0, vtkAbstractArray::VTK_DATA_ARRAY_FREE);
+  }
   vtkNew<vtkCellArray> polys;
   auto fillOffsets = [&](auto* offsets) {
     using V = typename std::remove_pointer<decltype(offsets->GetPointer(0))>::type;

@@ -737,7 +737,9 @@ public:
 
   // Pass 1 over slices [a, b): points owned (x/y-edges of those slices, z-edges
   // leaving them) and triangles of layers [a, min(b, nz - 1)).
-  void Count(int a, int b, std::int64_t& points, std::int64_t& tris) const
+  // countTriangles false: tris stays 0 (a sequential run writes triangles in
+  // order and needs only a bound, 4 per point, so pass 1 skips the cell walk).
+  void Count(int a, int b, std::int64_t& points, std::int64_t& tris, bool countTriangles) const
   {
     const int nz = this->L.N[2];
     ScratchLease lease;
@@ -753,17 +755,18 @@ public:
       SliceClass& c1 = s[(k - a + 1) & 1];
       this->Classify(k + 1, c1);
       points += this->CountZ(c0, c1);
-      tris += this->CountTriangles(c0, c1);
+      if (countTriangles)
+        tris += this->CountTriangles(c0, c1);
       if (k + 1 < b)
         points += c1.XYCrossings;
     }
   }
 
-  // Pass 2 over slices [a, b): writes points [p0, p1) and triangles from t0.
-  // Returns false if the counts of pass 1 are not met (a bug).
+  // Pass 2 over slices [a, b): writes points [p0, p1) and triangles from t0
+  // up to tEnd. Returns false if the point count of pass 1 is not met (a bug).
   // Id: the point id type of the triangles written (and of the scratch ids).
   template <typename Id>
-  bool Generate(int a, int b, std::int64_t p0, std::int64_t p1, std::int64_t t0, std::int64_t t1,
+  bool Generate(int a, int b, std::int64_t p0, std::int64_t p1, std::int64_t t0, std::int64_t& tEnd,
     const IsoBuffers& out, Id* tout) const
   {
     const int nx = this->L.N[0], ny = this->L.N[1], nz = this->L.N[2];
@@ -814,7 +817,8 @@ public:
       }
       next = ownXY ? xyNext : zNext;
     }
-    return next == p1 && tri == t1;
+    tEnd = tri;
+    return next == p1;
   }
 };
 
@@ -883,6 +887,9 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
   const int slabs = (nz + slabLen - 1) / slabLen;
   const std::size_t items = nv * static_cast<std::size_t>(slabs);
   std::vector<std::int64_t> pts(items + 1, 0), tris(items + 1, 0);
+  // One thread: items run in order, so triangles are appended and pass 1
+  // need not count them (the buffer gets the bound 4 x points instead).
+  const bool sequential = threads == 1;
 
   auto parallel = [&](std::size_t n, const std::function<void(std::size_t, std::size_t)>& body) {
     if (threads == 1 || n == 1)
@@ -913,7 +920,7 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
         const int s = static_cast<int>(it % slabs);
         if (!work[v])
           return;
-        work[v]->Count(s * slabLen, std::min(nz, (s + 1) * slabLen), pts[it + 1], tris[it + 1]);
+        work[v]->Count(s * slabLen, std::min(nz, (s + 1) * slabLen), pts[it + 1], tris[it + 1], !sequential);
       }))
   {
     result.Aborted = true;
@@ -927,10 +934,20 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
     tris[it + 1] += tris[it];
   }
   result.NumberOfPoints = pts[items];
-  result.NumberOfTriangles = tris[items];
-  IsoBuffers out = allocate(result.NumberOfPoints, result.NumberOfTriangles);
-  if (result.NumberOfTriangles == 0 && result.NumberOfPoints == 0)
+  // Each triangle of a cell uses crossed edges of that cell (a loop of n
+  // edges gives n - 2 triangles) and an edge is in at most 4 cells: fewer
+  // than 4 triangles per point.
+  const std::int64_t triCapacity = sequential ? 4 * result.NumberOfPoints : tris[items];
+  result.NumberOfTriangles = sequential ? 0 : tris[items];
+  if (sequential)
+    std::fill(result.TrianglesPerValue.begin(), result.TrianglesPerValue.end(), 0);
+  IsoBuffers out = allocate(result.NumberOfPoints, triCapacity);
+  if (result.NumberOfPoints == 0)
+  {
+    result.NumberOfTriangles = 0; // no point, no triangle
+    std::fill(result.TrianglesPerValue.begin(), result.TrianglesPerValue.end(), 0);
     return result;
+  }
   if ((!out.PointsD && !out.PointsF) || (!out.Triangles && !out.Triangles32) ||
     (opt.ComputeNormals && !out.Normals) || (opt.RecordEdges && !out.Edges))
   {
@@ -950,21 +967,37 @@ IsoResult Run(const IsoGrid& grid, const Layout& layout, const std::vector<doubl
   if (!opt.RecordEdges)
     out.Edges = nullptr;
   std::atomic<bool> consistent{ true };
+  std::int64_t appended = 0; // sequential: triangles written so far
   if (!rounds(0.3, 1.0, [&](std::size_t it) {
         const std::size_t v = it / slabs;
         const int s = static_cast<int>(it % slabs);
         if (!work[v])
           return;
         const int a = s * slabLen, b = std::min(nz, (s + 1) * slabLen);
+        const std::int64_t t0 = sequential ? appended : tris[it];
+        std::int64_t tEnd = t0;
         const bool ok = ids32
-          ? work[v]->template Generate<std::int32_t>(a, b, pts[it], pts[it + 1], tris[it], tris[it + 1], out, out.Triangles32)
-          : work[v]->template Generate<std::int64_t>(a, b, pts[it], pts[it + 1], tris[it], tris[it + 1], out, out.Triangles);
+          ? work[v]->template Generate<std::int32_t>(a, b, pts[it], pts[it + 1], t0, tEnd, out, out.Triangles32)
+          : work[v]->template Generate<std::int64_t>(a, b, pts[it], pts[it + 1], t0, tEnd, out, out.Triangles);
+        if (sequential)
+        {
+          appended = tEnd;
+          result.TrianglesPerValue[v] += tEnd - t0;
+        }
+        else if (tEnd != tris[it + 1])
+          consistent = false;
         if (!ok)
           consistent = false;
       }))
   {
     result.Aborted = true;
     return result;
+  }
+  if (sequential)
+  {
+    result.NumberOfTriangles = appended;
+    if (appended > triCapacity)
+      consistent = false;
   }
   if (!consistent)
   {
@@ -1081,6 +1114,7 @@ IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, c
   IsoOptions o = options;
   o.DoublePoints = true;
   m.Result = Isosurface(grid, values, o, [&](std::int64_t np, std::int64_t nt) {
+    // nt: a capacity; trimmed to the final count below.
     m.Points.resize(3 * np);
     m.Triangles.resize(3 * nt);
     if (o.ComputeNormals)
@@ -1094,6 +1128,8 @@ IsoMesh IsosurfaceMesh(const IsoGrid& grid, const std::vector<double>& values, c
     b.Edges = m.Edges.data();
     return b;
   });
+  if (m.Result.Ok && !m.Result.Aborted)
+    m.Triangles.resize(3 * m.Result.NumberOfTriangles);
   return m;
 }
 

@@ -36,11 +36,14 @@
 //   and like VTK's contour filters).
 //
 // How: two passes over z-slabs, run in parallel through IsoOptions::ParallelFor
-// (or std::thread). Pass 1 classifies the samples and counts points and
-// triangles per slab; the caller's allocator is called once with the totals;
-// pass 2 classifies again and writes points and triangles straight into the
-// caller's buffers at the offsets of a prefix sum. Scratch memory is a few
-// slices per thread (one byte per sample and a 64-bit id per edge).
+// (or std::thread). Pass 1 classifies the samples and counts points (and, on
+// more than one thread, triangles) per slab; the caller's allocator is called
+// once with the totals; pass 2 classifies again and writes points and
+// triangles straight into the caller's buffers at the offsets of a prefix sum
+// (one thread: appended in order). Scratch memory is a few slices per thread
+// (one byte per sample and a 32- or 64-bit id per edge), pooled between runs
+// up to 4 MiB. Classification and crossing counts run 8 to 16 samples at a
+// time (SSE2, part of x86-64; plain C++ elsewhere).
 //
 // Not here: VTK, the trilinear interpolant's topology (MC33), point merging
 // across pieces (pieces own disjoint cells; points on their shared plane are
@@ -136,8 +139,12 @@ struct IsoOptions
   std::function<bool(double)> Progress;
 };
 
-/// Called once, after counting, with the totals over all iso values. May
-/// return null triangle/point pointers only when both counts are 0.
+/// Called once, after counting, with the exact number of points over all iso
+/// values and a triangle capacity: the exact total when run on several
+/// threads, else a bound (4 per point: a sequential run appends triangles in
+/// order, so pass 1 skips counting them; pages of the buffer that are never
+/// written cost nothing). IsoResult::NumberOfTriangles is the final count.
+/// May return null pointers only when the point count is 0.
 using IsoAllocate = std::function<IsoBuffers(std::int64_t points, std::int64_t triangles)>;
 
 struct IsoResult

@@ -515,6 +515,7 @@ void TestThreadsAndValues()
         b.Triangles32 = tri32.data();
         return b;
       });
+    tri32.resize(3 * r32.NumberOfTriangles); // the allocator got a capacity
     bool same32 = r32.Ok && tri32.size() == one.Triangles.size() && pts == one.Points && nrm == one.Normals;
     for (std::size_t i = 0; same32 && i < tri32.size(); ++i)
       same32 = std::int64_t(tri32[i]) == one.Triangles[i];
