@@ -13,9 +13,11 @@
 #include "vtkSortLastCompositor.h"
 
 #include "TestCompositorScene.h"
+#include "slZMerge.h"
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <thread>
 
 namespace
@@ -80,11 +82,26 @@ int TestSortLastCompositor(int argc, char* argv[])
 
       for (int algorithm = 0; algorithm < 4; ++algorithm)
       {
-        for (int sparse = 0; sparse < 2; ++sparse)
+        for (int sparse = 0; sparse < 3; ++sparse) // full, sparse, sparse + bounds hint
         {
           compositor->SetAlgorithm(algorithm);
           compositor->SetSparse(sparse != 0);
           sortlast::ImageRGBAZ mine = all[static_cast<std::size_t>(rank)];
+          if (sparse == 2)
+          {
+            // As a renderer that cleared to the background would give it:
+            // inactive pixels (bg, 1.0f), Bounds = the exact active rectangle.
+            for (std::size_t i = 0; i < mine.NumberOfPixels(); ++i)
+            {
+              if (!sortlast::DepthIsActive(mine.Depth[i]))
+              {
+                mine.Depth[i] = 1.0f;
+                std::memcpy(&mine.Color[4 * i], bg, 4);
+              }
+            }
+            mine.ComputeBounds(bg);
+            Check(mine.Bounds.Known, "bounds hint computed", rank);
+          }
           if (algorithm == vtkSortLastCompositor::DYNAMIC_PAIRING && scenario == 0)
           {
             // staggered arrivals, a different order per frame
