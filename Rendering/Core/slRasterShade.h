@@ -205,6 +205,15 @@ inline std::uint32_t ShadePoint(const RasterLighting& L, const RasterShadeMateri
     ambient[2] + diffuse[2] * dsum[2] + m.SpecularColor[2] * ssum[2], alpha);
 }
 
+/// Gouraud's per-vertex lighting of n vertices (eye positions and unit
+/// normals, 3 floats each; base colours): each normal is first turned
+/// towards the viewer (two-sided lighting), then lit with ShadePoint into
+/// lit[]. avx512: 16 vertices at a time (the caller checks the CPU), the
+/// same operations in the same order, so every bit equals the scalar loop.
+void ShadeVertices(const RasterLighting& L, const RasterShadeMaterial& m, bool parallel,
+  const float* eyePosition, const float* eyeNormal, const std::uint32_t* rgba, std::uint32_t* lit,
+  std::size_t n, bool avx512);
+
 } // namespace sortlast
 
 #endif

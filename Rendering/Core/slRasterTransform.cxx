@@ -256,6 +256,14 @@ namespace
 // the same order, so every output bit agrees with it (tested through the
 // rasterizer's Simd levels). Returns how many vertices it did (a multiple
 // of 8); the caller finishes the rest.
+// m0 p0 + m1 p1 + m2 p2 + m3, left to right (the scalar expression)
+__attribute__((target("avx512f"))) inline __m512d Mad4(const __m512d* m, __m512d p0, __m512d p1, __m512d p2)
+{
+  return _mm512_add_pd(
+    _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(m[0], p0), _mm512_mul_pd(m[1], p1)), _mm512_mul_pd(m[2], p2)),
+    m[3]);
+}
+
 __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::size_t TransformAvx512(
   const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height, std::size_t begin,
   std::size_t end, RasterVertices& out)
@@ -297,13 +305,6 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
   const __m512i ibias = _mm512_set1_epi64(1073741824LL);
   const __m512i pairIdx = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
   const __m512d absMask = _mm512_castsi512_pd(_mm512_set1_epi64(0x7fffffffffffffffLL));
-  auto mad4 = [](const __m512d* m, __m512d p0, __m512d p1, __m512d p2)
-    __attribute__((target("avx512f"))) {
-      // m0 p0 + m1 p1 + m2 p2 + m3, left to right
-      return _mm512_add_pd(
-        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(m[0], p0), _mm512_mul_pd(m[1], p1)), _mm512_mul_pd(m[2], p2)),
-        m[3]);
-    };
   std::size_t i = begin;
   for (; i + 8 <= end; i += 8)
   {
@@ -323,9 +324,9 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       p1 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 1, idx3, 4));
       p2 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 2, idx3, 4));
     }
-    const __m512d ex = mad4(mv + 0, p0, p1, p2), ey = mad4(mv + 4, p0, p1, p2), ez = mad4(mv + 8, p0, p1, p2);
-    const __m512d cx = mad4(c + 0, p0, p1, p2), cy = mad4(c + 4, p0, p1, p2), cz = mad4(c + 8, p0, p1, p2),
-                  cw = mad4(c + 12, p0, p1, p2);
+    const __m512d ex = Mad4(mv + 0, p0, p1, p2), ey = Mad4(mv + 4, p0, p1, p2), ez = Mad4(mv + 8, p0, p1, p2);
+    const __m512d cx = Mad4(c + 0, p0, p1, p2), cy = Mad4(c + 4, p0, p1, p2), cz = Mad4(c + 8, p0, p1, p2),
+                  cw = Mad4(c + 12, p0, p1, p2);
     const __m512d asum = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_and_pd(cx, absMask),
       _mm512_and_pd(cy, absMask)), _mm512_and_pd(cz, absMask)), _mm512_and_pd(cw, absMask));
     const __mmask8 finite = _mm512_cmp_pd_mask(asum, inf, _CMP_LT_OQ);
@@ -377,7 +378,7 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     }
     else
     {
-      const __m512d ew = mad4(mv + 12, p0, p1, p2);
+      const __m512d ew = Mad4(mv + 12, p0, p1, p2);
       const __m512d iew =
         _mm512_mask_div_pd(zero, _mm512_cmp_pd_mask(ew, zero, _CMP_NEQ_UQ), one, ew);
       epx = _mm512_cvtpd_ps(_mm512_mul_pd(ex, iew));

@@ -1267,21 +1267,9 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
         }
         const RasterShadeMaterial& mat = I.Materials[k.Mesh];
         const RasterLighting& lighting = I.LightingOf(k.Mesh);
-        const std::size_t base = I.Frames[k.Mesh].VertexBase;
-        for (std::size_t i = base + k.Begin; i < base + k.End; ++i)
-        {
-          const float* p = &I.V.EyePosition[3 * i];
-          float n[3] = { I.V.EyeNormal[3 * i], I.V.EyeNormal[3 * i + 1], I.V.EyeNormal[3 * i + 2] };
-          // Two-sided lighting per vertex: the normal is turned towards the viewer.
-          const float facing = parallel ? n[2] : -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]);
-          if (facing < 0)
-          {
-            n[0] = -n[0];
-            n[1] = -n[1];
-            n[2] = -n[2];
-          }
-          I.V.Lit[i] = ShadePoint(lighting, mat, n, p, I.V.Rgba[i]);
-        }
+        const std::size_t base = I.Frames[k.Mesh].VertexBase + k.Begin;
+        ShadeVertices(lighting, mat, parallel, &I.V.EyePosition[3 * base], &I.V.EyeNormal[3 * base],
+          &I.V.Rgba[base], &I.V.Lit[base], k.End - k.Begin, I.UseAvx512);
       }
     });
   }

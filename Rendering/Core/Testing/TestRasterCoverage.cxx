@@ -7,11 +7,14 @@
 //    exactly once), a fan around a point, and a closed icosphere in
 //    perspective (every pixel hit 0 or 2 times);
 //  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images;
-//  - the same counts and bytes from the scalar, AVX2 and AVX-512 pixel loops.
+//  - the same counts and bytes from the scalar, AVX2 and AVX-512 pixel and
+//    vertex loops, and from the scalar and AVX-512 vertex shader.
 #include "TestRasterCommon.h"
 #include "slCheck.h"
+#include "slRasterShade.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -442,10 +445,10 @@ void TestSimdLevels()
     }
   }
   const std::vector<float> ptsF(pts.begin(), pts.end());
-  for (int persp = 0; persp < 2; ++persp)
+  for (int persp = 0; persp < 3; ++persp)
   {
     RasterScene s = ScreenScene(w, h, pts, tri);
-    if (persp)
+    if (persp > 0)
     {
       // the same points seen in perspective from close by: large 1/w ratios
       const double eye[3] = { w / 2.0, h / 2.0, 60 }, at[3] = { w / 2.0, h / 2.0, 0 }, up[3] = { 0, 1, 0 };
@@ -464,6 +467,25 @@ void TestSimdLevels()
     s.Meshes[0].Material.Specular = 0.4;
     s.Meshes[0].Material.SpecularPower = 10;
     s.Lights.push_back(RasterLight());
+    if (persp == 2)
+    {
+      // general lighting (two lights, one a scene light) and one mesh colour
+      s.Lights[0].Intensity = 0.7;
+      RasterLight l;
+      l.Type = RasterLightType::SceneLight;
+      l.Position[0] = 50;
+      l.Position[1] = -30;
+      l.Position[2] = 80;
+      l.FocalPoint[0] = w / 2.0;
+      l.FocalPoint[1] = h / 2.0;
+      l.Color[1] = 0.6;
+      s.Lights.push_back(l);
+      s.Meshes[0].Colors = nullptr;
+      s.Meshes[0].Color[0] = 200;
+      s.Meshes[0].Color[1] = 120;
+      s.Meshes[0].Color[3] = 230;
+      s.Meshes[0].Material.Ambient = 0.2;
+    }
     for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
     {
       for (int threads = 1; threads <= 2; ++threads)
@@ -504,6 +526,81 @@ void TestSimdLevels()
 }
 } // namespace
 
+// The vertex shader's AVX-512 loop against its scalar loop, directly: random
+// eye positions and unit normals, every lighting complexity (unlit, one
+// headlight, two lights with a scene light), with and without vertex
+// colours and specular, perspective and parallel views. (On a CPU without
+// AVX-512 both calls run the scalar loop.)
+void TestShadeVertices()
+{
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> U(-1.0f, 1.0f);
+  const std::size_t n = 1003; // not a multiple of 16: the scalar tail too
+  std::vector<float> p(3 * n), nn(3 * n);
+  std::vector<std::uint32_t> c(n), a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    float l2 = 0;
+    for (int k = 0; k < 3; ++k)
+    {
+      p[3 * i + k] = 10 * U(rng);
+      nn[3 * i + k] = U(rng);
+      l2 += nn[3 * i + k] * nn[3 * i + k];
+    }
+    p[3 * i + 2] -= 30;
+    for (int k = 0; k < 3; ++k)
+    {
+      nn[3 * i + k] /= std::sqrt(l2);
+    }
+    c[i] = static_cast<std::uint32_t>(rng());
+  }
+  std::size_t mismatches = 0, cases = 0;
+  for (int lights = 0; lights < 3; ++lights)
+  {
+    RasterScene sc;
+    if (lights >= 1)
+    {
+      sc.Lights.push_back(RasterLight());
+    }
+    if (lights == 2)
+    {
+      sc.Lights[0].Intensity = 0.8;
+      RasterLight l;
+      l.Type = RasterLightType::SceneLight;
+      l.Position[0] = 5;
+      l.Position[1] = -3;
+      l.Position[2] = 8;
+      l.Color[2] = 0.5;
+      sc.Lights.push_back(l);
+    }
+    RasterLighting L;
+    PrepareLighting(sc, L);
+    SL_CHECK(L.Complexity == lights);
+    for (int variant = 0; variant < 8; ++variant)
+    {
+      RasterMesh m;
+      m.Colors = (variant & 1) ? reinterpret_cast<const std::uint8_t*>(c.data()) : nullptr;
+      m.Material.Specular = (variant & 2) ? 0.6 : 0.0;
+      m.Material.SpecularPower = 7;
+      m.Material.Ambient = 0.15;
+      m.Material.Diffuse = 0.75;
+      RasterShadeMaterial mat;
+      PrepareShadeMaterial(m, mat);
+      const bool parallel = (variant & 4) != 0;
+      ShadeVertices(L, mat, parallel, p.data(), nn.data(), c.data(), a.data(), n, false);
+      ShadeVertices(L, mat, parallel, p.data(), nn.data(), c.data(), b.data(), n, true);
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        mismatches += a[i] != b[i] ? 1 : 0;
+      }
+      ++cases;
+    }
+  }
+  std::printf("vertex shader: %zu of %zu vertices differ between the scalar and vector loops\n", mismatches,
+    cases * n);
+  SL_CHECK(mismatches == 0);
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -513,5 +610,6 @@ int main()
   TestClosedSphere();
   TestThreadsAndSizes();
   TestSimdLevels();
+  TestShadeVertices();
   return sortlast::test::Result();
 }
