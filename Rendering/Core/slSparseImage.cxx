@@ -584,9 +584,25 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
       }
       return sizeof(SparseHeader) + 7 * A + 8 * pairs;
     }
+    if (A == 0) // nothing active: header + runs
+    {
+      SparseHeader h;
+      h.Format = SparseHeader::Sparse;
+      h.Pixels = static_cast<std::uint32_t>(n);
+      h.Runs = static_cast<std::uint32_t>(pairs);
+      h.Active = 0;
+      h.X0 = h.Y0 = h.X1 = h.Y1 = 0;
+      WriteHeader(out.data(), h);
+      std::memcpy(bytesOut, scratchRuns.data(), 8 * pairs);
+      if (bounds)
+      {
+        *bounds = PixelRect();
+      }
+      return sizeof(SparseHeader) + 8 * pairs;
+    }
     scratchRuns.clear();
   }
-  // General path (translucent alphas, no active pixel, or Raw).
+  // General path (translucent alphas, or Raw).
   RunBuilder b{ scratchRuns, out.data() + 4 };
   b.W = w;
   DriveSpan(b, color, depth, w, begin, end, rect, rowMap);
