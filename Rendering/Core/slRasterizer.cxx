@@ -756,6 +756,91 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
 {
   // Mode 0: flat colour, 1: interpolated colour, 2: Phong visibility buffer
   // (+ interpolated base colour).
+#if SL_RASTER_AVX2
+  if (this->UseAvx2)
+  {
+    // Vector loops for triangles with vertices within 64 pixels: every edge
+    // value over the box (and 16 pixels past it) fits 30 bits, so the edge
+    // setup below is exact in int32 too.
+    const std::int32_t ex0 = std::min(tri.X[0], std::min(tri.X[1], tri.X[2]));
+    const std::int32_t ex1 = std::max(tri.X[0], std::max(tri.X[1], tri.X[2]));
+    const std::int32_t ey0 = std::min(tri.Y[0], std::min(tri.Y[1], tri.Y[2]));
+    const std::int32_t ey1 = std::max(tri.Y[0], std::max(tri.Y[1], tri.Y[2]));
+    if (ex1 - ex0 <= 64 * RasterSubpixelScale && ey1 - ey0 <= 64 * RasterSubpixelScale)
+    {
+      SmallArgs a;
+      a.Color = this->Image->Color.data();
+      a.Depth = this->Image->Depth.data();
+      a.Visibility = this->Visibility.empty() ? nullptr : this->Visibility.data();
+      a.Bary = this->Bary.empty() ? nullptr : this->Bary.data();
+      a.Counter = this->Counter;
+      a.Width = this->Width;
+      a.PhongFrame = this->Shading == RasterShading::Phong;
+      const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
+      const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
+      a.Linear = wmax <= wmin * 1.005f;
+      a.X0 = tri.MinX;
+      a.X1 = tri.MaxX;
+      a.Y0 = y0;
+      a.Y1 = y1;
+      const std::int32_t cx = tri.MinX * RasterSubpixelScale + RasterSubpixelScale / 2;
+      const std::int32_t cy = y0 * RasterSubpixelScale + RasterSubpixelScale / 2;
+      for (int k = 0; k < 3; ++k)
+      {
+        const int ka = k == 2 ? 0 : k + 1;
+        const int kb = k == 0 ? 2 : k - 1;
+        const std::int32_t dx = tri.X[kb] - tri.X[ka];
+        const std::int32_t dy = tri.Y[kb] - tri.Y[ka];
+        a.Bias[k] = -(static_cast<int>(dy > 0) | (static_cast<int>(dy == 0) & static_cast<int>(dx > 0)));
+        a.E[k] = dx * (cy - tri.Y[ka]) - dy * (cx - tri.X[ka]) + a.Bias[k];
+        a.Sx[k] = -dy * RasterSubpixelScale;
+        a.Sy[k] = dx * RasterSubpixelScale;
+      }
+      a.ZOrigin = tri.ZOrigin;
+      a.DzDx = tri.DzDx;
+      a.DzDy = tri.DzDy;
+      a.MinY = tri.MinY;
+      a.InvA = tri.InvArea;
+      a.IW[0] = iw0;
+      a.IW[1] = iw1;
+      a.IW[2] = iw2;
+      if (Mode != 0)
+      {
+        float u0[4], u1[4], u2[4];
+        Unpack(tri.Rgba[0], u0);
+        Unpack(tri.Rgba[1], u1);
+        Unpack(tri.Rgba[2], u2);
+        for (int j = 0; j < 4; ++j)
+        {
+          a.C0[j] = u0[j] + 0.5f;
+          a.D1[j] = u1[j] - u0[j];
+          a.D2[j] = u2[j] - u0[j];
+        }
+      }
+      else
+      {
+        std::fill(a.C0, a.C0 + 4, 0.0f);
+        std::fill(a.D1, a.D1 + 4, 0.0f);
+        std::fill(a.D2, a.D2 + 4, 0.0f);
+      }
+      a.Rgba0 = tri.Rgba[0];
+      a.Vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
+      if (Mode != 2 && this->UseAvx512)
+      {
+        const int w = tri.MaxX - tri.MinX + 1;
+        if (w <= 4)
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 4>(a);
+        else if (w <= 8)
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 8>(a);
+        else
+          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 16>(a);
+        return;
+      }
+      RasterSmallAvx2<Mode, Count>(a);
+      return;
+    }
+  }
+#endif
   const int x0 = tri.MinX, x1 = tri.MaxX;
   const std::int64_t cx = static_cast<std::int64_t>(x0) * RasterSubpixelScale + RasterSubpixelScale / 2;
   const std::int64_t cy = static_cast<std::int64_t>(y0) * RasterSubpixelScale + RasterSubpixelScale / 2;
@@ -879,71 +964,6 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     }
     return;
   }
-#if SL_RASTER_AVX2
-  if (this->UseAvx2)
-  {
-    const std::int32_t ex0 = std::min(tri.X[0], std::min(tri.X[1], tri.X[2]));
-    const std::int32_t ex1 = std::max(tri.X[0], std::max(tri.X[1], tri.X[2]));
-    const std::int32_t ey0 = std::min(tri.Y[0], std::min(tri.Y[1], tri.Y[2]));
-    const std::int32_t ey1 = std::max(tri.Y[0], std::max(tri.Y[1], tri.Y[2]));
-    if (ex1 - ex0 <= 64 * RasterSubpixelScale && ey1 - ey0 <= 64 * RasterSubpixelScale)
-    {
-      SmallArgs a;
-      a.Color = color;
-      a.Depth = depth;
-      a.Visibility = this->Visibility.empty() ? nullptr : this->Visibility.data();
-      a.Bary = this->Bary.empty() ? nullptr : this->Bary.data();
-      a.Counter = this->Counter;
-      a.Width = W;
-      a.PhongFrame = phongFrame;
-      a.Linear = linear;
-      a.X0 = x0;
-      a.X1 = x1;
-      a.Y0 = y0;
-      a.Y1 = y1;
-      for (int k = 0; k < 3; ++k)
-      {
-        a.E[k] = static_cast<std::int32_t>(e[k]);
-        a.Sx[k] = static_cast<std::int32_t>(sx[k]);
-        a.Sy[k] = static_cast<std::int32_t>(sy[k]);
-        a.Bias[k] = static_cast<std::int32_t>(bias[k]);
-      }
-      a.ZOrigin = tri.ZOrigin;
-      a.DzDx = dzdx;
-      a.DzDy = tri.DzDy;
-      a.MinY = tri.MinY;
-      a.InvA = invA;
-      a.IW[0] = iw0;
-      a.IW[1] = iw1;
-      a.IW[2] = iw2;
-      float u0[4], u1[4], u2[4];
-      Unpack(tri.Rgba[0], u0);
-      Unpack(tri.Rgba[1], u1);
-      Unpack(tri.Rgba[2], u2);
-      for (int j = 0; j < 4; ++j)
-      {
-        a.C0[j] = u0[j] + 0.5f;
-        a.D1[j] = u1[j] - u0[j];
-        a.D2[j] = u2[j] - u0[j];
-      }
-      a.Rgba0 = tri.Rgba[0];
-      a.Vis = vis;
-      if (Mode != 2 && this->UseAvx512)
-      {
-        const int w = x1 - x0 + 1;
-        if (w <= 4)
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 4>(a);
-        else if (w <= 8)
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 8>(a);
-        else
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 16>(a);
-        return;
-      }
-      RasterSmallAvx2<Mode, Count>(a);
-      return;
-    }
-  }
-#endif
   if (x1 - x0 < 8 && y1 - y0 < 8)
   {
     // Small triangle: one 64-bit coverage mask for the whole box (8 bits a
