@@ -25,6 +25,13 @@ SYSTEMS = [("adk_open.pdb", None, 3), ("random_100k", 100000, 2), ("random_1M", 
 if os.environ.get("SPHERES_BENCH_QUICK"):
     SYSTEMS = SYSTEMS[:1]
 REPEATS = 3
+# World tolerances (unit sphere) of the per-mode triangle-count sweep, and our
+# tolerance-mode configurations (SphereFamily, SpherePlacement).
+TOLS = [float(t) for t in numpy.geomspace(2e-4, 0.1, 19)]
+CONFIGS = [("icosphere levels, inscribed", "Icosphere Levels", "Inscribed"),
+           ("icosphere levels, balanced", "Icosphere Levels", "Balanced"),
+           ("geodesic, inscribed", "Geodesic Frequencies", "Inscribed"),
+           ("geodesic, balanced (the default: Auto)", "Geodesic Frequencies", "Auto")]
 
 
 def mesh_error(points, tris):
@@ -132,23 +139,31 @@ def best_uv(target, square=False):
         e, n = uv_error(r, r)
         return dict(theta=r, phi=r, error=e, triangles=n)
     best = None
+    prev = None
     # The optimum sits near theta = 1.5 t_lb (about 2.1 phi) at every level
     # measured; [1.1, 2.0] t_lb brackets it with margin.
     for t in range(max(3, int(1.1 * t_lb) - 2), int(2.0 * t_lb) + 4):
         if best is not None and 4 * t > best["triangles"]:
             break
-        hi = p_lb
-        while uv_error(t, hi)[0] > target and hi < 8192:
-            hi *= 2
-        if uv_error(t, hi)[0] > target:
-            continue
-        lo = max(3, min(p_lb, hi // 2))
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if uv_error(t, mid)[0] <= target:
-                hi = mid
-            else:
-                lo = mid + 1
+        if prev is not None and uv_error(t, prev)[0] <= target:
+            # More theta never needs more phi: walk down from the previous theta's phi.
+            hi = prev
+            while hi > 3 and uv_error(t, hi - 1)[0] <= target:
+                hi -= 1
+        else:
+            hi = p_lb
+            while uv_error(t, hi)[0] > target and hi < 8192:
+                hi *= 2
+            if uv_error(t, hi)[0] > target:
+                continue
+            lo = max(3, min(p_lb, hi // 2))
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if uv_error(t, mid)[0] <= target:
+                    hi = mid
+                else:
+                    lo = mid + 1
+        prev = hi
         e, n = uv_error(t, hi)
         if best is None or n < best["triangles"]:
             best = dict(theta=t, phi=hi, error=e, triangles=n)
@@ -192,6 +207,15 @@ def anchors(work):
         print("level %d: ico %d tris err %.3g | UV %dx%d %d tris err %.3g | square %d: %d tris" % (
             lv["level"], lv["triangles"], lv["error"], uv["theta"], uv["phi"], uv["triangles"],
             uv["error"], sq["theta"], sq["triangles"]), flush=True)
+    if "sweep" not in res:
+        res["sweep"] = []
+        for tol in TOLS:
+            uv = best_uv(tol)
+            # The same UV sphere pushed out like our Balanced placement: its
+            # two-sided error is e/(2-e), so it may have e up to 2 tol/(1+tol).
+            uvb = best_uv(2 * tol / (1 + tol))
+            res["sweep"].append(dict(tol=tol, uv=uv, uv_balanced=uvb))
+        print("sweep: UV spheres for %d tolerances" % len(TOLS), flush=True)
     for name, n, level in SYSTEMS:
         p, r, z, rgb = load_atoms(work, name)
         target = next(l["error"] for l in levels if l["level"] == level)
@@ -306,6 +330,28 @@ def ours(work, plugin):
         Delete(m)
         Delete(mb)
     json.dump(levels, open(os.path.join(work, "ico_levels.json"), "w"), indent=1)
+    # Tolerance sweep: one atom of radius 1, World Tolerance = tol, each
+    # configuration; the measured two-sided max distance of its output.
+    sweep_path = os.path.join(work, "sweep.json")
+    if not os.path.exists(sweep_path):
+        sweep = []
+        for tol in TOLS:
+            row = dict(tol=tol, ours={})
+            for label, family, placement in CONFIGS:
+                m = MolecularSpheres(Input=tp, TessellationMode="World Tolerance", WorldTolerance=tol,
+                                     SphereFamily=family, SpherePlacement=placement, GenerateColors=0,
+                                     GenerateNormals=0, OutputPointsPrecision="Double")
+                out = sm.Fetch(m)
+                t = polydata_triangles(out)
+                pp = vtk_to_numpy(out.GetPoints().GetData())
+                e = mesh_error(pp, t)
+                rr = numpy.linalg.norm(pp, axis=1)
+                measured = max(float(rr.max()) - 1.0, 1.0 - float(rr.min()) * (1.0 - e))
+                row["ours"][label] = dict(triangles=int(len(t)), measured_error=measured)
+                assert measured <= tol * (1 + 1e-9) + 1e-15, (label, tol, measured)
+                Delete(m)
+            sweep.append(row)
+        json.dump(sweep, open(sweep_path, "w"), indent=1)
     res = []
     for name, n, level in SYSTEMS:
         p, r, z, rgb = load_atoms(work, name)
@@ -322,8 +368,19 @@ def ours(work, plugin):
         src = TrivialProducer()
         src.GetClientSideObject().SetOutput(pd)
         entry = dict(name=name, atoms=int(len(r)), level=level)
-        for threads in (1, 0):
-            m = MolecularSpheres(Input=src, Level=level, NumberOfThreads=threads)
+        target = levels[level]["error"] * float(r.max())
+        # ours: Fixed Level, all threads; ours_1thread; ours_nopopulate: all
+        # threads, fresh pages faulted one by one (the session-1 path);
+        # ours_tolerance: World Tolerance = the same max error, default meshes
+        # (geodesic frequencies, balanced), all threads.
+        variants = [("ours_1thread", dict(Level=level, NumberOfThreads=1)),
+                    ("ours", dict(Level=level, NumberOfThreads=0)),
+                    ("ours_nopopulate", dict(Level=level, NumberOfThreads=0, PopulateOutput=0)),
+                    ("ours_tolerance", dict(TessellationMode="World Tolerance", WorldTolerance=target,
+                                            NumberOfThreads=0))]
+        for key, props in variants:
+            threads = props["NumberOfThreads"]
+            m = MolecularSpheres(Input=src, **props)
             best = cpu = None
             for rep in range(2 if len(r) > 200000 else REPEATS):
                 m.Seed = rep + 1  # any property change re-executes
@@ -334,13 +391,16 @@ def ours(work, plugin):
                 cpu = dc if cpu is None else min(cpu, dc)
             info = m.GetDataInformation()
             tris = info.GetNumberOfCells()
-            key = "ours_1thread" if threads == 1 else "ours"
+            npts = info.GetNumberOfPoints()
+            # Bytes written: float points and normals, uchar colours, 32-bit connectivity and offsets.
+            written = 27.0 * npts + 12.0 * tris + 4.0 * (tris + 1)
             entry[key] = dict(seconds=best, cpu_seconds=cpu, triangles=int(tris), tri_per_s=tris / best,
                               bytes_per_tri=info.GetMemorySize() * 1024.0 / tris,
-                              max_error=levels[level]["error"] * float(r.max()),
+                              written_bytes_per_tri=written / tris, points_per_tri=npts / tris,
+                              max_error=target,  # tolerance mode: bounded by it (core tests)
                               threads=threads or os.cpu_count())
-            print("%s ours (threads %s): %.3f s, %d tris, %.3g tri/s, %.1f B/tri" % (
-                name, threads or "all", best, tris, tris / best, info.GetMemorySize() * 1024.0 / tris), flush=True)
+            print("%s %s (threads %s): %.3f s, %d tris, %.3g tri/s, %.1f B/tri" % (
+                name, key, threads or "all", best, tris, tris / best, info.GetMemorySize() * 1024.0 / tris), flush=True)
             Delete(m)
         Delete(src)
         del pd, pts
@@ -398,7 +458,9 @@ def report(work, outdir):
     for s in anc["systems"]:
         o = mine[s["name"]]
         rows = [("ours (all threads)", o["ours"]), ("ours (1 thread)", o["ours_1thread"]),
-                ("vtkGlyph3D + vtkSphereSource %dx%d" % (s["glyph"]["theta"], s["glyph"]["phi"]), s["glyph"])]
+                ("ours, no populate (session 1's path, all threads)", o["ours_nopopulate"]),
+                ("ours, World Tolerance = same error (geodesic, balanced; all threads)", o["ours_tolerance"]),
+                ("vtkGlyph3D + vtkSphereSource %dx%d (1 thread)" % (s["glyph"]["theta"], s["glyph"]["phi"]), s["glyph"])]
         ab = s["atom_ball"]
         if "skipped" not in ab:
             rows.append(("vtkMoleculeToAtomBallFilter res %d" % ab["resolution"], ab))
@@ -415,11 +477,67 @@ def report(work, outdir):
             lines.append("| %s | %d | | vtkMoleculeToAtomBallFilter | skipped: %s | | | | | | | |" % (
                 s["name"], s["atoms"], ab["skipped"]))
         summary["systems"].append(sysent)
+    # Same max error, whole system: wall time of ours (tolerance mode) vs the anchors.
+    lines += ["", "Same maximum error, whole system (wall time; ours in World Tolerance mode with the default "
+              "meshes, all threads, vs each anchor as VTK makes it):", ""]
+    for s in anc["systems"]:
+        o = mine[s["name"]]["ours_tolerance"]
+        parts = ["vtkGlyph3D %.3f s -> %.3f" % (s["glyph"]["seconds"], o["seconds"] / s["glyph"]["seconds"])]
+        if "skipped" not in s["atom_ball"]:
+            parts.append("vtkMoleculeToAtomBallFilter %.3f s -> %.3f" % (
+                s["atom_ball"]["seconds"], o["seconds"] / s["atom_ball"]["seconds"]))
+        lines.append("- %s: ours %.3f s, %d triangles (max error bound %.4g); %s" % (
+            s["name"], o["seconds"], o["triangles"], o["max_error"], "; ".join(parts)))
+    # Per-mode triangle counts: the tolerance sweep.
+    sweep = json.load(open(os.path.join(work, "sweep.json")))
+    asw = {round(r["tol"], 15): r for r in anc["sweep"]}
+    lines += ["", "## Triangles per mode at equal max error (unit sphere, World Tolerance sweep)", "",
+              "Each configuration's filter output for one atom of radius 1 at World Tolerance = tol "
+              "(its measured two-sided max distance, checked <= tol), against VTK's fewest-triangle "
+              "(theta, phi) UV sphere meeting tol as VTK makes it (inscribed), and against the same UV "
+              "sphere pushed out like our Balanced placement (like for like). Screen Tolerance is this "
+              "sweep per atom, with tol = PixelTolerance / (the pixels per world unit bound of the atom); "
+              "Fixed Level is the level table above.", "",
+              "| tol | UV | UV balanced | " + " | ".join(c[0] for c in CONFIGS) + " |",
+              "|---|---|---|" + "---|" * len(CONFIGS)]
+    per = {c[0]: [] for c in CONFIGS}
+    perb = {c[0]: [] for c in CONFIGS}
+    for row in sweep:
+        a = asw[round(row["tol"], 15)]
+        cells = []
+        for c in CONFIGS:
+            t = row["ours"][c[0]]["triangles"]
+            per[c[0]].append(t / a["uv"]["triangles"])
+            perb[c[0]].append(t / a["uv_balanced"]["triangles"])
+            cells.append("%d (%.2f)" % (t, t / a["uv"]["triangles"]))
+        lines.append("| %.3g | %d | %d | %s |" % (row["tol"], a["uv"]["triangles"], a["uv_balanced"]["triangles"],
+                                                 " | ".join(cells)))
+    lines += ["", "| configuration | ours / UV: median | max | ours / balanced UV: median | max |", "|---|---|---|---|---|"]
+    mode_summary = {}
+    for c in CONFIGS:
+        v, vb = sorted(per[c[0]]), sorted(perb[c[0]])
+        mode_summary[c[0]] = dict(median=v[len(v) // 2], max=v[-1], median_vs_balanced_uv=vb[len(vb) // 2],
+                                  max_vs_balanced_uv=vb[-1])
+        lines.append("| %s | %.3f | %.3f | %.3f | %.3f |" % (c[0], v[len(v) // 2], v[-1], vb[len(vb) // 2], vb[-1]))
+    summary["tolerance_sweep"] = dict(rows=sweep, uv=anc["sweep"], summary=mode_summary)
+    # The equilateral bound.
+    import math
+    eq = 8 * math.pi / (3 * math.sqrt(3))
+    uvet = [r["uv"]["error"] * r["uv"]["triangles"] for r in anc["table"]]
+    lines += ["", "Bound: an inscribed triangle of circumradius rc has error 1 - sqrt(1 - rc^2) ~ rc^2/2; the "
+              "equilateral one covers the most area, (3 sqrt 3 / 4) rc^2, so T triangles covering 4 pi need "
+              "error x T >= 8 pi / (3 sqrt 3) = %.3f. Measured error x triangles: icosphere levels %s; geodesic "
+              "frequencies 5.0-5.1 (core test TestSphereTessellation prints them); VTK's best UV sphere %s "
+              "(-> pi^2 = 9.87). So an inscribed mesh cannot go below ~%.2f of the UV sphere, and the "
+              "geodesic family reaches ~%.2f." % (
+                  eq, ", ".join("%.2f" % (r["ico_error"] * r["ico_triangles"]) for r in anc["table"]),
+                  ", ".join("%.2f" % v for v in uvet), eq / uvet[-1], 5.05 / uvet[-1])]
     # Targets.
     g = [mine[s["name"]]["ours"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
     g1 = [mine[s["name"]]["ours_1thread"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
     gc = [(mine[s["name"]]["ours_1thread"]["triangles"] / mine[s["name"]]["ours_1thread"]["cpu_seconds"]) /
           (s["glyph"]["triangles"] / s["glyph"]["cpu_seconds"]) for s in anc["systems"]]
+    gnp = [mine[s["name"]]["ours_nopopulate"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
     load = open("/proc/loadavg").read().split()[:3]
     tri = [r["ico_triangles"] / r["uv"]["triangles"] for r in anc["table"]]
     trisq = [r["ico_triangles"] / r["uv_square"]["triangles"] for r in anc["table"]]
@@ -428,13 +546,25 @@ def report(work, outdir):
         tri_per_s_vs_glyph_min=min(g), tri_per_s_vs_glyph_1thread_min=min(g1),
         tri_per_cpu_s_vs_glyph_1thread_min=min(gc), target_tri_per_s=10.0, loadavg=load,
         ico_over_uv_triangles_max=max(tri), ico_over_square_uv_triangles_max=max(trisq),
-        balanced_ico_over_uv_triangles_max=max(trib), target_ico_over_uv=0.5)
+        balanced_ico_over_uv_triangles_max=max(trib), target_ico_over_uv=0.5,
+        tri_per_s_vs_glyph_before_min=min(gnp),
+        tolerance_modes=mode_summary)
     lines += ["", "## Targets", "",
               "- triangles/s vs vtkGlyph3D (target >= 10x), per system (%s): wall, all threads: %s; "
               "wall, 1 thread: %s; triangles per CPU-second, 1 thread (robust to load): %s -> %s" % (
                   ", ".join(s["name"] for s in anc["systems"]),
                   ", ".join("%.1fx" % v for v in g), ", ".join("%.1fx" % v for v in g1),
                   ", ".join("%.1fx" % v for v in gc), "met" if min(g) >= 10 else "NOT met (wall, all threads)"),
+              "- triangles per mode at equal max error vs VTK's UV sphere (target <= 0.5), tolerance modes "
+              "(World and Screen Tolerance; sweep above), median / max over the tolerances: %s" % "; ".join(
+                  "%s %.3f / %.3f" % (k, v["median"], v["max"]) for k, v in mode_summary.items()),
+              "- threads: vtkGlyph3D (VTK 9.2.6) is serial, 1 thread (its CPU time equals its wall time above); "
+              "ours 'all threads' = %d threads (std::thread, NumberOfThreads 0), 'ours (1 thread)' is the "
+              "same-thread-count comparison" % os.cpu_count(),
+              "- before (session 1's path: no MADV_POPULATE_WRITE, all threads) vs glyph: %s" % (
+                  ", ".join("%.1fx" % v for v in gnp)),
+              "- cold runs only: every execution allocates fresh output arrays (vtkGlyph3D likewise); no "
+              "reuse of the previous output's memory is done, so there is no warm number",
               "- load average when the report was written: %s (2 cores, shared with other builds)" % " ".join(load),
               "- icosphere / UV-sphere triangles at equal max error (target <= 0.5):",
               "  - inscribed icosphere vs VTK's best (theta, phi) UV sphere: %s -> %s" % (
@@ -448,7 +578,11 @@ def report(work, outdir):
                                        "met" if max(trib) <= 0.5 else "NOT met"),
               "", "Bytes per triangle: the output's GetActualMemorySize over its triangles (points, "
               "normals, colours, cells). Ours: float points, float normals, uchar colours, 32-bit "
-              "cell arrays; VTK's glyph output: float points and normals, uchar colours, 64-bit cells."]
+              "cell arrays; VTK's glyph output: float points and normals, uchar colours, 64-bit cells. "
+              "Written by ours per triangle: %s (points/triangle %s: each shared vertex written once; "
+              "12 B connectivity + 4 B offsets + (12 points + 12 normals + 3 colours) per point)." % (
+                  ", ".join("%s %.2f B" % (n, mine[n]["ours"]["written_bytes_per_tri"]) for n in mine),
+                  ", ".join("%.3f" % mine[n]["ours"]["points_per_tri"] for n in mine))]
     os.makedirs(outdir, exist_ok=True)
     open(os.path.join(outdir, "spheres.md"), "w").write("\n".join(lines) + "\n")
     json.dump(dict(summary, raw=dict(levels=levels, anchors=anc, ours_rounds=our_rounds)),

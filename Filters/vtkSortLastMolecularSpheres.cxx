@@ -15,6 +15,7 @@
 #include "vtkPointSet.h"
 #include "vtkPoints.h"
 #include "vtkPolyData.h"
+#include "vtkSmartPointer.h"
 #include "vtkTypeInt32Array.h"
 #include "vtkTypeInt64Array.h"
 #include "vtkUnsignedCharArray.h"
@@ -30,6 +31,17 @@
 #include <vector>
 
 vtkStandardNewMacro(vtkSortLastMolecularSpheres);
+
+// The previous output's arrays (ReuseOutputMemory) and what they were made from.
+struct vtkSortLastMolecularSpheres::Previous
+{
+  vtkSmartPointer<vtkDataArray> Points, Normals, Colors, Offsets, Connectivity;
+  vtkMTimeType PointsTime = 0, NormalsTime = 0, ColorsTime = 0, OffsetsTime = 0, ConnTime = 0;
+  std::vector<std::int16_t> AtomLevel;
+  std::vector<std::int64_t> KeptBonds;
+  int BondResolution = -1;
+  int Family = -1;
+};
 
 namespace
 {
@@ -142,6 +154,7 @@ vtkSortLastMolecularSpheres::vtkSortLastMolecularSpheres()
 
 vtkSortLastMolecularSpheres::~vtkSortLastMolecularSpheres()
 {
+  this->Kept.reset();
   this->SetRadiusArrayName(nullptr);
   this->SetColorArrayName(nullptr);
 }
@@ -159,6 +172,12 @@ int vtkSortLastMolecularSpheres::RequestData(
 {
   vtkDataObject* input = vtkDataObject::GetData(inputVector[0], 0);
   vtkPolyData* output = vtkPolyData::GetData(outputVector, 0);
+  // Drop the previous output's references (the executive normally did), so
+  // that the arrays only this filter still holds can be reused below.
+  output->Initialize();
+  this->LastReuse = 0;
+  if (!this->ReuseOutputMemory)
+    this->Kept.reset();
   this->SkippedRadiusAtoms = this->SkippedPositionAtoms = this->SkippedBonds = 0;
   this->AtomsOverBound = 0;
   this->MaxWorldError = this->MaxPixelError = 0;
@@ -393,67 +412,134 @@ int vtkSortLastMolecularSpheres::RequestData(
 
   const vtkIdType np = plan.NumberOfPoints, nt = plan.NumberOfTriangles;
   sortlast::MolecularOutput out;
-  vtkNew<vtkPoints> outPoints;
-  if (plan.DoublePoints)
+  // Arrays: the previous output's when only this filter holds them and they
+  // fit exactly (ReuseOutputMemory), else fresh ones of exactly the right size.
+  Previous* prev = this->ReuseOutputMemory ? this->Kept.get() : nullptr;
+  auto reusable = [](vtkDataArray* a, vtkMTimeType t, int type, vtkIdType tuples, int comps) {
+    return a && a->GetReferenceCount() == 1 && a->GetMTime() == t && a->GetDataType() == type &&
+      a->GetNumberOfTuples() == tuples && a->GetNumberOfComponents() == comps;
+  };
+  auto fresh = [](vtkDataArray* a, vtkIdType tuples, int comps) {
+    a->SetNumberOfComponents(comps);
+    a->SetNumberOfTuples(tuples);
+    return vtkSmartPointer<vtkDataArray>::Take(a);
+  };
+  const bool ids32 = sortlast::Fits32BitIds(plan);
+  const int idType = ids32 ? VTK_TYPE_INT32 : VTK_TYPE_INT64;
+  vtkSmartPointer<vtkDataArray> pts, nrm, col, off, conn;
+  bool reused = false;
+  if (prev && reusable(prev->Points, prev->PointsTime, plan.DoublePoints ? VTK_DOUBLE : VTK_FLOAT, np, 3))
   {
-    vtkNew<vtkDoubleArray> a;
-    a->SetNumberOfComponents(3);
-    a->SetNumberOfTuples(np);
-    out.PointsD = a->GetPointer(0);
-    outPoints->SetData(a);
+    pts = prev->Points;
+    reused = true;
   }
   else
-  {
-    vtkNew<vtkFloatArray> a;
-    a->SetNumberOfComponents(3);
-    a->SetNumberOfTuples(np);
-    out.PointsF = a->GetPointer(0);
-    outPoints->SetData(a);
-  }
-  vtkNew<vtkFloatArray> normals;
+    pts = plan.DoublePoints ? fresh(vtkDoubleArray::New(), np, 3) : fresh(vtkFloatArray::New(), np, 3);
   if (this->GenerateNormals)
   {
-    normals->SetName("Normals");
-    normals->SetNumberOfComponents(3);
-    normals->SetNumberOfTuples(np);
-    out.Normals = normals->GetPointer(0);
+    if (prev && reusable(prev->Normals, prev->NormalsTime, VTK_FLOAT, np, 3))
+      nrm = prev->Normals;
+    else
+      nrm = fresh(vtkFloatArray::New(), np, 3);
   }
-  vtkNew<vtkUnsignedCharArray> colors;
   if (in.Colors)
   {
-    colors->SetName("Colors");
-    colors->SetNumberOfComponents(3);
-    colors->SetNumberOfTuples(np);
-    out.Colors = colors->GetPointer(0);
+    if (prev && reusable(prev->Colors, prev->ColorsTime, VTK_UNSIGNED_CHAR, np, 3))
+      col = prev->Colors;
+    else
+      col = fresh(vtkUnsignedCharArray::New(), np, 3);
   }
-  vtkNew<vtkCellArray> polys;
-  if (sortlast::Fits32BitIds(plan))
+  const bool topoReusable = prev && reusable(prev->Offsets, prev->OffsetsTime, idType, nt + 1, 1) &&
+    reusable(prev->Connectivity, prev->ConnTime, idType, 3 * nt, 1);
+  if (topoReusable)
   {
-    vtkNew<vtkTypeInt32Array> offsets, conn;
-    offsets->SetNumberOfTuples(nt + 1);
-    conn->SetNumberOfTuples(3 * nt);
-    out.Offsets32 = offsets->GetPointer(0);
-    out.Connectivity32 = conn->GetPointer(0);
-    sortlast::GenerateMolecularSpheres(in, opt, plan, out);
-    polys->SetData(offsets, conn);
+    off = prev->Offsets;
+    conn = prev->Connectivity;
   }
   else
   {
-    vtkNew<vtkTypeInt64Array> offsets, conn;
-    offsets->SetNumberOfTuples(nt + 1);
-    conn->SetNumberOfTuples(3 * nt);
-    out.Offsets64 = reinterpret_cast<std::int64_t*>(offsets->GetPointer(0));
-    out.Connectivity64 = reinterpret_cast<std::int64_t*>(conn->GetPointer(0));
-    sortlast::GenerateMolecularSpheres(in, opt, plan, out);
-    polys->SetData(offsets, conn);
+    off = ids32 ? fresh(vtkTypeInt32Array::New(), nt + 1, 1) : fresh(vtkTypeInt64Array::New(), nt + 1, 1);
+    conn = ids32 ? fresh(vtkTypeInt32Array::New(), 3 * nt, 1) : fresh(vtkTypeInt64Array::New(), 3 * nt, 1);
   }
+  // The same levels, bonds and family: the topology (and, without bonds, the
+  // normals) already in the reused arrays is what would be written.
+  const bool sameShape = prev && prev->AtomLevel == plan.AtomLevel && prev->KeptBonds == plan.KeptBonds &&
+    prev->BondResolution == plan.BondResolution && prev->Family == int(plan.Family);
+  const bool skipTopology = topoReusable && sameShape;
+  const bool skipNormals = skipTopology && plan.KeptBonds.empty() && nrm && nrm.Get() == prev->Normals.Get();
+  this->LastReuse = skipTopology ? 2 : (reused ? 1 : 0);
 
+  if (plan.DoublePoints)
+    out.PointsD = static_cast<double*>(pts->GetVoidPointer(0));
+  else
+    out.PointsF = static_cast<float*>(pts->GetVoidPointer(0));
+  if (nrm && !skipNormals)
+    out.Normals = static_cast<float*>(nrm->GetVoidPointer(0));
+  if (col)
+    out.Colors = static_cast<unsigned char*>(col->GetVoidPointer(0));
+  if (!skipTopology)
+  {
+    if (ids32)
+    {
+      out.Offsets32 = static_cast<std::int32_t*>(off->GetVoidPointer(0));
+      out.Connectivity32 = static_cast<std::int32_t*>(conn->GetVoidPointer(0));
+    }
+    else
+    {
+      out.Offsets64 = static_cast<std::int64_t*>(off->GetVoidPointer(0));
+      out.Connectivity64 = static_cast<std::int64_t*>(conn->GetVoidPointer(0));
+    }
+  }
+  // (No id pointers: no cells written. Reused pages are mapped already.)
+  opt.PopulateOutput = opt.PopulateOutput && !reused;
+  sortlast::GenerateMolecularSpheres(in, opt, plan, out);
+  for (vtkDataArray* a : { pts.Get(), nrm.Get(), col.Get() })
+    if (a)
+      a->Modified();
+  if (!skipTopology)
+  {
+    off->Modified();
+    conn->Modified();
+  }
+  if (nrm)
+    nrm->SetName("Normals");
+  if (col)
+    col->SetName("Colors");
+
+  vtkNew<vtkPoints> outPoints;
+  outPoints->SetData(pts);
+  vtkNew<vtkCellArray> polys;
+  if (ids32)
+    polys->SetData(vtkTypeInt32Array::SafeDownCast(off), vtkTypeInt32Array::SafeDownCast(conn));
+  else
+    polys->SetData(vtkTypeInt64Array::SafeDownCast(off), vtkTypeInt64Array::SafeDownCast(conn));
+
+  if (this->ReuseOutputMemory)
+  {
+    if (!this->Kept)
+      this->Kept.reset(new Previous);
+    Previous& k = *this->Kept;
+    k.Points = pts;
+    k.Normals = nrm;
+    k.Colors = col;
+    k.Offsets = off;
+    k.Connectivity = conn;
+    k.PointsTime = pts->GetMTime();
+    k.NormalsTime = nrm ? nrm->GetMTime() : 0;
+    k.ColorsTime = col ? col->GetMTime() : 0;
+    k.OffsetsTime = off->GetMTime();
+    k.ConnTime = conn->GetMTime();
+    k.AtomLevel = plan.AtomLevel;
+    k.KeptBonds = plan.KeptBonds;
+    k.BondResolution = plan.BondResolution;
+    k.Family = int(plan.Family);
+  }
   output->SetPoints(outPoints);
   output->SetPolys(polys);
-  if (this->GenerateNormals)
-    output->GetPointData()->SetNormals(normals);
-  if (in.Colors)
-    output->GetPointData()->SetScalars(colors);
+  if (nrm)
+    output->GetPointData()->SetNormals(nrm);
+  if (col)
+    output->GetPointData()->SetScalars(col);
   return 1;
 }
 
@@ -489,6 +575,8 @@ void vtkSortLastMolecularSpheres::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "OutputPointsPrecision: " << this->OutputPointsPrecision << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "PopulateOutput: " << this->PopulateOutput << "\n";
+  os << indent << "ReuseOutputMemory: " << this->ReuseOutputMemory << "\n";
+  os << indent << "LastReuse: " << this->LastReuse << "\n";
   os << indent << "SkippedRadiusAtoms: " << this->SkippedRadiusAtoms << "\n";
   os << indent << "SkippedPositionAtoms: " << this->SkippedPositionAtoms << "\n";
   os << indent << "SkippedBonds: " << this->SkippedBonds << "\n";

@@ -71,6 +71,8 @@
 #include "SortLastFiltersModule.h"
 #include "vtkPolyDataAlgorithm.h"
 
+#include <memory>
+
 class SORTLASTFILTERS_EXPORT vtkSortLastMolecularSpheres : public vtkPolyDataAlgorithm
 {
 public:
@@ -268,6 +270,28 @@ public:
   ///@}
 
   ///@{
+  /// Re-execution with the same output sizes (e.g. MD time steps) writes
+  /// into the previous output's arrays instead of fresh memory (default on),
+  /// but only arrays nothing else holds any more (reference count: the filter
+  /// keeps one reference; a downstream filter or representation that shallow
+  /// copied the output keeps the arrays alive and then fresh ones are
+  /// allocated, so what others hold is never overwritten) and whose MTime is
+  /// unchanged since this filter wrote them. If the atoms' levels (and bonds)
+  /// are the same too, the connectivity, offsets and (without bonds) normals
+  /// are already right and are not rewritten. The output is the same as a
+  /// fresh execution's. Off: always fresh arrays, no reference kept.
+  vtkSetMacro(ReuseOutputMemory, bool);
+  vtkGetMacro(ReuseOutputMemory, bool);
+  vtkBooleanMacro(ReuseOutputMemory, bool);
+  ///@}
+
+  /// What the last execution reused: 0 nothing (fresh arrays), 1 the
+  /// previous output's points array (and any other array nothing held), 2
+  /// its connectivity and offsets, unchanged and not rewritten (each array is
+  /// reused or not on its own).
+  vtkGetMacro(LastReuse, int);
+
+  ///@{
   /// What the last execution did (this rank): atoms skipped for their radius
   /// or position, bonds skipped, atoms whose tolerance MaxLevel could not
   /// meet, the largest error bound (world units; pixels for the screen mode).
@@ -313,6 +337,10 @@ protected:
   int OutputPointsPrecision = POINTS_AUTOMATIC;
   int NumberOfThreads = 0;
   bool PopulateOutput = true;
+  bool ReuseOutputMemory = true;
+  int LastReuse = 0;
+  struct Previous;
+  std::unique_ptr<Previous> Kept;
 
   vtkIdType SkippedRadiusAtoms = 0;
   vtkIdType SkippedPositionAtoms = 0;

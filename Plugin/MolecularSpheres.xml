@@ -241,6 +241,17 @@
           output, about half the page-fault cost, which bounds this filter's
           speed.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="ReuseOutputMemory" command="SetReuseOutputMemory"
+        number_of_elements="1" default_values="1" panel_visibility="advanced">
+        <BooleanDomain name="bool"/>
+        <Documentation>Re-execution with the same output sizes (e.g. molecular
+          dynamics time steps) writes into the previous output's arrays instead
+          of fresh memory, but only into arrays that nothing else holds any
+          more (a representation or filter that shallow-copied the output
+          keeps its arrays, and fresh ones are made) and that were not
+          modified since; unchanged connectivity (and normals without bonds)
+          is not rewritten. The output equals a fresh execution's.</Documentation>
+      </IntVectorProperty>
       <Hints>
         <ShowInMenu category="SortLast"/>
       </Hints>

@@ -10,6 +10,8 @@ pvbatch at -np 1..4. References are independent of the filter:
 - parallel = serial: the same filter on the whole scene held by rank 0 only;
 - the default tolerance meshes (geodesic, balanced): bounds within the
   tolerance on either side of the atoms' extents;
+- re-execution writing into the previous output's arrays: equal to a fresh
+  filter's output, and never into an array someone else still holds;
 - bad input: no radius array (element radii, same bounds as the PDB radii,
   which are the same van der Waals table), NaN / negative / zero radii and NaN
   positions (counted in numpy), empty input, a 1e7 offset (double points, the
@@ -165,6 +167,61 @@ slt.check(numpy.all(numpy.abs(gb[0::2] - wlo) <= 0.025 + 1e-4) and
 slt.check(triangles(wg) < 0.45 * triangles(wt), "demo geodesic balanced: %d vs icosphere inscribed %d" % (
     triangles(wg), triangles(wt)))
 Delete(wg)
+
+# --- Re-execution (ReuseOutputMemory) --------------------------------------------
+# Same atoms, new colours (Seed), the filter updated as a plain VTK algorithm
+# (through the proxy, ParaView itself keeps a shallow copy of the output, so
+# there the arrays are always fresh): the previous output's arrays are written
+# in place only when nothing else holds them. An array held here keeps its
+# content; without holders the memory is reused (LastReuse, from PrintSelf);
+# the output always equals a fresh filter's.
+import re
+
+
+def arrays_of(alg):
+    pd = alg.GetClientSideObject().GetOutput()
+    pdat = pd.GetPointData()
+    return [vtk_to_numpy(pd.GetPoints().GetData()).copy(), vtk_to_numpy(pdat.GetNormals()).copy(),
+            vtk_to_numpy(pdat.GetScalars()).copy(), vtk_to_numpy(pd.GetPolys().GetConnectivityArray()).copy(),
+            vtk_to_numpy(pd.GetPolys().GetOffsetsArray()).copy()]
+
+
+def run_direct(alg, **props):
+    for k, v in props.items():
+        setattr(alg, k, v)
+    o = alg.GetClientSideObject()
+    o.Modified()
+    o.Update()
+    return int(re.search(r"LastReuse: (\d+)", str(o)).group(1))
+
+
+rreader = PDBReader(FileName=slt.data_path("1hvr.pdb"))
+reuse = MolecularSpheres(Input=rreader, Level=2, ColorMode="Random", Seed=1)
+fresh = MolecularSpheres(Input=rreader, Level=2, ColorMode="Random", Seed=1, ReuseOutputMemory=0)
+reuse.UpdatePipeline()
+fresh.UpdatePipeline()
+if reuse.GetClientSideObject().GetOutput().GetNumberOfPoints() > 0:  # rank 0 holds atoms
+    run_direct(reuse)
+    held = reuse.GetClientSideObject().GetOutput().GetPoints().GetData()  # a downstream holder
+    held_copy = vtk_to_numpy(held).copy()
+    run_direct(reuse, Seed=2)  # the other arrays may be reused, not this one
+    now = reuse.GetClientSideObject().GetOutput().GetPoints().GetData()
+    slt.check(now.GetVoidPointer(0) != held.GetVoidPointer(0), "reuse: a held array was reused")
+    slt.check(numpy.array_equal(vtk_to_numpy(held), held_copy), "reuse: a held array was overwritten")
+    del now
+    del held
+    steps = [(dict(Seed=3), 2), (dict(Seed=4), 2), (dict(Level=1), 0), (dict(Level=1, Seed=5), 2),
+             (dict(GenerateBonds=1), 0), (dict(Seed=6), 2), (dict(TessellationMode="World Tolerance",
+             WorldTolerance=0.03), 0), (dict(RadiusScale=1.0001), 2)]  # (the same levels)
+    for props, expected in steps:
+        got = run_direct(reuse, **props)
+        run_direct(fresh, **props)
+        slt.check(got == expected, "reuse %s: LastReuse %d, expected %d" % (props, got, expected))
+        ra, fa = arrays_of(reuse), arrays_of(fresh)
+        slt.check(len(ra[0]) > 0 and all(numpy.array_equal(x, y) for x, y in zip(ra, fa)),
+                  "reuse %s: output differs from a fresh filter's" % props)
+for p in (fresh, reuse, rreader):
+    Delete(p)
 
 # --- Bad input ------------------------------------------------------------------
 bad = ProgrammableFilter(Input=scene)
