@@ -91,9 +91,10 @@ struct Scratch
   SliceClass S[2];
   std::unique_ptr<unsigned char[]> Ids;
   std::size_t IdBytes = 0;
+  std::vector<std::uint64_t> Masks; // pass 1 bit masks (one thread, float)
   std::size_t Bytes() const
   {
-    return this->IdBytes + 2 * (this->S[0].C.capacity() + this->S[0].Lo.capacity() * 2 * sizeof(int) +
+    return this->IdBytes + this->Masks.capacity() * 8 + 2 * (this->S[0].C.capacity() + this->S[0].Lo.capacity() * 2 * sizeof(int) +
                                  this->S[0].RowBad.capacity());
   }
   void* IdMemory(std::size_t bytes)
@@ -249,6 +250,81 @@ inline int ClassifyFloats(const float* p, int n, float thr, std::uint8_t* c, std
   return i;
 }
 #endif
+
+// Population count without relying on the POPCNT instruction (not in baseline x86-64).
+inline int Pop(std::uint64_t x)
+{
+  x = x - ((x >> 1) & 0x5555555555555555ull);
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((x * ByteLsb) >> 56);
+}
+
+// One row of n floats as bit masks, 64 samples a word (bits past n zero):
+// in = finite and v >= thr, bad = non-finite.
+inline void MaskFloats(const float* p, int n, float thr, std::uint64_t* in, std::uint64_t* bad)
+{
+  int i = 0, w = 0;
+#if defined(__SSE2__)
+  const __m128 t = _mm_set1_ps(thr);
+  const __m128i expMask = _mm_set1_epi32(0x7f800000);
+  for (; i + 64 <= n; i += 64, ++w)
+  {
+    std::uint64_t mi = 0, mb = 0;
+    for (int k = 0; k < 16; ++k)
+    {
+      const __m128 v = _mm_loadu_ps(p + i + 4 * k);
+      const __m128 b =
+        _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(v), expMask), expMask));
+      const __m128 ge = _mm_cmpge_ps(v, t);
+      mi |= static_cast<std::uint64_t>(_mm_movemask_ps(_mm_andnot_ps(b, ge))) << (4 * k);
+      mb |= static_cast<std::uint64_t>(_mm_movemask_ps(b)) << (4 * k);
+    }
+    in[w] = mi;
+    bad[w] = mb;
+  }
+#endif
+  for (; i < n; i += 64, ++w)
+  {
+    std::uint64_t mi = 0, mb = 0;
+    for (int q = 0; q < 64 && i + q < n; ++q)
+    {
+      const float v = p[i + q];
+      std::uint32_t u;
+      std::memcpy(&u, &v, 4);
+      const bool b = (u & 0x7f800000u) == 0x7f800000u;
+      mi |= static_cast<std::uint64_t>(!b && v >= thr) << q;
+      mb |= static_cast<std::uint64_t>(b) << q;
+    }
+    in[w] = mi;
+    bad[w] = mb;
+  }
+}
+
+// Crossed edges along a row (x) and between two rows (y or z) of masks.
+inline std::int64_t CrossRowX(const std::uint64_t* in, const std::uint64_t* bad, int words, int n)
+{
+  std::int64_t c = 0;
+  for (int w = 0; w < words; ++w)
+  {
+    const std::uint64_t ni = w + 1 < words ? in[w + 1] & 1 : 0;
+    const std::uint64_t nb = w + 1 < words ? bad[w + 1] & 1 : 0;
+    std::uint64_t e = (in[w] ^ ((in[w] >> 1) | (ni << 63))) & ~(bad[w] | (bad[w] >> 1) | (nb << 63));
+    const int edges = n - 1 - 64 * w; // edges starting in this word
+    if (edges < 64)
+      e &= edges > 0 ? (std::uint64_t(1) << edges) - 1 : 0;
+    c += Pop(e);
+  }
+  return c;
+}
+inline std::int64_t CrossRows(const std::uint64_t* i0, const std::uint64_t* b0, const std::uint64_t* i1,
+  const std::uint64_t* b1, int words)
+{
+  std::int64_t c = 0;
+  for (int w = 0; w < words; ++w)
+    c += Pop((i0[w] ^ i1[w]) & ~(b0[w] | b1[w]));
+  return c;
+}
 
 // Vertex range [start, end) of rows r[0..n) worth visiting for edges between
 // the rows (outside it every row is constant and all rows agree).
@@ -742,6 +818,13 @@ public:
   void Count(int a, int b, std::int64_t& points, std::int64_t& tris, bool countTriangles) const
   {
     const int nz = this->L.N[2];
+    if constexpr (std::is_same<T, float>::value)
+      if (!countTriangles && this->L.S[0] == 1)
+      {
+        tris = 0;
+        points = this->CountPointsMasks(a, b);
+        return;
+      }
     ScratchLease lease;
     SliceClass* s = lease->S;
     this->InitSlice(s[0]);
@@ -760,6 +843,47 @@ public:
       if (k + 1 < b)
         points += c1.XYCrossings;
     }
+  }
+
+  // Points owned by slices [a, b) from bit masks (64 samples a word): the
+  // pass-1 count when triangles need not be counted, floats contiguous in x.
+  std::int64_t CountPointsMasks(int a, int b) const
+  {
+    const int nx = this->L.N[0], ny = this->L.N[1], nz = this->L.N[2];
+    const int words = (nx + 63) / 64;
+    const std::size_t sliceWords = static_cast<std::size_t>(words) * ny;
+    ScratchLease lease;
+    std::vector<std::uint64_t>& m = lease->Masks;
+    if (m.size() < 4 * sliceWords)
+      m.resize(4 * sliceWords);
+    std::uint64_t* in[2] = { m.data(), m.data() + sliceWords };
+    std::uint64_t* bad[2] = { m.data() + 2 * sliceWords, m.data() + 3 * sliceWords };
+    const float thr = static_cast<float>(this->Th.Value);
+    auto classify = [&](int k, int c) {
+      std::int64_t xy = 0;
+      for (int j = 0; j < ny; ++j)
+      {
+        const float* p = reinterpret_cast<const float*>(this->Base) + (this->L.O[2] + k) * this->L.S[2] +
+          (this->L.O[1] + j) * this->L.S[1] + this->L.O[0];
+        std::uint64_t* ri = in[c] + static_cast<std::size_t>(j) * words;
+        std::uint64_t* rb = bad[c] + static_cast<std::size_t>(j) * words;
+        MaskFloats(p, nx, thr, ri, rb);
+        xy += CrossRowX(ri, rb, words, nx);
+        if (j > 0)
+          xy += CrossRows(ri - words, rb - words, ri, rb, words);
+      }
+      return xy;
+    };
+    std::int64_t points = classify(a, 0);
+    for (int k = a; k < b && k + 1 < nz; ++k)
+    {
+      const int c = (k - a) & 1, d = c ^ 1;
+      const std::int64_t xy = classify(k + 1, d);
+      points += CrossRows(in[c], bad[c], in[d], bad[d], static_cast<int>(sliceWords));
+      if (k + 1 < b)
+        points += xy;
+    }
+    return points;
   }
 
   // Pass 2 over slices [a, b): writes points [p0, p1) and triangles from t0

@@ -439,6 +439,61 @@ void TestTypes()
   SL_CHECK(edgesTuples);
 }
 
+// Float input: the one-thread path counts pass 1 on bit masks (64 samples a
+// word, SSE2 16 floats at a time), the threaded path on bytes, the double
+// path on neither. All must agree, with non-finite samples, at row lengths
+// around the word and vector sizes, and with a region inside the block.
+void TestFloatPaths()
+{
+  const int sizes[][3] = { { 2, 3, 4 }, { 17, 5, 6 }, { 63, 4, 5 }, { 64, 3, 7 }, { 65, 4, 4 },
+    { 130, 3, 5 }, { 200, 2, 3 } };
+  int agree = 0, total = 0;
+  for (const auto& d : sizes)
+    for (int special = 0; special < 2; ++special)
+    {
+      const int dims[3] = { d[0], d[1], d[2] };
+      std::vector<double> s = RandomField(dims, 11 + d[0], false);
+      if (special)
+      {
+        std::mt19937 rng(d[0]);
+        std::uniform_int_distribution<std::size_t> pick(0, s.size() - 1);
+        const double specials[3] = { NAN, INFINITY, -INFINITY };
+        for (int n = 0; n < 1 + static_cast<int>(s.size() / 20); ++n)
+          s[pick(rng)] = specials[n % 3];
+      }
+      std::vector<float> f(s.size());
+      for (std::size_t i = 0; i < s.size(); ++i)
+      {
+        f[i] = static_cast<float>(s[i]);
+        s[i] = static_cast<double>(f[i]); // the reference sees the float values
+      }
+      for (int region = 0; region < 2; ++region)
+      {
+        IsoGrid gd = Grid(s, dims);
+        if (region && dims[0] > 3)
+        {
+          gd.RegionMin[0] = 1;
+          gd.RegionMax[0] = dims[0] - 2;
+        }
+        IsoGrid gf = gd;
+        gf.Samples = f.data();
+        gf.Type = sortlast::IsoScalarType::Float;
+        IsoOptions seq = Opt(1);
+        seq.MinSlabSamples = IsoOptions().MinSlabSamples;
+        const IsoMesh ref = IsosurfaceMesh(gd, { 0.1 }, Opt(3));
+        const IsoMesh one = IsosurfaceMesh(gf, { 0.1 }, seq);
+        const IsoMesh par = IsosurfaceMesh(gf, { 0.1 }, Opt(3));
+        ++total;
+        agree += ref.Result.Ok && one.Result.Ok && par.Result.Ok && !ref.Triangles.empty() &&
+          one.Points == ref.Points && one.Triangles == ref.Triangles && one.Normals == ref.Normals &&
+          par.Points == ref.Points && par.Triangles == ref.Triangles &&
+          (region || CrossedEdges(s, dims, 0.1) == std::int64_t(one.Points.size() / 3));
+      }
+    }
+  std::printf("float paths: %d of %d agree\n", agree, total);
+  SL_CHECK(agree == total);
+}
+
 void TestThreadsAndValues()
 {
   const int dims[3] = { 40, 37, 83 };
@@ -542,5 +597,6 @@ int main()
   TestSmallGrids();
   TestTypes();
   TestThreadsAndValues();
+  TestFloatPaths();
   return sortlast::test::Result();
 }
