@@ -431,7 +431,7 @@ struct Rasterizer::Internals
   void SetupRange(int t, std::size_t gbegin, std::size_t gend);
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
     const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
-    const float* const p[3], const float* u);
+    const float* const p[3], const float* u, bool mine);
   void ClearBand(int band);
   void DrawTriangle(int t, const SetupTriangle& tri);
   void ShadeBand(int band);
@@ -448,7 +448,7 @@ Rasterizer::~Rasterizer() = default;
 
 void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3],
   const std::int32_t fy[3], const float z[3], const float iw[3], const std::uint32_t rgba[3],
-  const float* const n[3], const float* const p[3], const float* u)
+  const float* const n[3], const float* const p[3], const float* u, bool mine)
 {
   ThreadData& td = this->Threads[t];
   const RasterMesh& m = this->Scene->Meshes[mesh];
@@ -461,27 +461,24 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
   {
     if (r == SetupResult::Empty)
     {
-      ++td.Empty;
+      td.Empty += mine;
     }
     else
     {
-      ++td.Culled;
+      td.Culled += mine;
     }
     return;
   }
   if (this->RasterThreads > 1)
   {
-    // Does one of this thread's bands meet the triangle's rows? (Thread 0
-    // still counts every triangle for the statistics.)
+    // Does one of this thread's bands meet the triangle's rows? (The
+    // statistics are counted either way, by the thread they belong to.)
     const int nt = this->RasterThreads;
     const int b0 = tri.MinY / this->RasterBandHeight, b1 = tri.MaxY / this->RasterBandHeight;
     const int first = b0 + ((t - b0 % nt) + nt) % nt;
     if (first > b1)
     {
-      if (t == 0)
-      {
-        ++td.Count;
-      }
+      td.Count += mine;
       return;
     }
   }
@@ -549,7 +546,7 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
       td.Phong.push_back(rec);
     }
   }
-  ++td.Count;
+  td.Count += mine;
   if (!this->NoDraw)
   {
     this->DrawTriangle(t, tri);
@@ -562,6 +559,10 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
   const RasterVertices& V = this->V;
   const RasterScene& scene = *this->Scene;
   const bool gouraud = this->Shading == RasterShading::Gouraud;
+  // Every raster thread walks every triangle; each counts the statistics of
+  // every RasterThreads-th one (mine), so the sums are the frame's.
+  const int nrt = this->RasterThreads;
+  int rr = static_cast<int>(gbegin % static_cast<std::size_t>(nrt));
   for (std::size_t mi = 0; mi < scene.Meshes.size(); ++mi)
   {
     const RasterMesh& mesh = scene.Meshes[mi];
@@ -576,7 +577,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     }
     if (fr.Rejected)
     {
-      td.Rejected += e - b;
+      td.Rejected += t == 0 ? e - b : 0;
+      rr = static_cast<int>((rr + (e - b)) % static_cast<std::size_t>(nrt));
       continue;
     }
     const bool flat = this->UseFlat[mi] != 0;
@@ -589,10 +591,12 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       : nullptr;
     for (std::size_t ti = b - mb; ti < e - mb; ++ti)
     {
+      const bool mine = rr == t;
+      rr = rr + 1 == nrt ? 0 : rr + 1;
       const std::uint32_t* ix = mesh.Triangles + 3 * ti;
       if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
       {
-        ++td.Culled;
+        td.Culled += mine;
         continue;
       }
       const std::size_t v[3] = { vb + ix[0], vb + ix[1], vb + ix[2] };
@@ -600,12 +604,12 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       const std::uint16_t oor = o0 | o1 | o2;
       if (oor & OutNaN)
       {
-        ++td.Culled;
+        td.Culled += mine;
         continue;
       }
       if (o0 & o1 & o2 & OutRejectMask)
       {
-        ++td.Rejected;
+        td.Rejected += mine;
         continue;
       }
       std::uint32_t rgba[3];
@@ -625,12 +629,26 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         {
           // Early out, before anything else is read: the classification of
           // SetupFixed (zero area, facing, no pixel centre in the box) and,
-          // with several threads, whether this thread owns one of its rows.
+          // with several threads, whether this thread owns one of its rows
+          // (asked first when the statistics are another thread's).
+          if (!mine)
+          {
+            const int h = RasterSubpixelScale / 2;
+            const std::int32_t miny = std::min(fy[0], std::min(fy[1], fy[2]));
+            const std::int32_t maxy = std::max(fy[0], std::max(fy[1], fy[2]));
+            const std::int32_t py0 = std::max(0, (miny - h + RasterSubpixelScale - 1) >> RasterSubpixelBits);
+            const std::int32_t py1 = std::min(this->Height - 1, (maxy - h) >> RasterSubpixelBits);
+            const int b0 = py0 / this->RasterBandHeight, b1 = py1 / this->RasterBandHeight;
+            if (py0 > py1 || b0 + ((t - b0 % nrt) + nrt) % nrt > b1)
+            {
+              continue;
+            }
+          }
           const std::int64_t a = static_cast<std::int64_t>(fx[1] - fx[0]) * (fy[2] - fy[0]) -
             static_cast<std::int64_t>(fx[2] - fx[0]) * (fy[1] - fy[0]);
           if (a == 0 || (a < 0 ? mesh.BackfaceCulling : mesh.FrontfaceCulling))
           {
-            ++td.Culled;
+            td.Culled += mine;
             continue;
           }
           const int h = RasterSubpixelScale / 2;
@@ -644,16 +662,15 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           const std::int32_t py1 = std::min(this->Height - 1, (maxy - h) >> RasterSubpixelBits);
           if (px0 > px1 || py0 > py1)
           {
-            ++td.Empty;
+            td.Empty += mine;
             continue;
           }
-          if (this->RasterThreads > 1)
+          if (nrt > 1)
           {
-            const int nrt = this->RasterThreads;
             const int b0 = py0 / this->RasterBandHeight, b1 = py1 / this->RasterBandHeight;
             if (b0 + ((t - b0 % nrt) + nrt) % nrt > b1)
             {
-              td.Count += t == 0 ? 1 : 0;
+              td.Count += mine;
               continue;
             }
           }
@@ -667,11 +684,11 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           u[1] = cu[ix[1]];
           u[2] = cu[ix[2]];
         }
-        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p, cu ? u : nullptr);
+        this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p, cu ? u : nullptr, mine);
         continue;
       }
       // Slow path: clip against near / far / w / guard band.
-      ++td.Clipped;
+      td.Clipped += mine;
       ClipVertex poly[RasterMaxClipVertices];
       double cc0[4], cc1[4], cc2[4];
       TransformPoint(mesh, fr, ix[0], cc0);
@@ -680,7 +697,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       const int cn = ClipTriangle(cc0, cc1, cc2, oor & OutClipMask, this->Width, this->Height, poly);
       if (cn < 3)
       {
-        ++td.Rejected;
+        td.Rejected += mine;
         continue;
       }
       std::int32_t px[RasterMaxClipVertices], py[RasterMaxClipVertices];
@@ -745,7 +762,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           // Flat shading uses the original face (centroid and normal).
           pp[k] = flat ? p[k] : pe[s[k]];
         }
-        this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp, cu ? uu : nullptr);
+        this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp, cu ? uu : nullptr, mine);
       }
     }
   }
@@ -1337,12 +1354,16 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   });
   const auto t4 = Clock::now();
   st.RasterMs = std::max(0.0, Ms(tSetup, t4) - st.SetupMs);
-  // every thread saw every triangle: thread 0's counts are the frame's
-  st.TrianglesRejected = I.Threads[0].Rejected;
-  st.TrianglesClipped = I.Threads[0].Clipped;
-  st.TrianglesCulled = I.Threads[0].Culled;
-  st.TrianglesEmpty = I.Threads[0].Empty;
-  st.TrianglesRasterized = I.Threads[0].Count;
+  // each triangle was counted by one thread
+  for (int t = 0; t < I.RasterThreads; ++t)
+  {
+    const Internals::ThreadData& td = I.Threads[t];
+    st.TrianglesRejected += td.Rejected;
+    st.TrianglesClipped += td.Clipped;
+    st.TrianglesCulled += td.Culled;
+    st.TrianglesEmpty += td.Empty;
+    st.TrianglesRasterized += td.Count;
+  }
 
   // ---- deferred per-pixel lighting (Phong)
   if (options.Shading == RasterShading::Phong)
