@@ -1,5 +1,6 @@
 #include "vtkSortLastRenderPass.h"
 
+#include "vtkHardwareSelector.h"
 #include "vtkImageData.h"
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
@@ -205,6 +206,65 @@ struct vtkSortLastRenderPass::vtkInternals
     delete this->Quad;
     this->Quad = nullptr;
   }
+
+  // Draws rank 0's composite (its `active` part) into the framebuffer currently
+  // bound, colour and depth; false if the shader could not be built.
+  bool PushComposite(vtkRenderer* ren, int x0, int y0, const PixelRect& active)
+  {
+    vtkInternals& in = *this;
+    auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
+    if (!win || active.W <= 0)
+    {
+      return true;
+    }
+    const int width = in.Image.Width, height = in.Image.Height;
+    if (!in.Quad)
+    {
+      in.Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
+    }
+    else
+    {
+      win->GetShaderCache()->ReadyShaderProgram(in.Quad->Program);
+    }
+    if (!in.Quad->Program || !in.Quad->Program->GetCompiled())
+    {
+      return false;
+    }
+    if (!in.ColorTexture)
+    {
+      in.ColorTexture = vtkTextureObject::New();
+      in.DepthTexture = vtkTextureObject::New();
+    }
+    EnsureTexture(in.ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
+    EnsureTexture(in.DepthTexture, win, width, height, 1, VTK_FLOAT);
+    UploadRect(in.ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
+    UploadRect(in.DepthTexture, active, width, GL_RED, GL_FLOAT, in.Image.Depth.data());
+    in.ColorTexture->Activate();
+    in.DepthTexture->Activate();
+    in.Quad->Program->SetUniformi("slColor", in.ColorTexture->GetTextureUnit());
+    in.Quad->Program->SetUniformi("slDepth", in.DepthTexture->GetTextureUnit());
+    const int origin[2] = { x0, y0 };
+    in.Quad->Program->SetUniform2i("slOrigin", origin);
+
+    vtkOpenGLState* ostate = win->GetState();
+    vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
+    vtkOpenGLState::ScopedglEnableDisable blend(ostate, GL_BLEND);
+    vtkOpenGLState::ScopedglDepthFunc depthFunc(ostate);
+    vtkOpenGLState::ScopedglDepthMask depthMask(ostate);
+    vtkOpenGLState::ScopedglViewport viewport(ostate);
+    vtkOpenGLState::ScopedglScissor scissor(ostate);
+    ostate->vtkglEnable(GL_DEPTH_TEST);
+    ostate->vtkglDepthFunc(GL_ALWAYS);
+    ostate->vtkglDepthMask(GL_TRUE);
+    ostate->vtkglDisable(GL_BLEND);
+    ostate->vtkglViewport(x0 + active.X, y0 + active.Y, active.W, active.H);
+    ostate->vtkglScissor(x0 + active.X, y0 + active.Y, active.W, active.H);
+    in.Quad->Render();
+    in.ColorTexture->Deactivate();
+    in.DepthTexture->Deactivate();
+    return true;
+  }
+
 };
 
 vtkStandardNewMacro(vtkSortLastRenderPass);
@@ -288,6 +348,21 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
 
   int width = 0, height = 0, x0 = 0, y0 = 0;
   ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+
+  // A hardware-selection render (picking, Select Points/Cells On): the selector
+  // draws its ID colours with OpenGL as in any VTK renderer; with several ranks
+  // the ID images are then z-composited like a frame, so rank 0 holds every
+  // rank's nearest IDs (what IceT does for the stock view). Collective as well.
+  if (vtkHardwareSelector* selector = ren->GetSelector())
+  {
+    this->NumberOfRenderedProps =
+      selector->Render(ren, s->GetPropArray(), s->GetPropArrayCount());
+    if (ranks > 1)
+    {
+      this->CompositeSelectionBuffers(ren, width, height, x0, y0);
+    }
+    return;
+  }
 
   // 1. Rasterize this rank's geometry. A failure still leaves an empty image
   //    of the right size: the compositing below is collective.
@@ -385,56 +460,9 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
       WritePNG(in.Image, this->RankImageDirectory + "/composite.png");
     }
     active = ActiveRect(in.Image);
-    auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
-    if (win && active.W > 0)
+    if (!in.PushComposite(ren, x0, y0, active))
     {
-      if (!in.Quad)
-      {
-        in.Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
-      }
-      else
-      {
-        win->GetShaderCache()->ReadyShaderProgram(in.Quad->Program);
-      }
-      if (!in.Quad->Program || !in.Quad->Program->GetCompiled())
-      {
-        vtkErrorMacro("Could not build the shader that draws the composite.");
-      }
-      else
-      {
-        if (!in.ColorTexture)
-        {
-          in.ColorTexture = vtkTextureObject::New();
-          in.DepthTexture = vtkTextureObject::New();
-        }
-        EnsureTexture(in.ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
-        EnsureTexture(in.DepthTexture, win, width, height, 1, VTK_FLOAT);
-        UploadRect(in.ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
-        UploadRect(in.DepthTexture, active, width, GL_RED, GL_FLOAT, in.Image.Depth.data());
-        in.ColorTexture->Activate();
-        in.DepthTexture->Activate();
-        in.Quad->Program->SetUniformi("slColor", in.ColorTexture->GetTextureUnit());
-        in.Quad->Program->SetUniformi("slDepth", in.DepthTexture->GetTextureUnit());
-        const int origin[2] = { x0, y0 };
-        in.Quad->Program->SetUniform2i("slOrigin", origin);
-
-        vtkOpenGLState* ostate = win->GetState();
-        vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
-        vtkOpenGLState::ScopedglEnableDisable blend(ostate, GL_BLEND);
-        vtkOpenGLState::ScopedglDepthFunc depthFunc(ostate);
-        vtkOpenGLState::ScopedglDepthMask depthMask(ostate);
-        vtkOpenGLState::ScopedglViewport viewport(ostate);
-        vtkOpenGLState::ScopedglScissor scissor(ostate);
-        ostate->vtkglEnable(GL_DEPTH_TEST);
-        ostate->vtkglDepthFunc(GL_ALWAYS);
-        ostate->vtkglDepthMask(GL_TRUE);
-        ostate->vtkglDisable(GL_BLEND);
-        ostate->vtkglViewport(x0 + active.X, y0 + active.Y, active.W, active.H);
-        ostate->vtkglScissor(x0 + active.X, y0 + active.Y, active.W, active.H);
-        in.Quad->Render();
-        in.ColorTexture->Deactivate();
-        in.DepthTexture->Deactivate();
-      }
+      vtkErrorMacro("Could not build the shader that draws the composite.");
     }
   }
   const double pushMs = MillisecondsSince(tp);
@@ -467,6 +495,42 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
   js << "}";
   this->FrameStatistics = js.str();
+}
+
+void vtkSortLastRenderPass::CompositeSelectionBuffers(
+  vtkRenderer* ren, int width, int height, int x0, int y0)
+{
+  vtkInternals& in = *this->Internals;
+  const int rank = this->Controller->GetLocalProcessId();
+  in.Image.Resize(width, height);
+  if (width > 0 && height > 0)
+  {
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(x0, y0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
+    glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, in.Image.Depth.data());
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  }
+  in.Compositor->SetController(this->Controller);
+  const bool composited = in.Compositor->Composite(in.Image);
+  if (!composited)
+  {
+    vtkErrorMacro("Compositing the selection buffers failed; the selection sees rank 0 only.");
+    return;
+  }
+  if (rank == 0 && width > 0 && height > 0 &&
+    !in.PushComposite(ren, x0, y0, ActiveRect(in.Image)))
+  {
+    vtkErrorMacro("Could not build the shader that draws the composite.");
+  }
+  if (rank == 0 && !this->WarnedParallelSelection)
+  {
+    // Measured: rank 0's composited ID buffers are right (every rank's nearest
+    // actor, process and cell IDs), yet ParaView keeps only rank 0's cells.
+    vtkWarningMacro("Selection in a SortLast view on more than one rank returns only the cells "
+                    "and points held by rank 0 (those hidden by other ranks' geometry are "
+                    "correctly left out); use the stock render view to select in parallel.");
+    this->WarnedParallelSelection = true;
+  }
 }
 
 void vtkSortLastRenderPass::ReleaseGraphicsResources(vtkWindow* w)

@@ -18,6 +18,11 @@
  * every rank otherwise, without deadlock). A rank with nothing visible still
  * takes part and, with sparse compositing, sends almost nothing.
  *
+ * Hardware selection (picking, Select Points/Cells On): the selector draws its
+ * ID passes with OpenGL as in any VTK renderer, and with several ranks the ID
+ * images are z-composited onto rank 0. Exact on one rank (tested against the
+ * stock view); on more, ParaView keeps only rank 0's part (a warning says so).
+ *
  * Not done here: translucent actors, volumes and 2D actors are not rasterized
  * (translucent ones are counted and reported); 2D overlays drawn by later
  * renderers/layers (text, orientation axes) appear over the composite as usual.
@@ -129,6 +134,11 @@ public:
   vtkSortLastCompositor* GetCompositor();
 
 protected:
+  /// During a hardware-selection render: reads this rank's ID colours and
+  /// depth back from OpenGL, composites them over the ranks, draws the result
+  /// on rank 0. Collective.
+  void CompositeSelectionBuffers(vtkRenderer* ren, int width, int height, int x0, int y0);
+
   vtkSortLastRenderPass();
   ~vtkSortLastRenderPass() override;
 
@@ -137,6 +147,7 @@ protected:
   std::string RankImageDirectory;
   std::string FrameStatistics = "{}";
   std::string Synchronizer;
+  bool WarnedParallelSelection = false;
 
 private:
   vtkSortLastRenderPass(const vtkSortLastRenderPass&) = delete;

@@ -13,6 +13,10 @@ foreach (np 2 3 4)
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
 
+# Hardware selection on one rank equals the stock view's selection.
+sortlast_add_pvbatch_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py NP 1
+  LABELS slow)
+
 # IceT takes no part in the SortLast view's frames: its compositing entry
 # points are replaced by a tripwire that exits the process. The stock view
 # under the same wire must trip (WILL_FAIL), or the check proves nothing.
