@@ -22,8 +22,6 @@ import numpy
 ELEMENTS = [(1, 1.20, 0.45), (6, 1.70, 0.32), (7, 1.55, 0.09), (8, 1.52, 0.12), (16, 1.80, 0.02)]
 # (name, atoms or None for the PDB file, icosphere level = the error all methods must meet)
 SYSTEMS = [("adk_open.pdb", None, 3), ("random_100k", 100000, 2), ("random_1M", 1000000, 1)]
-if os.environ.get("SPHERES_BENCH_QUICK"):
-    SYSTEMS = SYSTEMS[:1]
 REPEATS = 3
 # World tolerances (unit sphere) of the per-mode triangle-count sweep, and our
 # tolerance-mode configurations (SphereFamily, SpherePlacement).
@@ -32,6 +30,9 @@ CONFIGS = [("icosphere levels, inscribed", "Icosphere Levels", "Inscribed"),
            ("icosphere levels, balanced", "Icosphere Levels", "Balanced"),
            ("geodesic, inscribed", "Geodesic Frequencies", "Inscribed"),
            ("geodesic, balanced (the default: Auto)", "Geodesic Frequencies", "Auto")]
+if os.environ.get("SPHERES_BENCH_QUICK"):
+    SYSTEMS = SYSTEMS[:1]
+    TOLS = TOLS[len(TOLS) // 2::3]
 
 
 def mesh_error(points, tris):
@@ -373,20 +374,38 @@ def ours(work, plugin):
         # threads, fresh pages faulted one by one (the session-1 path);
         # ours_tolerance: World Tolerance = the same max error, default meshes
         # (geodesic frequencies, balanced), all threads.
-        variants = [("ours_1thread", dict(Level=level, NumberOfThreads=1)),
-                    ("ours", dict(Level=level, NumberOfThreads=0)),
-                    ("ours_nopopulate", dict(Level=level, NumberOfThreads=0, PopulateOutput=0)),
+        # Cold rows: fresh output arrays every execution (ReuseOutputMemory off;
+        # through the proxy ParaView keeps a shallow copy of the output anyway).
+        # ours_warm: re-execution of the VTK algorithm itself (Modified + Update,
+        # as the anchors run), writing into the previous output's arrays; its
+        # first (cold) execution is not counted.
+        variants = [("ours_1thread", dict(Level=level, NumberOfThreads=1, ReuseOutputMemory=0)),
+                    ("ours", dict(Level=level, NumberOfThreads=0, ReuseOutputMemory=0)),
+                    ("ours_nopopulate", dict(Level=level, NumberOfThreads=0, PopulateOutput=0,
+                                             ReuseOutputMemory=0)),
                     ("ours_tolerance", dict(TessellationMode="World Tolerance", WorldTolerance=target,
-                                            NumberOfThreads=0))]
+                                            NumberOfThreads=0, ReuseOutputMemory=0)),
+                    ("ours_warm", dict(Level=level, NumberOfThreads=0, ReuseOutputMemory=1))]
         for key, props in variants:
             threads = props["NumberOfThreads"]
             m = MolecularSpheres(Input=src, **props)
+            direct = key == "ours_warm"
+            if direct:
+                m.UpdatePipeline()
+                alg = m.GetClientSideObject()
             best = cpu = None
-            for rep in range(2 if len(r) > 200000 else REPEATS):
+            reps = 2 if len(r) > 200000 else REPEATS
+            for rep in range(reps + 1 if direct else reps):
                 m.Seed = rep + 1  # any property change re-executes
                 t0, c0 = time.perf_counter(), time.process_time()
-                m.UpdatePipeline()
+                if direct:
+                    alg.Modified()
+                    alg.Update()
+                else:
+                    m.UpdatePipeline()
                 dt, dc = time.perf_counter() - t0, time.process_time() - c0
+                if direct and rep == 0:
+                    continue  # the first direct execution still allocates fresh arrays
                 best = dt if best is None else min(best, dt)
                 cpu = dc if cpu is None else min(cpu, dc)
             info = m.GetDataInformation()
@@ -460,6 +479,8 @@ def report(work, outdir):
         rows = [("ours (all threads)", o["ours"]), ("ours (1 thread)", o["ours_1thread"]),
                 ("ours, no populate (session 1's path, all threads)", o["ours_nopopulate"]),
                 ("ours, World Tolerance = same error (geodesic, balanced; all threads)", o["ours_tolerance"]),
+                ("ours WARM: re-execution, same atoms, into the previous output's memory (all threads)",
+                 o["ours_warm"]),
                 ("vtkGlyph3D + vtkSphereSource %dx%d (1 thread)" % (s["glyph"]["theta"], s["glyph"]["phi"]), s["glyph"])]
         ab = s["atom_ball"]
         if "skipped" not in ab:
@@ -538,6 +559,7 @@ def report(work, outdir):
     gc = [(mine[s["name"]]["ours_1thread"]["triangles"] / mine[s["name"]]["ours_1thread"]["cpu_seconds"]) /
           (s["glyph"]["triangles"] / s["glyph"]["cpu_seconds"]) for s in anc["systems"]]
     gnp = [mine[s["name"]]["ours_nopopulate"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
+    gw = [mine[s["name"]]["ours_warm"]["tri_per_s"] / s["glyph"]["tri_per_s"] for s in anc["systems"]]
     load = open("/proc/loadavg").read().split()[:3]
     tri = [r["ico_triangles"] / r["uv"]["triangles"] for r in anc["table"]]
     trisq = [r["ico_triangles"] / r["uv_square"]["triangles"] for r in anc["table"]]
@@ -547,7 +569,7 @@ def report(work, outdir):
         tri_per_cpu_s_vs_glyph_1thread_min=min(gc), target_tri_per_s=10.0, loadavg=load,
         ico_over_uv_triangles_max=max(tri), ico_over_square_uv_triangles_max=max(trisq),
         balanced_ico_over_uv_triangles_max=max(trib), target_ico_over_uv=0.5,
-        tri_per_s_vs_glyph_before_min=min(gnp),
+        tri_per_s_vs_glyph_before_min=min(gnp), warm_tri_per_s_vs_glyph_min=min(gw),
         tolerance_modes=mode_summary)
     lines += ["", "## Targets", "",
               "- triangles/s vs vtkGlyph3D (target >= 10x), per system (%s): wall, all threads: %s; "
@@ -563,8 +585,13 @@ def report(work, outdir):
               "same-thread-count comparison" % os.cpu_count(),
               "- before (session 1's path: no MADV_POPULATE_WRITE, all threads) vs glyph: %s" % (
                   ", ".join("%.1fx" % v for v in gnp)),
-              "- cold runs only: every execution allocates fresh output arrays (vtkGlyph3D likewise); no "
-              "reuse of the previous output's memory is done, so there is no warm number",
+              "- the ratios above are COLD: every execution writes fresh output arrays (vtkGlyph3D "
+              "likewise, every execution). WARM, separately: re-executing our VTK algorithm with the "
+              "same atoms (MD time steps; Modified + Update like the anchors) writes into the previous "
+              "output's arrays (ReuseOutputMemory; unchanged connectivity, offsets and normals are not "
+              "rewritten) vs vtkGlyph3D re-executed the same way: %s. In a ParaView pipeline with a "
+              "representation the output is shallow-copied downstream, so there it is always cold" % (
+                  ", ".join("%.1fx" % v for v in gw)),
               "- load average when the report was written: %s (2 cores, shared with other builds)" % " ".join(load),
               "- icosphere / UV-sphere triangles at equal max error (target <= 0.5):",
               "  - inscribed icosphere vs VTK's best (theta, phi) UV sphere: %s -> %s" % (

@@ -4,10 +4,15 @@
 # Runs, side by side in this one run, on adk_open.pdb and generated systems of
 # 100k and 1M atoms: this plugin's MolecularSpheres (pvpython) and, from the
 # optimized PyPI VTK (Benchmarks/optimized-vtk.sh), vtkGlyph3D + vtkSphereSource
-# and vtkMoleculeToAtomBallFilter at the same maximum error; and the
-# error-versus-triangles table for icosphere levels 0..5 against VTK's UV sphere.
+# and vtkMoleculeToAtomBallFilter at the same maximum error (ours cold: fresh
+# output memory every run, with and without MADV_POPULATE_WRITE, 1 and all
+# threads; the tolerance mode at the same error; and, separately, warm:
+# re-execution into the previous output's arrays); the error-versus-triangles
+# table for icosphere levels 0..5 against VTK's UV sphere; and the per-mode
+# World Tolerance sweep (icosphere / geodesic, inscribed / balanced) against
+# the fewest-triangle UV sphere at each tolerance.
 # Writes Benchmarks/results/spheres.md and spheres.json.
-# SPHERES_BENCH_QUICK=1: adk_open.pdb only (a smoke run).
+# SPHERES_BENCH_QUICK=1: adk_open.pdb and 6 tolerances only (a smoke run).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(dirname "$here")"
