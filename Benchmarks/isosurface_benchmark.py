@@ -107,10 +107,36 @@ for r in range(repeat):
     o = m.GetClientSideObject().GetOutputDataObject(0)
     nt, npts = o.GetNumberOfCells(), o.GetNumberOfPoints()
     Delete(m); del o
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+# The filter's own VTK object re-executed (Modified + Update), as the anchor
+# is timed: no proxy machinery. Every run writes fresh output arrays (the old
+# output is released only after the new one is made), so these are cold too.
+m = MarchingCubesIsosurface(Input=tp, ContourValues=[iso], ComputeNormals=1, ComputeScalars=0)
+m.UpdatePipeline()
+alg = m.GetClientSideObject()
+obest = obestcpu = 1e30
+for r in range(repeat):
+    alg.Modified()
+    c0 = time.process_time(); t0 = time.perf_counter(); alg.Update()
+    obest = min(obest, time.perf_counter() - t0); obestcpu = min(obestcpu, time.process_time() - c0)
+    if r == 0:
+        ofirst, ofirstcpu = time.perf_counter() - t0, time.process_time() - c0
+Delete(m); del alg
+# ParaView's floor: a new proxy of a trivial filter (PassArrays), same timing.
+fbest = fbestcpu = 1e30
+for r in range(repeat):
+    f = PassArrays(Input=tp)
+    c0 = time.process_time(); t0 = time.perf_counter(); f.UpdatePipeline()
+    fbest = min(fbest, time.perf_counter() - t0); fbestcpu = min(fbestcpu, time.process_time() - c0)
+    if r == 0:
+        ffirst, ffirstcpu = time.perf_counter() - t0, time.process_time() - c0
+    Delete(f)
 from vtkmodules.vtkCommonCore import vtkSMPTools
 print(json.dumps({"ms": best * 1e3, "cpu_ms": bestcpu * 1e3, "first_ms": first * 1e3, "first_cpu_ms": firstcpu * 1e3, "points": npts, "triangles": nt,
-                  "peak_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "loaded_rss_kib": loaded,
-                  "backend": vtkSMPTools.GetBackend()}))
+                  "peak_rss_kib": peak, "loaded_rss_kib": loaded,
+                  "backend": vtkSMPTools.GetBackend(),
+                  "object": {"ms": obest * 1e3, "cpu_ms": obestcpu * 1e3, "first_ms": ofirst * 1e3, "first_cpu_ms": ofirstcpu * 1e3},
+                  "floor": {"ms": fbest * 1e3, "cpu_ms": fbestcpu * 1e3, "first_ms": ffirst * 1e3, "first_cpu_ms": ffirstcpu * 1e3}}))
 """
 
 
@@ -177,6 +203,17 @@ def main():
 
     results = []
     load0 = list(os.getloadavg())
+
+    def add(label, r, name, dims, iso, threads):
+        nvox = (dims[0] - 1) * (dims[1] - 1) * (dims[2] - 1)
+        r.update({"dataset": name, "dims": list(dims), "iso": iso, "filter": label, "threads": threads,
+                  "mtri_per_s": r["triangles"] / r["ms"] / 1e3, "mvox_per_s": nvox / r["ms"] / 1e3,
+                  "peak_mib": r["peak_rss_kib"] / 1024.0,
+                  "above_input_mib": (r["peak_rss_kib"] - r["loaded_rss_kib"]) / 1024.0})
+        results.append(r)
+        print("%-10s t%d %-44s %9.2f ms (cpu %8.2f) %8.2f Mtri/s %8.1f Mvox/s %8d tri  peak %7.1f MiB (+%.1f)" % (
+            name, threads, label, r["ms"], r["cpu_ms"], r["mtri_per_s"], r["mvox_per_s"], r["triangles"],
+            r["peak_mib"], r["above_input_mib"]), flush=True)
     for name, path, dims, iso, rep in datasets:
         dims = tuple(dims)
         for threads in (1, 2):
@@ -200,15 +237,19 @@ def main():
                 except Exception as e:  # keep going: report what failed
                     print("FAILED %s %s t%d: %s" % (label, name, threads, e), file=sys.stderr)
                     continue
-                nvox = (dims[0] - 1) * (dims[1] - 1) * (dims[2] - 1)
-                r.update({"dataset": name, "dims": list(dims), "iso": iso, "filter": label, "threads": threads,
-                          "mtri_per_s": r["triangles"] / r["ms"] / 1e3, "mvox_per_s": nvox / r["ms"] / 1e3,
-                          "peak_mib": r["peak_rss_kib"] / 1024.0,
-                          "above_input_mib": (r["peak_rss_kib"] - r["loaded_rss_kib"]) / 1024.0})
-                results.append(r)
-                print("%-10s t%d %-28s %9.1f ms (cpu %7.1f) %8.2f Mtri/s %8.1f Mvox/s %7d tri  peak %7.1f MiB (+%.1f)" % (
-                    name, threads, label, r["ms"], r["cpu_ms"], r["mtri_per_s"], r["mvox_per_s"], r["triangles"],
-                    r["peak_mib"], r["above_input_mib"]), flush=True)
+                extra = []
+                for key, sub in (("object", "sortlast filter (VTK Update in pvpython)"),
+                                 ("floor", "ParaView floor: PassArrays proxy (pvpython)")):
+                    if key in r:
+                        x = dict(r.pop(key))
+                        x.update({"points": r["points"] if key == "object" else 0,
+                                  "triangles": r["triangles"] if key == "object" else 0,
+                                  "peak_rss_kib": r["peak_rss_kib"], "loaded_rss_kib": r["loaded_rss_kib"],
+                                  "same_process_as": label})
+                        extra.append((sub, x))
+                for lab, x in [(label, r)] + extra:
+                    add(lab, x, name, dims, iso, threads)
+
 
     # Ratios vs vtkFlyingEdges3D at the same dataset and thread count.
     fe = {(r["dataset"], r["threads"]): r for r in results if r["filter"] == "vtkFlyingEdges3D"}
@@ -245,6 +286,28 @@ def main():
                 r["triangles"], "%.2f" % r["speed_vs_flyingedges"] if r["speed_vs_flyingedges"] else "-",
                 "%.2f" % r["cpu_speed_vs_flyingedges"] if r["cpu_speed_vs_flyingedges"] else "-", r["peak_mib"],
                 r["above_input_mib"], r.get("zero_area_triangles", "-"), "-" if closed is None else closed))
+        fh.write("\n## Ours / vtkFlyingEdges3D (time ratio, below 1 = ours faster; wall, CPU in brackets)\n\n"
+                 "Every run is cold: fresh output memory each time (the first run of a process also pays "
+                 "library and table set-up: `first run CPU ms`). `VTK Update` = the filter's VTK object "
+                 "re-executed in pvpython (Debian's -O0 VTK pipeline around our -O3 code), timed like the "
+                 "anchor; `proxy` = a new ParaView proxy + UpdatePipeline each run, which includes "
+                 "ParaView's own per-proxy cost, shown by the `floor` row (a trivial PassArrays proxy).\n\n"
+                 "| data | threads | core | filter, VTK Update | filter, proxy | proxy minus floor |\n|---|---|---|---|---|---|\n")
+        byk = {}
+        for r in results:
+            byk.setdefault((r["dataset"], r["threads"]), {})[r["filter"]] = r
+        for (ds, th), m in byk.items():
+            ref = m.get("vtkFlyingEdges3D")
+            if not ref:
+                continue
+            def ratio(f):
+                x = m.get(f)
+                return "%.2f (%.2f)" % (x["ms"] / ref["ms"], x["cpu_ms"] / ref["cpu_ms"]) if x else "-"
+            fl, px = m.get("ParaView floor: PassArrays proxy (pvpython)"), m.get("sortlast filter (pvpython)")
+            net = "%.2f (%.2f)" % ((px["ms"] - fl["ms"]) / ref["ms"], (px["cpu_ms"] - fl["cpu_ms"]) / ref["cpu_ms"]) \
+                if fl and px else "-"
+            fh.write("| %s | %d | %s | %s | %s | %s |\n" % (ds, th, ratio("sortlast core"),
+                     ratio("sortlast filter (VTK Update in pvpython)"), ratio("sortlast filter (pvpython)"), net))
         fh.write("\nOur core's count is of directed edges without their reverse (open ends at the volume's "
                  "border count too: the sines surfaces leave the box); VTK's column counts undirected edges "
                  "not shared by exactly two triangles.\n")
