@@ -423,6 +423,31 @@ struct Rasterizer::Internals
   // triangle, and the stores stalled on forwarding).
   int RasterThreads = 1, RasterBandHeight = 32;
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
+  // Where thread t draws. Thread 0 draws into the output image; with more
+  // threads, thread t takes the t-th contiguous range of triangles (in
+  // submission order) and draws it into its own buffers (Extras), cleared to
+  // depth 2 (no fragment: every fragment's depth is in [0, 1]); MergeRows
+  // then keeps, per pixel, the later thread's fragment when its depth is <=
+  // (GL_LEQUAL), which is exactly what one thread drawing all triangles in
+  // order leaves (the last fragment of the smallest depth).
+  struct Target
+  {
+    std::uint8_t* Color = nullptr;
+    float* Depth = nullptr;
+    std::uint32_t* Visibility = nullptr;
+    float* Bary = nullptr;
+    std::uint32_t* Counter = nullptr;
+  };
+  struct ExtraBuffers
+  {
+    ImageRGBAZ Image;
+    std::vector<std::uint32_t> Visibility, Counter;
+    std::vector<float> Bary;
+  };
+  std::vector<Target> Targets;
+  std::vector<ExtraBuffers> Extras;
+  void ClearTarget(int t);
+  void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
   bool UseAvx2 = false;
@@ -591,7 +616,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       : nullptr;
     for (std::size_t ti = b - mb; ti < e - mb; ++ti)
     {
-      const bool mine = rr == t;
+      const bool mine = nrt == 1 || rr == t;
       rr = rr + 1 == nrt ? 0 : rr + 1;
       const std::uint32_t* ix = mesh.Triangles + 3 * ti;
       if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
@@ -786,11 +811,12 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     if (ex1 - ex0 <= 64 * RasterSubpixelScale && ey1 - ey0 <= 64 * RasterSubpixelScale)
     {
       SmallArgs a;
-      a.Color = this->Image->Color.data();
-      a.Depth = this->Image->Depth.data();
-      a.Visibility = this->Visibility.empty() ? nullptr : this->Visibility.data();
-      a.Bary = this->Bary.empty() ? nullptr : this->Bary.data();
-      a.Counter = this->Counter;
+      const Target& target = this->Targets[t];
+      a.Color = target.Color;
+      a.Depth = target.Depth;
+      a.Visibility = target.Visibility;
+      a.Bary = target.Bary;
+      a.Counter = target.Counter;
       a.Width = this->Width;
       a.PhongFrame = this->Shading == RasterShading::Phong;
       const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
@@ -907,8 +933,9 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   const std::uint32_t vis = ((static_cast<std::uint32_t>(t) + 1) << LocalBits) | (tri.Extra & LocalMask);
   const int W = this->Width;
   const bool phongFrame = this->Shading == RasterShading::Phong;
-  std::uint8_t* color = this->Image->Color.data();
-  float* depth = this->Image->Depth.data();
+  const Target& target = this->Targets[t];
+  std::uint8_t* color = target.Color;
+  float* depth = target.Depth;
   // Screen-linear colours when 1/w varies by under 0.5 % over the triangle
   // (small or screen-parallel triangles): no per-pixel division.
   const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
@@ -918,7 +945,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     const std::size_t i = static_cast<std::size_t>(y) * W + x;
     if (Count)
     {
-      ++this->Counter[i];
+      ++target.Counter[i];
     }
     const float z = std::min(1.0f,
       std::max(0.0f,
@@ -930,7 +957,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     depth[i] = z;
     if (Mode != 2 && phongFrame)
     {
-      this->Visibility[i] = 0; // a lit-already triangle now owns the pixel
+      target.Visibility[i] = 0; // a lit-already triangle now owns the pixel
     }
     if (Mode == 0)
     {
@@ -966,9 +993,9 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
 #endif
     if (Mode == 2)
     {
-      this->Visibility[i] = vis;
-      this->Bary[2 * i] = b1;
-      this->Bary[2 * i + 1] = b2;
+      target.Visibility[i] = vis;
+      target.Bary[2 * i] = b1;
+      target.Bary[2 * i + 1] = b2;
     }
   };
 
@@ -1092,6 +1119,54 @@ void Rasterizer::Internals::ClearBand(int band)
   if (this->Shading == RasterShading::Phong)
   {
     std::fill(this->Visibility.begin() + p0, this->Visibility.begin() + p1, 0u);
+  }
+}
+
+void Rasterizer::Internals::ClearTarget(int t)
+{
+  const Target& g = this->Targets[t];
+  const std::size_t n = static_cast<std::size_t>(this->Width) * this->Height;
+  std::memset(g.Color, 0, 4 * n);
+  std::fill(g.Depth, g.Depth + n, t == 0 ? 1.0f : 2.0f);
+  if (g.Visibility)
+  {
+    std::fill(g.Visibility, g.Visibility + n, 0u);
+  }
+  if (t > 0 && g.Counter)
+  {
+    std::fill(g.Counter, g.Counter + n, 0u);
+  }
+}
+
+void Rasterizer::Internals::MergeRows(int y0, int y1)
+{
+  const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
+  const std::size_t p1 = static_cast<std::size_t>(y1) * this->Width;
+  const Target& out = this->Targets[0];
+  for (std::size_t t = 1; t < this->Targets.size(); ++t)
+  {
+    const Target& g = this->Targets[t];
+    for (std::size_t i = p0; i < p1; ++i)
+    {
+      if (g.Depth[i] <= out.Depth[i])
+      {
+        out.Depth[i] = g.Depth[i];
+        std::memcpy(out.Color + 4 * i, g.Color + 4 * i, 4);
+        if (out.Visibility)
+        {
+          out.Visibility[i] = g.Visibility[i];
+          out.Bary[2 * i] = g.Bary[2 * i];
+          out.Bary[2 * i + 1] = g.Bary[2 * i + 1];
+        }
+      }
+    }
+    if (out.Counter)
+    {
+      for (std::size_t i = p0; i < p1; ++i)
+      {
+        out.Counter[i] += g.Counter[i];
+      }
+    }
   }
 }
 
@@ -1313,11 +1388,16 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   const auto t2 = Clock::now();
   st.ShadeMs = Ms(t1, t2);
 
-  // ---- setup + raster, fused: each thread sets up every triangle in
-  // submission order and draws into the bands it owns
-  I.RasterThreads = std::max(1, std::min(nt, I.NumBands));
-  I.RasterBandHeight = I.RasterThreads == 1 ? std::max(1, scene.Height) : I.BandHeight;
-  const int rasterBands = (scene.Height + I.RasterBandHeight - 1) / I.RasterBandHeight;
+  // ---- setup + raster, fused, each thread on a contiguous range of
+  // triangles into its own buffers, then merged (see Targets). The band
+  // ownership machinery (RasterThreads > 1: every thread walks every
+  // triangle and draws its bands) is kept but off: it duplicated the setup.
+  I.RasterThreads = 1;
+  I.RasterBandHeight = std::max(1, scene.Height);
+  const std::size_t npix = image.NumberOfPixels();
+  // a few thousand triangles per thread at least: each costs a buffer clear
+  const int splits = static_cast<int>(std::max<std::size_t>(1,
+    std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
   I.Threads.resize(nt);
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
@@ -1328,34 +1408,69 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     }
   };
   resetThreads();
-  if (options.Shading == RasterShading::Phong)
+  const bool phongFrame = options.Shading == RasterShading::Phong;
+  if (phongFrame)
   {
-    I.Visibility.resize(image.NumberOfPixels());
-    I.Bary.resize(2 * image.NumberOfPixels());
+    I.Visibility.resize(npix);
+    I.Bary.resize(2 * npix);
+  }
+  I.Targets.assign(splits, Internals::Target());
+  I.Extras.resize(splits);
+  for (int t = 0; t < splits; ++t)
+  {
+    Internals::Target& g = I.Targets[t];
+    if (t == 0)
+    {
+      g.Color = image.Color.data();
+      g.Depth = image.Depth.data();
+      g.Visibility = phongFrame ? I.Visibility.data() : nullptr;
+      g.Bary = phongFrame ? I.Bary.data() : nullptr;
+      g.Counter = options.CoverageCounter;
+      continue;
+    }
+    Internals::ExtraBuffers& x = I.Extras[t];
+    x.Image.Resize(scene.Width, scene.Height);
+    g.Color = x.Image.Color.data();
+    g.Depth = x.Image.Depth.data();
+    if (phongFrame)
+    {
+      x.Visibility.resize(npix);
+      x.Bary.resize(2 * npix);
+      g.Visibility = x.Visibility.data();
+      g.Bary = x.Bary.data();
+    }
+    if (options.CoverageCounter)
+    {
+      x.Counter.resize(npix);
+      g.Counter = x.Counter.data();
+    }
   }
   auto tSetup = t2;
   if (options.MeasureSetup)
   {
     // the same setup once more, drawing nothing, to time it alone
     I.NoDraw = true;
-    RunThreads(I.RasterThreads, [&](int t) { I.SetupRange(t, 0, ntri); });
+    RunThreads(splits, [&](int t) { I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits); });
     I.NoDraw = false;
     resetThreads();
     const auto tEnd = Clock::now();
     st.SetupMs = Ms(t2, tEnd);
     tSetup = tEnd;
   }
-  RunThreads(I.RasterThreads, [&](int t) {
-    for (int b = t; b < rasterBands; b += I.RasterThreads)
-    {
-      I.ClearBand(b);
-    }
-    I.SetupRange(t, 0, ntri);
+  RunThreads(splits, [&](int t) {
+    I.ClearTarget(t);
+    I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
   });
+  if (splits > 1)
+  {
+    RunThreads(splits, [&](int t) {
+      I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+    });
+  }
   const auto t4 = Clock::now();
   st.RasterMs = std::max(0.0, Ms(tSetup, t4) - st.SetupMs);
   // each triangle was counted by one thread
-  for (int t = 0; t < I.RasterThreads; ++t)
+  for (int t = 0; t < splits; ++t)
   {
     const Internals::ThreadData& td = I.Threads[t];
     st.TrianglesRejected += td.Rejected;

@@ -601,6 +601,79 @@ void TestShadeVertices()
   SL_CHECK(mismatches == 0);
 }
 
+// Threads split the triangles into contiguous ranges drawn into their own
+// buffers, then merged: the merge must leave what one thread drawing all
+// triangles in order leaves, also where fragments tie in depth (coplanar
+// overlapping triangles, GL_LEQUAL: the later one wins) and on the far plane
+// (depth 1, the background's value). 30000 triangles on 3 depths only.
+void TestThreadMergeOrder()
+{
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const int w = 97, h = 61;
+  std::vector<double> pts;
+  std::vector<std::uint8_t> col;
+  std::vector<std::uint32_t> tri;
+  const double zs[3] = { -1.0, 0.0, 0.5 };
+  for (int t = 0; t < 30000; ++t)
+  {
+    const double cx = w * U(rng), cy = h * U(rng), z = zs[rng() % 3], size = 2 + 6 * U(rng);
+    const std::uint8_t r = std::uint8_t(rng()), g = std::uint8_t(rng());
+    for (int k = 0; k < 3; ++k)
+    {
+      pts.insert(pts.end(), { cx + size * (U(rng) - 0.5), cy + size * (U(rng) - 0.5), z });
+      col.insert(col.end(), { r, g, std::uint8_t(t), 255 });
+      tri.push_back(static_cast<std::uint32_t>(tri.size()));
+    }
+  }
+  RasterScene s = ScreenScene(w, h, pts, tri);
+  s.Meshes[0].Colors = col.data();
+  ImageRGBAZ ref;
+  std::vector<std::uint32_t> refCount;
+  for (int threads = 1; threads <= 3; ++threads)
+  {
+    std::vector<std::uint32_t> count(static_cast<std::size_t>(w) * h, 0);
+    RasterOptions o;
+    o.NumberOfThreads = threads;
+    o.Shading = RasterShading::Gouraud;
+    o.CoverageCounter = count.data();
+    Rasterizer r;
+    ImageRGBAZ im;
+    RasterStats st;
+    SL_CHECK(r.Render(s, o, im, &st));
+    if (threads == 1)
+    {
+      ref = im;
+      refCount = count;
+      std::size_t far = 0;
+      for (float d : im.Depth)
+      {
+        far += d == 1.0f ? 1 : 0;
+      }
+      // something was drawn on the far plane or left as background, and ties
+      // happened (more fragments than pixels)
+      std::size_t frags = 0;
+      for (auto c : count)
+      {
+        frags += c;
+      }
+      std::printf("merge order: %zu fragments on %d pixels, %zu at depth 1\n", frags, w * h, far);
+      SL_CHECK(frags > 10 * static_cast<std::size_t>(w * h) && far > 0);
+      continue;
+    }
+    std::size_t diff = 0;
+    for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
+    {
+      diff += (im.Depth[i] != ref.Depth[i] ||
+                !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4, ref.Color.begin() + 4 * i))
+        ? 1
+        : 0;
+    }
+    std::printf("merge order: %d threads: %zu pixels differ from 1 thread\n", threads, diff);
+    SL_CHECK(diff == 0 && count == refCount);
+  }
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -611,5 +684,6 @@ int main()
   TestThreadsAndSizes();
   TestSimdLevels();
   TestShadeVertices();
+  TestThreadMergeOrder();
   return sortlast::test::Result();
 }
