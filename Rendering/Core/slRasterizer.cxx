@@ -457,7 +457,6 @@ struct Rasterizer::Internals
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
     const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
     const float* const p[3], const float* u, bool mine);
-  void ClearBand(int band);
   void DrawTriangle(int t, const SetupTriangle& tri);
   void ShadeBand(int band);
   template <int Mode, bool Count>
@@ -1105,20 +1104,6 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     e[0] += sy[0];
     e[1] += sy[1];
     e[2] += sy[2];
-  }
-}
-
-void Rasterizer::Internals::ClearBand(int band)
-{
-  const int y0 = band * this->RasterBandHeight;
-  const int y1 = std::min(this->Height, y0 + this->RasterBandHeight) - 1;
-  const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
-  const std::size_t p1 = static_cast<std::size_t>(y1 + 1) * this->Width;
-  std::memset(this->Image->Color.data() + 4 * p0, 0, 4 * (p1 - p0));
-  std::fill(this->Image->Depth.begin() + p0, this->Image->Depth.begin() + p1, 1.0f);
-  if (this->Shading == RasterShading::Phong)
-  {
-    std::fill(this->Visibility.begin() + p0, this->Visibility.begin() + p1, 0u);
   }
 }
 

@@ -4,23 +4,29 @@
 // ImageRGBAZ (slImage.h: RGBA8 + float32 window depth, rows bottom first,
 // depth 1 and RGBA 0 where nothing was drawn), running the stages in order:
 //   transform  slRasterTransform: vertices to clip space, outcodes, snapping,
-//              whole-mesh trivial reject                       (parallel over vertex chunks)
-//   shade      slRasterShade: per-vertex lighting (Gouraud)     (parallel over vertex chunks)
-//   setup      slRasterClip + slRasterSetup: per-triangle reject, clip, cull,
-//              setup (winding, bounding box, depth plane), binning by value into horizontal
-//              bands of BandHeight rows                        (parallel: contiguous triangle ranges)
-//   raster     edge functions in int64 on the 8-bit fixed-point grid (boxes
-//              up to 8 x 8 px with vertices within 16 px: 32-bit SSE2 lanes),
-//              coverage as 64-bit masks then one step per covered pixel,
-//              top-left fill rule, z-buffer (GL_LEQUAL, like VTK), colour
-//              interpolation perspective-correct (screen-linear when 1/w
-//              varies by < 0.5 % over the triangle)       (parallel over bands)
+//              whole-mesh trivial reject; 8 vertices per step in AVX-512
+//              when the CPU has it                          (parallel over vertex chunks)
+//   shade      slRasterShade: per-vertex lighting (Gouraud), 16 vertices per
+//              step in AVX-512                              (parallel over vertex chunks)
+//   setup +    fused, no setup record is stored: per triangle, early reject
+//   raster     (NaN, outside, zero area, facing, no pixel centre in the box)
+//              before reading anything else, clip (slRasterClip), setup
+//              (slRasterSetup: winding, box, depth plane), then at once the
+//              pixels: edge functions in int64 on the 8-bit fixed-point grid
+//              (int32 for triangles within 64 pixels: 8-lane AVX2 rows or
+//              16-lane AVX-512 blocks of 4x4 / 8x2 / 16x1 pixels, else 64-bit
+//              coverage masks), top-left fill rule, z-buffer (GL_LEQUAL, like
+//              VTK), colour interpolation perspective-correct (screen-linear
+//              when 1/w varies by < 0.5 % over the triangle)
+//              (parallel: thread t draws the t-th contiguous range of
+//              triangles into its own buffers; a per-pixel merge in thread
+//              order with GL_LEQUAL then equals one thread drawing all)
 //   shade      Phong only: a deferred pass lights each covered pixel from the
 //              visibility buffer (triangle id + barycentrics) (parallel over bands)
-// Threads are std::thread, NumberOfThreads (0 = all cores). The output does
-// not depend on the thread count: bands are disjoint and each band draws its
-// triangles in submission order (thread ranges are contiguous in order), so
-// depth ties resolve the same way every time.
+// Threads are std::thread, NumberOfThreads (0 = all cores; at most one per
+// 4096 triangles). The output does not depend on the thread count nor on
+// the SIMD level (RasterOptions::Simd): every vector loop does the scalar
+// loop's arithmetic in its order, without fused multiply-add (tested).
 //
 // Flat shading lights each triangle once at its centroid with its face
 // normal; a mesh without normals is drawn that way in every mode (VTK's
@@ -58,7 +64,7 @@ struct RasterOptions
 {
   RasterShading Shading = RasterShading::Gouraud;
   int NumberOfThreads = 0; // 0: std::thread::hardware_concurrency()
-  int BandHeight = 32;     // rows per raster bin
+  int BandHeight = 32;     // rows per band of the deferred Phong pass
   // Tests: if set (Width * Height entries, bottom row first), every fragment
   // that passes the coverage test (before the depth test) increments its pixel.
   std::uint32_t* CoverageCounter = nullptr;
