@@ -14,7 +14,11 @@
  *   value of the contour list (SetValue / GetValue / SetNumberOfContours /
  *   GenerateValues, like vtkContourFilter, so ParaView's ContourValues
  *   property works). A sample is inside when s >= value.
- * - Output: triangles only. Within a piece each crossed edge has one point;
+ * - Output: triangles only, in vtkCellArray's 32-bit storage (connectivity
+ *   and offsets vtkTypeInt32Array: 16 bytes per triangle instead of 32) while
+ *   the ids fit, 64-bit beyond 2^31 points. Arrays are allocated once at
+ *   their final size (the connectivity within a bound, trimmed in place) and
+ *   written once, never grown or copied. Within a piece each crossed edge has one point;
  *   a closed surface is watertight (every edge in exactly two triangles).
  *   Vertices keep at least 1/1024 of an edge away from the samples, so iso
  *   values equal to sample values give no zero-area triangle and no
@@ -34,8 +38,9 @@
  *   no triangle twice, none missing, normals equal on the shared planes.
  *   (Points on a shared plane exist once in each of the two pieces.)
  * - Threads through vtkSMPTools (VTK_SMP_BACKEND_IN_USE=STDThread works); the
- *   result does not depend on the backend or the thread count. Reports
- *   progress and honours AbortExecute.
+ *   result does not depend on the backend or the thread count. Grids under
+ *   2^19 samples per value run on the calling thread (threads cost more than
+ *   they save there). Reports progress and honours AbortExecute.
  *
  * What it does not do
  * - Other input types: a vtkErrorMacro names the type it got and the output

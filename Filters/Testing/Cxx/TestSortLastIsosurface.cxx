@@ -13,6 +13,7 @@
 
 #include "vtkCallbackCommand.h"
 #include "vtkCellArray.h"
+#include "vtkTypeInt32Array.h"
 #include "vtkDoubleArray.h"
 #include "vtkExecutive.h"
 #include "vtkFlyingEdges3D.h"
@@ -132,6 +133,16 @@ int TestSortLastIsosurface(int, char*[])
     a, af);
   CHECK(serial->GetNumberOfCells() > 1000);
   CHECK(serial->GetNumberOfCells() == fe->GetOutput()->GetNumberOfCells());
+  // 32-bit cell storage with offsets 0, 3, 6, ...
+  {
+    vtkCellArray* ca = iso->GetOutput()->GetPolys();
+    bool offsetsOk = !ca->IsStorage64Bit() && ca->GetOffsetsArray32() &&
+      ca->GetOffsetsArray32()->GetNumberOfValues() == ca->GetNumberOfCells() + 1;
+    for (vtkIdType c = 0; offsetsOk && c <= ca->GetNumberOfCells(); ++c)
+      offsetsOk = ca->GetOffsetsArray32()->GetValue(c) == 3 * c;
+    std::printf("32-bit cells: %d\n", offsetsOk ? 1 : 0);
+    CHECK(offsetsOk);
+  }
   CHECK(std::fabs(a / af - 1) < 0.005);
 
   // Scalars: the contour value of each point, contiguous per value.
