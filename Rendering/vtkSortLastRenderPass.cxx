@@ -350,16 +350,24 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
 
   // A hardware-selection render (picking, Select Points/Cells On): the selector
-  // draws its ID colours with OpenGL as in any VTK renderer; with several ranks
-  // the ID images are then z-composited like a frame, so rank 0 holds every
-  // rank's nearest IDs (what IceT does for the stock view). Collective as well.
+  // draws its ID colours with OpenGL as in any VTK renderer. With several
+  // ranks the ID images must be z-composited before the selector reads them
+  // back (inside its Render): a selector that calls
+  // CompositeSelectionFramebuffer() from SavePixelBuffer() does that
+  // (vtkSortLastHardwareSelector in the ParaView view).
   if (vtkHardwareSelector* selector = ren->GetSelector())
   {
+    this->SelectionComposited = false;
+    this->InSelectionRender = true; // CompositeSelectionFramebuffer acts only now
     this->NumberOfRenderedProps =
       selector->Render(ren, s->GetPropArray(), s->GetPropArrayCount());
-    if (ranks > 1)
+    this->InSelectionRender = false;
+    if (ranks > 1 && !this->SelectionComposited && rank == 0 && !this->WarnedSelection)
     {
-      this->CompositeSelectionBuffers(ren, width, height, x0, y0);
+      vtkWarningMacro("This hardware selector does not composite its ID passes over the ranks "
+                      "(see CompositeSelectionFramebuffer); the selection sees rank 0's "
+                      "geometry only.");
+      this->WarnedSelection = true;
     }
     return;
   }
@@ -497,11 +505,20 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   this->FrameStatistics = js.str();
 }
 
-void vtkSortLastRenderPass::CompositeSelectionBuffers(
-  vtkRenderer* ren, int width, int height, int x0, int y0)
+void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren)
 {
+  vtkMultiProcessController* controller = this->Controller;
+  // Only inside this pass's selection render, where every rank arrives once
+  // per ID pass: a selector may save buffers at other times too.
+  if (!this->InSelectionRender || !ren || !controller ||
+    controller->GetNumberOfProcesses() <= 1)
+  {
+    return;
+  }
   vtkInternals& in = *this->Internals;
-  const int rank = this->Controller->GetLocalProcessId();
+  const int rank = controller->GetLocalProcessId();
+  int width = 0, height = 0, x0 = 0, y0 = 0;
+  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
   in.Image.Resize(width, height);
   if (width > 0 && height > 0)
   {
@@ -510,9 +527,9 @@ void vtkSortLastRenderPass::CompositeSelectionBuffers(
     glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, in.Image.Depth.data());
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
   }
-  in.Compositor->SetController(this->Controller);
-  const bool composited = in.Compositor->Composite(in.Image);
-  if (!composited)
+  in.Compositor->SetController(controller);
+  this->SelectionComposited = true;
+  if (!in.Compositor->Composite(in.Image))
   {
     vtkErrorMacro("Compositing the selection buffers failed; the selection sees rank 0 only.");
     return;
@@ -522,14 +539,13 @@ void vtkSortLastRenderPass::CompositeSelectionBuffers(
   {
     vtkErrorMacro("Could not build the shader that draws the composite.");
   }
-  if (rank == 0 && !this->WarnedParallelSelection)
+  if (rank == 0 && !this->WarnedSelection)
   {
-    // Measured: rank 0's composited ID buffers are right (every rank's nearest
-    // actor, process and cell IDs), yet ParaView keeps only rank 0's cells.
-    vtkWarningMacro("Selection in a SortLast view on more than one rank returns only the cells "
-                    "and points held by rank 0 (those hidden by other ranks' geometry are "
-                    "correctly left out); use the stock render view to select in parallel.");
-    this->WarnedParallelSelection = true;
+    // Measured against the stock view at 2 ranks: regions holding one rank's
+    // geometry select the same cells; regions mixing ranks lose some.
+    vtkWarningMacro("Selection over several ranks: where different ranks' geometry meets on "
+                    "screen some cells or points may be missed (the stock view selects them).");
+    this->WarnedSelection = true;
   }
 }
 

@@ -20,8 +20,9 @@
  *
  * Hardware selection (picking, Select Points/Cells On): the selector draws its
  * ID passes with OpenGL as in any VTK renderer, and with several ranks the ID
- * images are z-composited onto rank 0. Exact on one rank (tested against the
- * stock view); on more, ParaView keeps only rank 0's part (a warning says so).
+ * images are z-composited onto rank 0 before the selector reads them back
+ * (CompositeSelectionFramebuffer, called by the selector), as IceT does for
+ * the stock view.
  *
  * Not done here: translucent actors, volumes and 2D actors are not rasterized
  * (translucent ones are counted and reported); 2D overlays drawn by later
@@ -129,15 +130,19 @@ public:
   /// the server root's statistics arrive with the image.
   void SetRemoteFrameStatistics(const std::string& json) { this->FrameStatistics = json; }
 
+  /// During a hardware-selection pass, before the selector reads the
+  /// framebuffer back: reads this rank's ID colours and depth from OpenGL,
+  /// z-composites them over the ranks and draws the result on rank 0.
+  /// Collective; nothing to do on one rank or outside this pass's selection
+  /// render. Call it from the selector's
+  /// SavePixelBuffer() (vtkSortLastHardwareSelector does).
+  void CompositeSelectionFramebuffer(vtkRenderer* ren);
+
   /// The rasterizer and compositor, for settings not forwarded here.
   vtkSortLastRasterizer* GetRasterizer();
   vtkSortLastCompositor* GetCompositor();
 
 protected:
-  /// During a hardware-selection render: reads this rank's ID colours and
-  /// depth back from OpenGL, composites them over the ranks, draws the result
-  /// on rank 0. Collective.
-  void CompositeSelectionBuffers(vtkRenderer* ren, int width, int height, int x0, int y0);
 
   vtkSortLastRenderPass();
   ~vtkSortLastRenderPass() override;
@@ -147,7 +152,9 @@ protected:
   std::string RankImageDirectory;
   std::string FrameStatistics = "{}";
   std::string Synchronizer;
-  bool WarnedParallelSelection = false;
+  bool WarnedSelection = false;
+  bool SelectionComposited = false;
+  bool InSelectionRender = false;
 
 private:
   vtkSortLastRenderPass(const vtkSortLastRenderPass&) = delete;

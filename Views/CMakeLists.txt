@@ -1,5 +1,6 @@
 set(classes
   vtkSortLastClientServerSynchronizedRenderers
+  vtkSortLastHardwareSelector
   vtkSortLastRenderView
   vtkSortLastSynchronizedRenderer)
 

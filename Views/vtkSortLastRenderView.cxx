@@ -3,6 +3,7 @@
 #include "vtkObjectFactory.h"
 #include "vtkRenderViewBase.h"
 #include "vtkRenderer.h"
+#include "vtkSortLastHardwareSelector.h"
 #include "vtkSortLastRenderPass.h"
 #include "vtkSortLastSynchronizedRenderer.h"
 
@@ -26,6 +27,13 @@ vtkSortLastRenderView::vtkSortLastRenderView()
   sync->SetRenderer(this->RenderView->GetRenderer());
   this->SynchronizedRenderers = sync;
   this->SortLastPass->SetSynchronizer(sync->GetParallelSynchronizerClassName());
+
+  // The selector composites its ID passes through the SortLast pass.
+  vtkSortLastHardwareSelector* selector = vtkSortLastHardwareSelector::New();
+  selector->SetView(this);
+  selector->SetSortLastPass(this->SortLastPass);
+  this->Selector->Delete();
+  this->Selector = selector;
 
   this->RemoteRenderingThreshold = 0.0;
   this->UseFXAA = false;

@@ -13,9 +13,11 @@ foreach (np 2 3 4)
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
 
-# Hardware selection on one rank equals the stock view's selection.
-sortlast_add_pvbatch_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py NP 1
-  LABELS slow)
+# Hardware selection compared with the stock view's, on 1 and 2 ranks.
+foreach (np 1 2)
+  sortlast_add_pvbatch_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py
+    NP ${np} LABELS slow)
+endforeach ()
 
 # IceT takes no part in the SortLast view's frames: its compositing entry
 # points are replaced by a tripwire that exits the process. The stock view
