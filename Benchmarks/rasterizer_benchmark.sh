@@ -65,7 +65,7 @@ L.append("# Rasterizer benchmark: vtkSortLastRasterizer vs VTK + llvmpipe\n")
 L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkRenderer, camera and "
          "lights for both; 1024x1024; steady-state frames (median); LP_NUM_THREADS = our threads. "
          "Ours = the whole vtkSortLastRasterizer::Render (scene read from the cache, transform, "
-         "per-vertex shade, setup/clip/bin, raster). llvmpipe = vtkRenderWindow::Render + "
+         "per-vertex shade, setup + clip + raster fused). llvmpipe = vtkRenderWindow::Render + "
          "WaitForCompletion (VTK's mapper at -O0 + Mesa). The machine is shared (other engineers "
          "build and benchmark): the 1-minute load average before each run is in the last column; "
          "absolute times are inflated by it, the ratio is measured side by side in one process.\n")
@@ -87,7 +87,9 @@ for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
              f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
 L.append("")
-L.append("Stage columns are the Gouraud frame's (ms). LP_NUM_THREADS=1 still gives llvmpipe its "
+L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and raster; the setup "
+         "column is the median of extra frames that run the setup once more alone (MeasureSetup), "
+         "raster = the fused pass minus it. LP_NUM_THREADS=1 still gives llvmpipe its "
          "calling thread (vertex work, setup) plus one rasterizer thread.")
 L.append("")
 L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")

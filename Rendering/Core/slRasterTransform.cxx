@@ -24,7 +24,7 @@ void RasterVertices::Resize(std::size_t n)
   this->Fixed.resize(2 * n);
   this->WindowZ.resize(n);
   this->InvW.resize(n);
-  this->Outcode.resize(n);
+  this->Outcode.resize(n + 1); // one spare: the 16-triangle classifier reads 4 bytes per outcode
   this->EyePosition.resize(3 * n);
   this->EyeNormal.resize(3 * n);
   this->Rgba.resize(n);

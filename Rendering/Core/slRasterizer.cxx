@@ -386,6 +386,80 @@ SL_AVX512 void RasterSmall512(const SmallArgs& args)
     }
   }
 }
+
+// The first tests of SetupRange for 16 triangles: bad index or NaN vertex
+// (culled), all outside one frustum plane (rejected), then for triangles
+// needing no clipping zero area or culled facing (culled) and no pixel
+// centre in the box (empty). Counts those; returns the mask of the others.
+__attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,bmi2"))) std::uint32_t ClassifyAvx512(
+  const std::uint32_t* tri, std::uint32_t np, const std::uint16_t* outcode, const std::int32_t* fixed,
+  int width, int height, bool cullBack, bool cullFront, std::size_t& culled, std::size_t& rejected,
+  std::size_t& empty)
+{
+  const __m512i idx3 = _mm512_mullo_epi32(
+    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15), _mm512_set1_epi32(3));
+  const int* t = reinterpret_cast<const int*>(tri);
+  __m512i ix[3];
+  __mmask16 valid = 0xffff;
+  const __m512i vnp = _mm512_set1_epi32(static_cast<int>(np));
+  for (int k = 0; k < 3; ++k)
+  {
+    ix[k] = _mm512_i32gather_epi32(idx3, t + k, 4);
+    valid &= _mm512_cmplt_epu32_mask(ix[k], vnp);
+  }
+  __m512i oc[3], fx[3], fy[3];
+  const __m512i zero = _mm512_setzero_si512();
+  for (int k = 0; k < 3; ++k)
+  {
+    // 4 bytes at the 16-bit outcode (the array has one spare element)
+    oc[k] = _mm512_and_si512(
+      _mm512_mask_i32gather_epi32(zero, valid, ix[k], outcode, 2), _mm512_set1_epi32(0xffff));
+  }
+  const __m512i oor = _mm512_or_si512(_mm512_or_si512(oc[0], oc[1]), oc[2]);
+  const __m512i oand = _mm512_and_si512(_mm512_and_si512(oc[0], oc[1]), oc[2]);
+  const __mmask16 nan = _mm512_mask_test_epi32_mask(valid, oor, _mm512_set1_epi32(OutNaN));
+  const __mmask16 rej =
+    _mm512_mask_test_epi32_mask(valid & ~nan, oand, _mm512_set1_epi32(OutRejectMask));
+  const __mmask16 rest = valid & ~nan & ~rej;
+  const __mmask16 noclip = _mm512_mask_testn_epi32_mask(rest, oor, _mm512_set1_epi32(OutClipMask));
+  for (int k = 0; k < 3; ++k)
+  {
+    fx[k] = _mm512_mask_i32gather_epi32(zero, noclip, ix[k], fixed, 8);
+    fy[k] = _mm512_mask_i32gather_epi32(zero, noclip, ix[k], fixed + 1, 8);
+  }
+  // doubled area in int64, even and odd lanes apart
+  const __m512i dx1 = _mm512_sub_epi32(fx[1], fx[0]), dy2 = _mm512_sub_epi32(fy[2], fy[0]);
+  const __m512i dx2 = _mm512_sub_epi32(fx[2], fx[0]), dy1 = _mm512_sub_epi32(fy[1], fy[0]);
+  const __m512i aEven = _mm512_sub_epi64(_mm512_mul_epi32(dx1, dy2), _mm512_mul_epi32(dx2, dy1));
+  const __m512i aOdd =
+    _mm512_sub_epi64(_mm512_mul_epi32(_mm512_srli_epi64(dx1, 32), _mm512_srli_epi64(dy2, 32)),
+      _mm512_mul_epi32(_mm512_srli_epi64(dx2, 32), _mm512_srli_epi64(dy1, 32)));
+  const __mmask8 zEven = _mm512_cmpeq_epi64_mask(aEven, zero), zOdd = _mm512_cmpeq_epi64_mask(aOdd, zero);
+  const __mmask8 nEven = _mm512_cmplt_epi64_mask(aEven, zero), nOdd = _mm512_cmplt_epi64_mask(aOdd, zero);
+  const __mmask16 a0 = static_cast<__mmask16>(_pdep_u32(zEven, 0x5555u) | _pdep_u32(zOdd, 0xaaaau));
+  const __mmask16 neg = static_cast<__mmask16>(_pdep_u32(nEven, 0x5555u) | _pdep_u32(nOdd, 0xaaaau));
+  const __mmask16 facing =
+    static_cast<__mmask16>((cullBack ? neg : 0) | (cullFront ? static_cast<__mmask16>(~neg) : 0));
+  const __mmask16 degenerate = noclip & (a0 | facing);
+  const __m512i h = _mm512_set1_epi32(RasterSubpixelScale / 2);
+  const __m512i up = _mm512_set1_epi32(RasterSubpixelScale - 1 - RasterSubpixelScale / 2);
+  const __m512i minx = _mm512_min_epi32(fx[0], _mm512_min_epi32(fx[1], fx[2]));
+  const __m512i maxx = _mm512_max_epi32(fx[0], _mm512_max_epi32(fx[1], fx[2]));
+  const __m512i miny = _mm512_min_epi32(fy[0], _mm512_min_epi32(fy[1], fy[2]));
+  const __m512i maxy = _mm512_max_epi32(fy[0], _mm512_max_epi32(fy[1], fy[2]));
+  const __m512i px0 = _mm512_max_epi32(zero, _mm512_srai_epi32(_mm512_add_epi32(minx, up), RasterSubpixelBits));
+  const __m512i px1 = _mm512_min_epi32(
+    _mm512_set1_epi32(width - 1), _mm512_srai_epi32(_mm512_sub_epi32(maxx, h), RasterSubpixelBits));
+  const __m512i py0 = _mm512_max_epi32(zero, _mm512_srai_epi32(_mm512_add_epi32(miny, up), RasterSubpixelBits));
+  const __m512i py1 = _mm512_min_epi32(
+    _mm512_set1_epi32(height - 1), _mm512_srai_epi32(_mm512_sub_epi32(maxy, h), RasterSubpixelBits));
+  const __mmask16 emp =
+    noclip & ~degenerate & (_mm512_cmpgt_epi32_mask(px0, px1) | _mm512_cmpgt_epi32_mask(py0, py1));
+  culled += static_cast<std::size_t>(__builtin_popcount((~valid & 0xffffu) | nan | degenerate));
+  rejected += static_cast<std::size_t>(__builtin_popcount(rej));
+  empty += static_cast<std::size_t>(__builtin_popcount(emp));
+  return static_cast<std::uint32_t>(rest & ~degenerate & ~emp);
+}
 #endif
 } // namespace
 
@@ -613,15 +687,14 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     const float* cu = (this->Shading == RasterShading::Phong && mesh.ColorTable && mesh.ColorTableSize > 0)
       ? mesh.ColorCoordinates
       : nullptr;
-    for (std::size_t ti = b - mb; ti < e - mb; ++ti)
-    {
+    auto one = [&](std::size_t ti) {
       const bool mine = nrt == 1 || rr == t;
       rr = rr + 1 == nrt ? 0 : rr + 1;
       const std::uint32_t* ix = mesh.Triangles + 3 * ti;
       if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
       {
         td.Culled += mine;
-        continue;
+        return;
       }
       const std::size_t v[3] = { vb + ix[0], vb + ix[1], vb + ix[2] };
       const std::uint16_t o0 = V.Outcode[v[0]], o1 = V.Outcode[v[1]], o2 = V.Outcode[v[2]];
@@ -629,12 +702,12 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       if (oor & OutNaN)
       {
         td.Culled += mine;
-        continue;
+        return;
       }
       if (o0 & o1 & o2 & OutRejectMask)
       {
         td.Rejected += mine;
-        continue;
+        return;
       }
       std::uint32_t rgba[3];
       const float* n[3];
@@ -665,7 +738,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             const int b0 = py0 / this->RasterBandHeight, b1 = py1 / this->RasterBandHeight;
             if (py0 > py1 || b0 + ((t - b0 % nrt) + nrt) % nrt > b1)
             {
-              continue;
+              return;
             }
           }
           const std::int64_t a = static_cast<std::int64_t>(fx[1] - fx[0]) * (fy[2] - fy[0]) -
@@ -673,7 +746,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           if (a == 0 || (a < 0 ? mesh.BackfaceCulling : mesh.FrontfaceCulling))
           {
             td.Culled += mine;
-            continue;
+            return;
           }
           const int h = RasterSubpixelScale / 2;
           const std::int32_t minx = std::min(fx[0], std::min(fx[1], fx[2]));
@@ -687,7 +760,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           if (px0 > px1 || py0 > py1)
           {
             td.Empty += mine;
-            continue;
+            return;
           }
           if (nrt > 1)
           {
@@ -695,7 +768,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             if (b0 + ((t - b0 % nrt) + nrt) % nrt > b1)
             {
               td.Count += mine;
-              continue;
+              return;
             }
           }
         }
@@ -709,7 +782,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           u[2] = cu[ix[2]];
         }
         this->EmitTriangle(t, mi, fx, fy, z, iw, rgba, n, p, cu ? u : nullptr, mine);
-        continue;
+        return;
       }
       // Slow path: clip against near / far / w / guard band.
       td.Clipped += mine;
@@ -722,7 +795,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       if (cn < 3)
       {
         td.Rejected += mine;
-        continue;
+        return;
       }
       std::int32_t px[RasterMaxClipVertices], py[RasterMaxClipVertices];
       float pz[RasterMaxClipVertices], piw[RasterMaxClipVertices];
@@ -788,6 +861,32 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         }
         this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp, cu ? uu : nullptr, mine);
       }
+    };
+    std::size_t ti = b - mb;
+    const std::size_t tEnd = e - mb;
+#if SL_RASTER_AVX2
+    if (this->UseAvx512 && nrt == 1 && np < (1u << 30))
+    {
+      // 16 triangles at a time: drop the culled, rejected and empty ones
+      // (counted there, same classification and order as below) without a
+      // branch each; the rest take the path below.
+      for (; ti + 16 <= tEnd; ti += 16)
+      {
+        std::uint32_t live = ClassifyAvx512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb,
+          V.Fixed.data() + 2 * vb, this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling,
+          td.Culled, td.Rejected, td.Empty);
+        while (live)
+        {
+          const int j = __builtin_ctz(live);
+          live &= live - 1;
+          one(ti + j);
+        }
+      }
+    }
+#endif
+    for (; ti < tEnd; ++ti)
+    {
+      one(ti);
     }
   }
 }
@@ -1123,6 +1222,26 @@ void Rasterizer::Internals::ClearTarget(int t)
   }
 }
 
+#if SL_RASTER_AVX2
+namespace
+{
+// MergeRows' colour + depth loop, 16 pixels per step; returns where it stopped.
+SL_AVX512 std::size_t MergeAvx512(float* __restrict od, std::uint8_t* __restrict oc, const float* __restrict gd,
+  const std::uint8_t* __restrict gc, std::size_t p0, std::size_t p1)
+{
+  std::size_t i = p0;
+  for (; i + 16 <= p1; i += 16)
+  {
+    const __m512 a = _mm512_loadu_ps(od + i), b = _mm512_loadu_ps(gd + i);
+    const __mmask16 k = _mm512_cmp_ps_mask(b, a, _CMP_LE_OQ);
+    _mm512_mask_storeu_ps(od + i, k, b);
+    _mm512_mask_storeu_epi32(oc + 4 * i, k, _mm512_loadu_si512(gc + 4 * i));
+  }
+  return i;
+}
+} // namespace
+#endif
+
 void Rasterizer::Internals::MergeRows(int y0, int y1)
 {
   const std::size_t p0 = static_cast<std::size_t>(y0) * this->Width;
@@ -1131,7 +1250,14 @@ void Rasterizer::Internals::MergeRows(int y0, int y1)
   for (std::size_t t = 1; t < this->Targets.size(); ++t)
   {
     const Target& g = this->Targets[t];
-    for (std::size_t i = p0; i < p1; ++i)
+    std::size_t start = p0;
+#if SL_RASTER_AVX2
+    if (this->UseAvx512 && !out.Visibility)
+    {
+      start = MergeAvx512(out.Depth, out.Color, g.Depth, g.Color, p0, p1);
+    }
+#endif
+    for (std::size_t i = start; i < p1; ++i)
     {
       if (g.Depth[i] <= out.Depth[i])
       {

@@ -444,6 +444,17 @@ void TestSimdLevels()
       tri.push_back(static_cast<std::uint32_t>(tri.size()));
     }
   }
+  // some to drop: an index out of range, a NaN vertex, a zero-area triangle
+  // (each in the first 16-triangle block and again later)
+  for (std::size_t base : { std::size_t(0), std::size_t(2000) })
+  {
+    tri[3 * (base + 5) + 1] = 999999;
+    pts[3 * (3 * (base + 7))] = std::nan("");
+    for (int k = 0; k < 3; ++k)
+    {
+      pts[3 * (3 * (base + 9) + 1) + k] = pts[3 * (3 * (base + 9)) + k];
+    }
+  }
   const std::vector<float> ptsF(pts.begin(), pts.end());
   for (int persp = 0; persp < 3; ++persp)
   {
@@ -491,6 +502,7 @@ void TestSimdLevels()
       for (int threads = 1; threads <= 2; ++threads)
       {
         ImageRGBAZ ref;
+        RasterStats refStats;
         std::size_t mismatches = 0;
         for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
         {
@@ -501,13 +513,19 @@ void TestSimdLevels()
           o.Simd = level;
           Rasterizer r;
           ImageRGBAZ im;
-          SL_CHECK(r.Render(s, o, im));
+          RasterStats st;
+          SL_CHECK(r.Render(s, o, im, &st));
           if (level == RasterSimd::Scalar)
           {
+            refStats = st;
             ref = im;
             SL_CHECK(im.CountActivePixels() > static_cast<std::size_t>(w * h / 2));
             continue;
           }
+          // the vector triangle classifier counts like the scalar path
+          SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized &&
+            st.TrianglesEmpty == refStats.TrianglesEmpty && st.TrianglesCulled == refStats.TrianglesCulled &&
+            st.TrianglesRejected == refStats.TrianglesRejected && st.TrianglesClipped == refStats.TrianglesClipped);
           for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
           {
             mismatches += (im.Depth[i] != ref.Depth[i] ||
