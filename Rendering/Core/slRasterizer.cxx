@@ -481,6 +481,8 @@ struct Rasterizer::Internals
     std::vector<PhongRecord> Phong;
     std::size_t Count = 0;
     std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
+    // union of the pixel boxes this thread drew (ImageRGBAZ::Bounds)
+    int BoxX0 = 0, BoxY0 = 0, BoxX1 = -1, BoxY1 = -1;
   };
   std::vector<ThreadData> Threads;
   std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
@@ -1283,6 +1285,21 @@ void Rasterizer::Internals::MergeRows(int y0, int y1)
 
 void Rasterizer::Internals::DrawTriangle(int t, const SetupTriangle& tri)
 {
+  ThreadData& td = this->Threads[t];
+  if (td.BoxX1 < td.BoxX0)
+  {
+    td.BoxX0 = tri.MinX;
+    td.BoxY0 = tri.MinY;
+    td.BoxX1 = tri.MaxX;
+    td.BoxY1 = tri.MaxY;
+  }
+  else
+  {
+    td.BoxX0 = std::min(td.BoxX0, static_cast<int>(tri.MinX));
+    td.BoxY0 = std::min(td.BoxY0, static_cast<int>(tri.MinY));
+    td.BoxX1 = std::max(td.BoxX1, static_cast<int>(tri.MaxX));
+    td.BoxY1 = std::max(td.BoxY1, static_cast<int>(tri.MaxY));
+  }
   const bool phong = this->Shading == RasterShading::Phong;
   const bool flatTri = tri.Rgba[0] == tri.Rgba[1] && tri.Rgba[1] == tri.Rgba[2];
   const int mode = (phong && (tri.Extra & PhongFlag)) ? 2 : (flatTri ? 0 : 1);
@@ -1516,6 +1533,8 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       td.Count = 0;
       td.Phong.clear();
       td.Rejected = td.Clipped = td.Culled = td.Empty = 0;
+      td.BoxX0 = td.BoxY0 = 0;
+      td.BoxX1 = td.BoxY1 = -1;
     }
   };
   resetThreads();
@@ -1580,6 +1599,33 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   }
   const auto t4 = Clock::now();
   st.RasterMs = std::max(0.0, Ms(tSetup, t4) - st.SetupMs);
+  // The bounds hint for the compositor: every pixel outside the union of
+  // the drawn triangles' pixel boxes is still the clear value (RGBA 0,
+  // depth 1); the deferred Phong pass only relights covered pixels.
+  ImageBounds bounds;
+  bounds.Known = true;
+  for (int t = 0; t < splits; ++t)
+  {
+    const Internals::ThreadData& td = I.Threads[t];
+    if (td.BoxX1 < td.BoxX0)
+    {
+      continue;
+    }
+    if (bounds.X1 <= bounds.X0)
+    {
+      bounds.X0 = td.BoxX0;
+      bounds.Y0 = td.BoxY0;
+      bounds.X1 = td.BoxX1 + 1;
+      bounds.Y1 = td.BoxY1 + 1;
+    }
+    else
+    {
+      bounds.X0 = std::min(bounds.X0, td.BoxX0);
+      bounds.Y0 = std::min(bounds.Y0, td.BoxY0);
+      bounds.X1 = std::max(bounds.X1, td.BoxX1 + 1);
+      bounds.Y1 = std::max(bounds.Y1, td.BoxY1 + 1);
+    }
+  }
   // each triangle was counted by one thread
   for (int t = 0; t < splits; ++t)
   {
@@ -1603,6 +1649,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     });
     st.ShadeMs += Ms(t4, Clock::now());
   }
+  image.Bounds = bounds;
   st.TotalMs = Ms(tStart, Clock::now()) - (options.MeasureSetup ? st.SetupMs : 0.0);
   I.Scene = nullptr;
   I.Image = nullptr;

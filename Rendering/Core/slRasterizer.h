@@ -97,7 +97,9 @@ public:
   Rasterizer(const Rasterizer&) = delete;
   Rasterizer& operator=(const Rasterizer&) = delete;
 
-  /// Renders the scene into image (resized to scene.Width x scene.Height).
+  /// Renders the scene into image (resized to scene.Width x scene.Height)
+  /// and sets image.Bounds (the compositor's hint): the union of the drawn
+  /// triangles' pixel boxes, outside which every pixel is RGBA 0, depth 1.
   /// Returns false with a message in error for a bad scene (viewport too
   /// large, a mesh without points); 0 x 0 gives an empty image and true.
   bool Render(const RasterScene& scene, const RasterOptions& options, ImageRGBAZ& image,

@@ -58,6 +58,41 @@ Counted RenderCounted(const RasterScene& scene, int threads = 2,
   return c;
 }
 
+// The rasterizer's bounds hint (ImageRGBAZ::Bounds): known, and every pixel
+// outside it is the clear value (RGBA 0, depth 1); it holds the rectangle
+// ComputeBounds finds.
+bool BoundsHintHolds(const ImageRGBAZ& im)
+{
+  const ImageBounds& b = im.Bounds;
+  if (!b.Known)
+  {
+    return false;
+  }
+  for (int y = 0; y < im.Height; ++y)
+  {
+    for (int x = 0; x < im.Width; ++x)
+    {
+      if (x >= b.X0 && x < b.X1 && y >= b.Y0 && y < b.Y1)
+      {
+        continue;
+      }
+      const std::size_t i = static_cast<std::size_t>(y) * im.Width + x;
+      if (im.Depth[i] != 1.0f || im.Color[4 * i] || im.Color[4 * i + 1] || im.Color[4 * i + 2] ||
+        im.Color[4 * i + 3])
+      {
+        return false;
+      }
+    }
+  }
+  ImageRGBAZ exact = im;
+  const std::uint8_t clear[4] = { 0, 0, 0, 0 };
+  exact.ComputeBounds(clear);
+  const ImageBounds& e = exact.Bounds;
+  // (ComputeBounds knows nothing when a depth-1 pixel was drawn: the far
+  // plane; the outside check above still held)
+  return !e.Known || e.X1 <= e.X0 || (e.X0 >= b.X0 && e.X1 <= b.X1 && e.Y0 >= b.Y0 && e.Y1 <= b.Y1);
+}
+
 using rtest::ScreenScene;
 
 void TestRandomTriangles()
@@ -411,6 +446,7 @@ void TestThreadsAndSizes()
     clear = clear && im.Depth[i] == 1.0f && im.Color[4 * i] == 0 && im.Color[4 * i + 3] == 0;
   }
   SL_CHECK(clear);
+  SL_CHECK(im.Bounds.Known && im.Bounds.X1 <= im.Bounds.X0);
 }
 
 // Scalar, AVX2 and AVX-512 pixel and vertex loops (whichever the CPU has;
@@ -522,6 +558,7 @@ void TestSimdLevels()
             SL_CHECK(im.CountActivePixels() > static_cast<std::size_t>(w * h / 2));
             continue;
           }
+          SL_CHECK(BoundsHintHolds(im));
           // the vector triangle classifier counts like the scalar path
           SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized &&
             st.TrianglesEmpty == refStats.TrianglesEmpty && st.TrianglesCulled == refStats.TrianglesCulled &&
@@ -687,6 +724,7 @@ void TestThreadMergeOrder()
         ? 1
         : 0;
     }
+    SL_CHECK(BoundsHintHolds(im));
     std::printf("merge order: %d threads: %zu pixels differ from 1 thread\n", threads, diff);
     SL_CHECK(diff == 0 && count == refCount);
   }
