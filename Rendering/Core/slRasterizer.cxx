@@ -899,7 +899,9 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   // Mode 0: flat colour, 1: interpolated colour, 2: Phong visibility buffer
   // (+ interpolated base colour).
 #if SL_RASTER_AVX2
-  if (this->UseAvx2)
+  // (a box of one pixel takes the scalar path below: cheaper than setting
+  // up the vector loop)
+  if (this->UseAvx2 && !(tri.MinX == tri.MaxX && y0 == y1))
   {
     // Vector loops for triangles with vertices within 64 pixels: every edge
     // value over the box (and 16 pixels past it) fits 30 bits, so the edge
