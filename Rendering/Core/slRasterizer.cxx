@@ -476,7 +476,7 @@ struct Rasterizer::Internals
     return this->Scene->Meshes[mesh].Lighting ? this->Lighting : this->Unlit;
   }
 
-  struct ThreadData
+  struct alignas(128) ThreadData // one per thread, counters bumped per triangle: no false sharing
   {
     std::vector<PhongRecord> Phong;
     std::size_t Count = 0;
