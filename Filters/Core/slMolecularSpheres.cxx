@@ -111,7 +111,7 @@ void StreamFence()
 // bound of this filter (measured here: ~0.7-2 GB/s of first-touched memory per
 // process, whatever the thread count). MADV_POPULATE_WRITE (Linux 5.14) maps
 // the whole range in one system call, about twice as fast as one fault per
-// page; pages already mapped (reused heap memory) cost only a page-table walk.
+// page; pages already mapped (reused heap memory) are skipped (mincore).
 // Only the whole pages inside [p, p+bytes) are touched, so neighbouring
 // ranges of other threads are never written; on failure (older kernels,
 // other systems) the pages fault on first write as usual.
@@ -126,8 +126,31 @@ void PopulateForWrite(void* p, std::size_t bytes)
     return;
   const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + page - 1) / page * page;
   const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) / page * page;
-  if (e > b)
+  if (e <= b)
+    return;
+  // Memory the allocator reused (freed heap pages) is mapped already, and
+  // populating it again still walks every page (~0.2 us each here): mincore
+  // (one byte per page, ~1000x cheaper) finds the runs that are not mapped.
+  const std::size_t pages = (e - b) / page;
+  std::vector<unsigned char> resident(pages);
+  if (mincore(reinterpret_cast<void*>(b), e - b, resident.data()) != 0)
+  {
     madvise(reinterpret_cast<void*>(b), e - b, MADV_POPULATE_WRITE);
+    return;
+  }
+  for (std::size_t i = 0; i < pages;)
+  {
+    if (resident[i] & 1)
+    {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < pages && !(resident[j] & 1))
+      ++j;
+    madvise(reinterpret_cast<void*>(b + i * page), (j - i) * page, MADV_POPULATE_WRITE);
+    i = j;
+  }
 #else
   (void)p;
   (void)bytes;
