@@ -695,16 +695,6 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
 
 namespace
 {
-inline std::uint32_t LoadU32(const void* p)
-{
-  std::uint32_t v;
-  std::memcpy(&v, p, 4);
-  return v;
-}
-inline void StoreU32(void* p, std::uint32_t v)
-{
-  std::memcpy(p, &v, 4);
-}
 // Depth bits back from ordered bits (slZMerge.h DepthFromOrderedBits).
 inline std::uint32_t UnorderBits(std::uint32_t m)
 {
@@ -719,14 +709,14 @@ inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* 
 {
   for (std::size_t j = 0; j < l; ++j)
   {
-    const std::uint32_t u = LoadU32(depth + j), oc = LoadU32(color + 4 * j);
-    const std::uint32_t mi = LoadU32(d + 4 * j);
-    const std::uint32_t ci = (LoadU32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
+    const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
+    const std::uint32_t mi = LoadBits32(d + 4 * j);
+    const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
     const std::int32_t su = static_cast<std::int32_t>(u);
     const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
     const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
-    StoreU32(depth + j, take ? UnorderBits(mi) : u);
-    StoreU32(color + 4 * j, take ? ci : oc);
+    StoreBits32(depth + j, take ? UnorderBits(mi) : u);
+    StoreBits32(color + 4 * j, take ? ci : oc);
   }
 }
 
@@ -735,8 +725,8 @@ inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* 
 {
   for (std::size_t j = 0; j < l; ++j)
   {
-    StoreU32(depth + j, UnorderBits(LoadU32(d + 4 * j)));
-    StoreU32(color + 4 * j, (LoadU32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
+    StoreBits32(depth + j, UnorderBits(LoadBits32(d + 4 * j)));
+    StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
   }
 }
 

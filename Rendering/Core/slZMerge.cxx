@@ -61,16 +61,6 @@ void MergeKeys(PixelKey* dst, const PixelKey* src, std::size_t n)
 
 namespace
 {
-inline std::uint32_t Load32(const void* p)
-{
-  std::uint32_t v;
-  std::memcpy(&v, p, 4);
-  return v;
-}
-inline void Store32(void* p, std::uint32_t v)
-{
-  std::memcpy(p, &v, 4);
-}
 inline PixelKey KeyOf(std::uint32_t u, std::uint32_t c)
 {
   const std::uint32_t m = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
@@ -121,7 +111,7 @@ void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inCol
   std::size_t i0 = 0;
 #if defined(__SSE2__)
   {
-    const __m128i bgv = _mm_set1_epi32(background ? static_cast<int>(Load32(background)) : 0);
+    const __m128i bgv = _mm_set1_epi32(background ? static_cast<int>(LoadBits32(background)) : 0);
     const __m128i onev = _mm_set1_epi32(0x3f800000);
     for (; i0 + 4 <= n; i0 += 4)
     {
@@ -149,24 +139,24 @@ void MergeImageSpan(std::uint8_t* color, float* depth, const std::uint8_t* inCol
   {
     for (std::size_t i = i0; i < n; ++i)
     {
-      const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
-      const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
+      const std::uint32_t u = LoadBits32(depth + i), c = LoadBits32(color + 4 * i);
+      const std::uint32_t ui = LoadBits32(inDepth + i), ci = LoadBits32(inColor + 4 * i);
       const bool take = KeyOf(ui, ci) < KeyOf(u, c);
-      Store32(depth + i, take ? ui : u);
-      Store32(color + 4 * i, take ? ci : c);
+      StoreBits32(depth + i, take ? ui : u);
+      StoreBits32(color + 4 * i, take ? ci : c);
     }
     return;
   }
-  const std::uint32_t bg = Load32(background), one = 0x3f800000u;
+  const std::uint32_t bg = LoadBits32(background), one = 0x3f800000u;
   for (std::size_t i = i0; i < n; ++i)
   {
-    const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
-    const std::uint32_t ui = Load32(inDepth + i), ci = Load32(inColor + 4 * i);
+    const std::uint32_t u = LoadBits32(depth + i), c = LoadBits32(color + 4 * i);
+    const std::uint32_t ui = LoadBits32(inDepth + i), ci = LoadBits32(inColor + 4 * i);
     const PixelKey k = KeyOf(u, c), ki = KeyOf(ui, ci);
     const PixelKey w = ki < k ? ki : k;
     const bool active = w != BackgroundKey;
-    Store32(depth + i, active ? (ki < k ? ui : u) : one);
-    Store32(color + 4 * i, active ? static_cast<std::uint32_t>(w) : bg);
+    StoreBits32(depth + i, active ? (ki < k ? ui : u) : one);
+    StoreBits32(color + 4 * i, active ? static_cast<std::uint32_t>(w) : bg);
   }
 }
 
@@ -174,21 +164,21 @@ SL_MULTIVERSION
 void MergeKeysIntoImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
   const std::uint8_t* background)
 {
-  const std::uint32_t bg = background ? Load32(background) : 0u;
+  const std::uint32_t bg = background ? LoadBits32(background) : 0u;
   const bool canonical = background != nullptr;
   for (std::size_t i = 0; i < n; ++i)
   {
-    const std::uint32_t u = Load32(depth + i), c = Load32(color + 4 * i);
+    const std::uint32_t u = LoadBits32(depth + i), c = LoadBits32(color + 4 * i);
     const PixelKey k = KeyOf(u, c), ki = in[i];
     if (ki < k)
     {
-      Store32(depth + i, DepthBitsOfKey(ki));
-      Store32(color + 4 * i, static_cast<std::uint32_t>(ki));
+      StoreBits32(depth + i, DepthBitsOfKey(ki));
+      StoreBits32(color + 4 * i, static_cast<std::uint32_t>(ki));
     }
     else if (canonical && k == BackgroundKey && (u != 0x3f800000u || c != bg))
     {
-      Store32(depth + i, 0x3f800000u);
-      Store32(color + 4 * i, bg);
+      StoreBits32(depth + i, 0x3f800000u);
+      StoreBits32(color + 4 * i, bg);
     }
   }
 }
@@ -196,13 +186,13 @@ void MergeKeysIntoImage(std::uint8_t* color, float* depth, const PixelKey* in, s
 void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n,
   const std::uint8_t background[4])
 {
-  const std::uint32_t bg = Load32(background);
+  const std::uint32_t bg = LoadBits32(background);
   for (std::size_t i = 0; i < n; ++i)
   {
     const PixelKey k = in[i];
     const bool active = k != BackgroundKey;
-    Store32(depth + i, active ? DepthBitsOfKey(k) : 0x3f800000u);
-    Store32(color + 4 * i, active ? static_cast<std::uint32_t>(k) : bg);
+    StoreBits32(depth + i, active ? DepthBitsOfKey(k) : 0x3f800000u);
+    StoreBits32(color + 4 * i, active ? static_cast<std::uint32_t>(k) : bg);
   }
 }
 
@@ -210,7 +200,7 @@ SL_MULTIVERSION
 void CanonicalizeBackground(
   std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
 {
-  const std::uint32_t bg = Load32(background);
+  const std::uint32_t bg = LoadBits32(background);
   std::size_t i = 0;
   // Blocks of 16: usually already canonical (the renderer cleared to the
   // background), so only read; fix a block only when some pixel needs it.
@@ -233,10 +223,10 @@ void CanonicalizeBackground(
       {
         for (std::size_t k = i; k < i + 16; ++k)
         {
-          if (static_cast<std::int32_t>(Load32(depth + k)) >= 0x3f800000)
+          if (static_cast<std::int32_t>(LoadBits32(depth + k)) >= 0x3f800000)
           {
-            Store32(depth + k, 0x3f800000u);
-            Store32(color + 4 * k, bg);
+            StoreBits32(depth + k, 0x3f800000u);
+            StoreBits32(color + 4 * k, bg);
           }
         }
       }
@@ -268,22 +258,22 @@ void CanonicalizeBackground(
   }
   for (; i < n; ++i)
   {
-    const std::uint32_t u = Load32(depth + i);
-    if (static_cast<std::int32_t>(u) >= 0x3f800000 && (u != 0x3f800000u || Load32(color + 4 * i) != bg))
+    const std::uint32_t u = LoadBits32(depth + i);
+    if (static_cast<std::int32_t>(u) >= 0x3f800000 && (u != 0x3f800000u || LoadBits32(color + 4 * i) != bg))
     {
-      Store32(depth + i, 0x3f800000u);
-      Store32(color + 4 * i, bg);
+      StoreBits32(depth + i, 0x3f800000u);
+      StoreBits32(color + 4 * i, bg);
     }
   }
 }
 
 void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
 {
-  const std::uint32_t bg = Load32(background);
+  const std::uint32_t bg = LoadBits32(background);
   for (std::size_t i = 0; i < n; ++i)
   {
-    Store32(depth + i, 0x3f800000u);
-    Store32(color + 4 * i, bg);
+    StoreBits32(depth + i, 0x3f800000u);
+    StoreBits32(color + 4 * i, bg);
   }
 }
 

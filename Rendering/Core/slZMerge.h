@@ -38,6 +38,19 @@ using PixelKey = std::uint64_t;
 /// Every inactive pixel's key (sorts after every active key).
 constexpr PixelKey BackgroundKey = ~PixelKey(0);
 
+/// The 4 bytes at p as one word (pixels and depths are moved and compared as
+/// bits; memcpy keeps it free of alignment and aliasing rules).
+inline std::uint32_t LoadBits32(const void* p)
+{
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+inline void StoreBits32(void* p, std::uint32_t v)
+{
+  std::memcpy(p, &v, 4);
+}
+
 inline std::uint32_t OrderedDepthBits(float depth)
 {
   std::uint32_t u;
