@@ -232,16 +232,12 @@ PixelRect ActiveRect(const float* depth, int w, int h)
 namespace
 {
 
-struct RunBuilder
+// The run list both encoders write: (inactive count, active count) pairs.
+struct RunTracker
 {
   std::vector<std::uint32_t>& Runs;
-  PixelKey* Active;
-  std::size_t NumberOfActive = 0;
-  std::size_t W = 1;
-  std::uint32_t I = 0;
-  std::uint32_t A = 0;
-  // exact bounds of the active pixels seen (real coordinates)
-  std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
+  std::uint32_t I = 0; // inactive pixels in the open run
+  std::uint32_t A = 0; // active pixels in the open run
 
   void Inactive(std::size_t k)
   {
@@ -254,6 +250,15 @@ struct RunBuilder
     }
     this->I += static_cast<std::uint32_t>(k);
   }
+};
+
+struct RunBuilder : RunTracker
+{
+  PixelKey* Active;
+  std::size_t NumberOfActive = 0;
+  std::size_t W = 1;
+  // exact bounds of the active pixels seen (real coordinates)
+  std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
 
   // Scans pixels [a, a + n) of the image arrays.
   void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n,
@@ -300,28 +305,13 @@ struct RunBuilder
 // The opaque fast path's builder: active pixels go out as ordered depth bits
 // (into D) and RGB triples (into RGB, 2 bytes of slack at the end), found with
 // 64-pixel activity bit masks; AlphaAnd tells whether every alpha was 255.
-struct OpaqueBuilder
+struct OpaqueBuilder : RunTracker
 {
-  std::vector<std::uint32_t>& Runs;
   unsigned char* D;
   std::uint8_t* RGB;
   std::size_t NumberOfActive = 0;
-  std::uint32_t I = 0;
-  std::uint32_t A = 0;
   std::uint32_t AlphaAnd = 0xffffffffu;
   std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
-
-  void Inactive(std::size_t k)
-  {
-    if (this->A)
-    {
-      this->Runs.push_back(this->I);
-      this->Runs.push_back(this->A);
-      this->I = 0;
-      this->A = 0;
-    }
-    this->I += static_cast<std::uint32_t>(k);
-  }
 
   void Active(const std::uint8_t* c, const float* z, std::size_t len)
   {
@@ -556,7 +546,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   {
     unsigned char* bytesOut = reinterpret_cast<unsigned char*>(out.data() + 4);
     std::uint8_t* rgb = bytesOut + 4 * n;
-    OpaqueBuilder ob{ scratchRuns, bytesOut, rgb };
+    OpaqueBuilder ob{ { scratchRuns }, bytesOut, rgb };
     DriveSpan(ob, color, depth, w, begin, end, rect, rowMap);
     ob.Finish();
     const std::size_t pairs = scratchRuns.size() / 2;
@@ -603,7 +593,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
     scratchRuns.clear();
   }
   // General path (translucent alphas, or Raw).
-  RunBuilder b{ scratchRuns, out.data() + 4 };
+  RunBuilder b{ { scratchRuns }, out.data() + 4 };
   b.W = w;
   DriveSpan(b, color, depth, w, begin, end, rect, rowMap);
   b.Finish();
