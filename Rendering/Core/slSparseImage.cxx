@@ -39,39 +39,36 @@ inline std::uint64_t ActiveMask(const float* z, std::size_t cnt)
   return mask;
 }
 
+// Whether any of the 16 depths at z is active (below 1: compared as integer
+// bits, which order the same for the depths >= 0 the images hold).
+inline bool AnyActive16(const float* z)
+{
+#if defined(__SSE2__)
+  const __m128i one = _mm_set1_epi32(0x3f800000);
+  const __m128i* q = reinterpret_cast<const __m128i*>(z);
+  const __m128i a = _mm_or_si128(
+    _mm_cmplt_epi32(_mm_loadu_si128(q), one), _mm_cmplt_epi32(_mm_loadu_si128(q + 1), one));
+  const __m128i b = _mm_or_si128(
+    _mm_cmplt_epi32(_mm_loadu_si128(q + 2), one), _mm_cmplt_epi32(_mm_loadu_si128(q + 3), one));
+  return _mm_movemask_epi8(_mm_or_si128(a, b)) != 0;
+#else
+  std::int32_t v[16];
+  std::memcpy(v, z, sizeof(v));
+  int any = 0;
+  for (int k = 0; k < 16; ++k)
+  {
+    any |= v[k] < 0x3f800000;
+  }
+  return any != 0;
+#endif
+}
+
 // First index in [i, n) whose depth is active (n if none): blocks of 16
 // tested at once (a vectorizable OR-reduction), then one by one.
 inline std::size_t SkipInactive(const float* z, std::size_t i, std::size_t n)
 {
-#if defined(__SSE2__)
-  const __m128i one = _mm_set1_epi32(0x3f800000);
-  while (i + 16 <= n)
+  while (i + 16 <= n && !AnyActive16(z + i))
   {
-    const __m128i* q = reinterpret_cast<const __m128i*>(z + i);
-    const __m128i a = _mm_or_si128(_mm_cmplt_epi32(_mm_loadu_si128(q), one),
-      _mm_cmplt_epi32(_mm_loadu_si128(q + 1), one));
-    const __m128i b = _mm_or_si128(_mm_cmplt_epi32(_mm_loadu_si128(q + 2), one),
-      _mm_cmplt_epi32(_mm_loadu_si128(q + 3), one));
-    if (_mm_movemask_epi8(_mm_or_si128(a, b)))
-    {
-      break;
-    }
-    i += 16;
-  }
-#endif
-  while (i + 16 <= n)
-  {
-    std::int32_t v[16];
-    std::memcpy(v, z + i, sizeof(v));
-    int any = 0;
-    for (int k = 0; k < 16; ++k)
-    {
-      any |= v[k] < 0x3f800000;
-    }
-    if (any)
-    {
-      break;
-    }
     i += 16;
   }
   while (i < n && !DepthIsActive(z[i]))
@@ -109,35 +106,8 @@ inline std::size_t SkipActive(const float* z, std::size_t i, std::size_t n)
 // Last active index in [0, n) plus one, scanning from the end (0 if none).
 inline std::size_t LastActiveEnd(const float* z, std::size_t n)
 {
-#if defined(__SSE2__)
-  const __m128i one = _mm_set1_epi32(0x3f800000);
-  while (n >= 16)
+  while (n >= 16 && !AnyActive16(z + n - 16))
   {
-    const __m128i* q = reinterpret_cast<const __m128i*>(z + n - 16);
-    const __m128i a = _mm_or_si128(_mm_cmplt_epi32(_mm_loadu_si128(q), one),
-      _mm_cmplt_epi32(_mm_loadu_si128(q + 1), one));
-    const __m128i b = _mm_or_si128(_mm_cmplt_epi32(_mm_loadu_si128(q + 2), one),
-      _mm_cmplt_epi32(_mm_loadu_si128(q + 3), one));
-    if (_mm_movemask_epi8(_mm_or_si128(a, b)))
-    {
-      break;
-    }
-    n -= 16;
-  }
-#endif
-  while (n >= 16)
-  {
-    std::int32_t v[16];
-    std::memcpy(v, z + n - 16, sizeof(v));
-    int any = 0;
-    for (int k = 0; k < 16; ++k)
-    {
-      any |= v[k] < 0x3f800000;
-    }
-    if (any)
-    {
-      break;
-    }
     n -= 16;
   }
   while (n > 0 && !DepthIsActive(z[n - 1]))
