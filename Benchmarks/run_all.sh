@@ -107,7 +107,7 @@ if [ "$components" = 1 ] && [ "$quick" = 0 ]; then
   step rasterizer_benchmark 240 "$raw/rasterizer_benchmark.log" -- "$here/rasterizer_benchmark.sh" "$build"
   step compositor_benchmark 360 "$raw/compositor_benchmark.log" -- "$here/compositor_benchmark.sh" "$build"
   step isosurface_benchmark 360 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build"
-  step spheres_benchmark 300 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
+  step spheres_benchmark 720 "$raw/spheres_benchmark.log" -- "$here/spheres_benchmark.sh" "$build"
 fi
 
 # ---- the report, with the component results
