@@ -23,6 +23,7 @@
 
 #include "slImage.h"
 #include "slRasterScene.h"
+#include "slSparseImage.h"
 #include "slTriangleBalance.h"
 
 #include <algorithm>
@@ -58,64 +59,11 @@ void main()
 }
 )GLSL";
 
-// The smallest rectangle holding every pixel with depth < 1; W == 0 if none.
-// Rows are tested in fixed-size chunks (vectorizable); the column bounds are
-// then searched only outside the bounds found so far.
-struct PixelRect
+// The part of the composite to draw: the bounding rectangle of its pixels
+// with depth < 1 (the compositor core's scan); empty if none.
+sortlast::PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
 {
-  int X = 0, Y = 0, W = 0, H = 0;
-};
-PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
-{
-  const int w = image.Width, h = image.Height;
-  int xmin = w, xmax = -1, ymin = h, ymax = -1;
-  constexpr int Chunk = 64;
-  for (int y = 0; y < h; ++y)
-  {
-    const float* row = image.Depth.data() + static_cast<std::size_t>(y) * w;
-    bool any = false;
-    for (int x = 0; x < w && !any; x += Chunk)
-    {
-      const int n = std::min(Chunk, w - x);
-      int hit = 0;
-      for (int i = 0; i < n; ++i)
-      {
-        hit |= row[x + i] < 1.0f;
-      }
-      any = hit != 0;
-    }
-    if (!any)
-    {
-      continue;
-    }
-    ymin = std::min(ymin, y);
-    ymax = y;
-    for (int x = 0; x < xmin; ++x)
-    {
-      if (row[x] < 1.0f)
-      {
-        xmin = x;
-        break;
-      }
-    }
-    for (int x = w - 1; x > xmax; --x)
-    {
-      if (row[x] < 1.0f)
-      {
-        xmax = x;
-        break;
-      }
-    }
-  }
-  PixelRect r;
-  if (ymax >= 0)
-  {
-    r.X = xmin;
-    r.Y = ymin;
-    r.W = xmax - xmin + 1;
-    r.H = ymax - ymin + 1;
-  }
-  return r;
+  return sortlast::ActiveRect(image.Depth.data(), image.Width, image.Height);
 }
 
 // (Re)allocates a texture only when the image size changes; the frames then
@@ -130,15 +78,16 @@ void EnsureTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, int h
   }
 }
 
-void UploadRect(vtkTextureObject* t, const PixelRect& r, int rowLength, unsigned int format,
-  unsigned int type, const void* pixels)
+void UploadRect(vtkTextureObject* t, const sortlast::PixelRect& r, int rowLength,
+  unsigned int format, unsigned int type, const void* pixels)
 {
   t->Bind();
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, rowLength);
-  glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.X);
-  glPixelStorei(GL_UNPACK_SKIP_ROWS, r.Y);
-  glTexSubImage2D(GL_TEXTURE_2D, 0, r.X, r.Y, r.W, r.H, format, type, pixels);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.X0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, r.Y0);
+  glTexSubImage2D(
+    GL_TEXTURE_2D, 0, r.X0, r.Y0, r.X1 - r.X0, r.Y1 - r.Y0, format, type, pixels);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
   glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
   glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
@@ -209,42 +158,42 @@ struct vtkSortLastRenderPass::vtkInternals
 
   // Draws rank 0's composite (its `active` part) into the framebuffer currently
   // bound, colour and depth; false if the shader could not be built.
-  bool PushComposite(vtkRenderer* ren, int x0, int y0, const PixelRect& active)
+  bool PushComposite(vtkRenderer* ren, int x0, int y0, const sortlast::PixelRect& active)
   {
-    vtkInternals& in = *this;
     auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
-    if (!win || active.W <= 0)
+    if (!win || active.Empty())
     {
       return true;
     }
-    const int width = in.Image.Width, height = in.Image.Height;
-    if (!in.Quad)
+    const int width = this->Image.Width, height = this->Image.Height;
+    if (!this->Quad)
     {
-      in.Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
+      this->Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
     }
     else
     {
-      win->GetShaderCache()->ReadyShaderProgram(in.Quad->Program);
+      win->GetShaderCache()->ReadyShaderProgram(this->Quad->Program);
     }
-    if (!in.Quad->Program || !in.Quad->Program->GetCompiled())
+    if (!this->Quad->Program || !this->Quad->Program->GetCompiled())
     {
       return false;
     }
-    if (!in.ColorTexture)
+    if (!this->ColorTexture)
     {
-      in.ColorTexture = vtkTextureObject::New();
-      in.DepthTexture = vtkTextureObject::New();
+      this->ColorTexture = vtkTextureObject::New();
+      this->DepthTexture = vtkTextureObject::New();
     }
-    EnsureTexture(in.ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
-    EnsureTexture(in.DepthTexture, win, width, height, 1, VTK_FLOAT);
-    UploadRect(in.ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
-    UploadRect(in.DepthTexture, active, width, GL_RED, GL_FLOAT, in.Image.Depth.data());
-    in.ColorTexture->Activate();
-    in.DepthTexture->Activate();
-    in.Quad->Program->SetUniformi("slColor", in.ColorTexture->GetTextureUnit());
-    in.Quad->Program->SetUniformi("slDepth", in.DepthTexture->GetTextureUnit());
+    EnsureTexture(this->ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
+    EnsureTexture(this->DepthTexture, win, width, height, 1, VTK_FLOAT);
+    UploadRect(
+      this->ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, this->Image.Color.data());
+    UploadRect(this->DepthTexture, active, width, GL_RED, GL_FLOAT, this->Image.Depth.data());
+    this->ColorTexture->Activate();
+    this->DepthTexture->Activate();
+    this->Quad->Program->SetUniformi("slColor", this->ColorTexture->GetTextureUnit());
+    this->Quad->Program->SetUniformi("slDepth", this->DepthTexture->GetTextureUnit());
     const int origin[2] = { x0, y0 };
-    in.Quad->Program->SetUniform2i("slOrigin", origin);
+    this->Quad->Program->SetUniform2i("slOrigin", origin);
 
     vtkOpenGLState* ostate = win->GetState();
     vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
@@ -257,14 +206,14 @@ struct vtkSortLastRenderPass::vtkInternals
     ostate->vtkglDepthFunc(GL_ALWAYS);
     ostate->vtkglDepthMask(GL_TRUE);
     ostate->vtkglDisable(GL_BLEND);
-    ostate->vtkglViewport(x0 + active.X, y0 + active.Y, active.W, active.H);
-    ostate->vtkglScissor(x0 + active.X, y0 + active.Y, active.W, active.H);
-    in.Quad->Render();
-    in.ColorTexture->Deactivate();
-    in.DepthTexture->Deactivate();
+    const int w = active.X1 - active.X0, h = active.Y1 - active.Y0;
+    ostate->vtkglViewport(x0 + active.X0, y0 + active.Y0, w, h);
+    ostate->vtkglScissor(x0 + active.X0, y0 + active.Y0, w, h);
+    this->Quad->Render();
+    this->ColorTexture->Deactivate();
+    this->DepthTexture->Deactivate();
     return true;
   }
-
 };
 
 vtkStandardNewMacro(vtkSortLastRenderPass);
@@ -460,7 +409,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   //    uploaded and drawn (the camera pass already cleared the rest to the
   //    background), so an empty or small composite costs little.
   const auto tp = std::chrono::steady_clock::now();
-  PixelRect active;
+  sortlast::PixelRect active;
   if (rank == 0 && composited && width > 0 && height > 0)
   {
     if (!this->RankImageDirectory.empty())
@@ -489,8 +438,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
      << ", \"shading\": " << in.Rasterizer->GetShadingMode() << ", \"width\": " << width
      << ", \"height\": " << height << ", \"composited\": " << (composited ? "true" : "false")
      << ", \"total_ms\": " << MillisecondsSince(frameStart) << ", \"push_ms\": " << pushMs
-     << ", \"active_rect\": [" << active.X << ", " << active.Y << ", " << active.W << ", "
-     << active.H << "]";
+     << ", \"active_rect\": [" << active.X0 << ", " << active.Y0 << ", "
+     << active.X1 - active.X0 << ", " << active.Y1 - active.Y0 << "]";
   js << ", \"load_balancing\": " << (this->LoadBalancing ? "true" : "false");
   for (int k = 0; k < NumberOfStats; ++k)
   {
