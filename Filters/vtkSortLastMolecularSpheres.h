@@ -43,9 +43,13 @@
  * more triangles and far ones fewer). Both tolerance modes stop at MaxLevel
  * (20*4^MaxLevel triangles); atoms that would need more are counted in the
  * warning. The tolerance modes choose among SphereFamily's meshes:
- * GEODESIC_FREQUENCIES (default: frequency n, 20n^2 triangles, n = 1 ..
- * 2^MaxLevel, so the count follows the tolerance closely, and ~12% less error
- * per triangle than the icosphere) or ICOSPHERE_LEVELS (4x steps).
+ * FEWEST_TRIANGLES (default: the mesh with the fewest triangles meeting the
+ * tolerance among the convex hulls of 4..64 spread points, 2N-4 triangles,
+ * and the geodesic frequencies; the hulls serve coarse tolerances, where the
+ * geodesic steps 20, 80, 180 are too far apart), GEODESIC_FREQUENCIES
+ * (frequency n, 20n^2 triangles, n = 1 .. 2^MaxLevel, so the count follows
+ * the tolerance closely, and ~12% less error per triangle than the
+ * icosphere) or ICOSPHERE_LEVELS (4x steps).
  * SpherePlacement INSCRIBED keeps the mesh inside the true sphere; BALANCED
  * halves the error of every mesh by letting it straddle the sphere;
  * PLACEMENT_AUTO (default) is BALANCED in the tolerance modes (the tolerance
@@ -109,7 +113,8 @@ public:
   enum
   {
     ICOSPHERE_LEVELS = 0,
-    GEODESIC_FREQUENCIES = 1
+    GEODESIC_FREQUENCIES = 1,
+    FEWEST_TRIANGLES = 2
   };
   enum
   {
@@ -148,9 +153,11 @@ public:
   ///@}
 
   ///@{
-  /// Meshes of the tolerance modes: GEODESIC_FREQUENCIES (default) or
-  /// ICOSPHERE_LEVELS. FIXED_LEVEL always uses the icosphere of Level.
-  vtkSetClampMacro(SphereFamily, int, 0, 1);
+  /// Meshes of the tolerance modes: FEWEST_TRIANGLES (default: hulls of
+  /// spread points and geodesic frequencies, the fewest triangles meeting the
+  /// tolerance), GEODESIC_FREQUENCIES or ICOSPHERE_LEVELS. FIXED_LEVEL always
+  /// uses the icosphere of Level.
+  vtkSetClampMacro(SphereFamily, int, 0, 2);
   vtkGetMacro(SphereFamily, int);
   ///@}
 
@@ -314,7 +321,7 @@ protected:
   int Level = 3;
   int MaxLevel = 6;
   int SpherePlacement = PLACEMENT_AUTO;
-  int SphereFamily = GEODESIC_FREQUENCIES;
+  int SphereFamily = FEWEST_TRIANGLES;
   double WorldTolerance = 0.01;
   double PixelTolerance = 0.5;
   double CameraPosition[3] = { 0, 0, 100 };

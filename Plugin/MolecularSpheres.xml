@@ -5,8 +5,10 @@
         long_help="Atoms as tessellated spheres (and bonds as cylinders), only as finely as an error bound needs."
         short_help="Atoms as instanced icospheres with a bounded error.">
         Turns atoms into triangles: each atom is one cached unit icosphere
-        (level L: 20*4^L triangles; the tolerance modes by default a geodesic
-        sphere of frequency n, 20*n^2 triangles) scaled by its radius and moved to its
+        (level L: 20*4^L triangles; the tolerance modes by default the mesh
+        with the fewest triangles meeting the tolerance: the convex hull of N
+        spread points, 2N-4 triangles, or a geodesic sphere of frequency n,
+        20*n^2 triangles) scaled by its radius and moved to its
         centre, with exact sphere normals and per-atom colours. Input: points
         as the PDB reader or the SortLast demo scene emit them (arrays radius,
         rgb_colors, atom_type, chain, residue; bonds as lines), any point set
@@ -55,7 +57,8 @@
         <IntRangeDomain name="range" min="0" max="8"/>
         <Documentation>Highest level the tolerance modes may use (with
           geodesic frequencies: the highest frequency 2^MaxLevel, the same
-          triangle count); atoms that would need more get it and are counted
+          triangle count; with 'Fewest Triangles': meshes of at most
+          20*4^MaxLevel triangles); atoms that would need more get it and are counted
           in a warning.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="SpherePlacement" command="SetSpherePlacement"
@@ -76,13 +79,19 @@
           'Inscribed' at a fixed level.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="SphereFamily" command="SetSphereFamily"
-        number_of_elements="1" default_values="1">
+        number_of_elements="1" default_values="2">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Icosphere Levels"/>
           <Entry value="1" text="Geodesic Frequencies"/>
+          <Entry value="2" text="Fewest Triangles"/>
         </EnumerationDomain>
         <Documentation>Which meshes the tolerance modes choose from.
-          'Geodesic Frequencies' (the default): the icosahedron with every face
+          'Fewest Triangles' (the default): the mesh with the fewest triangles
+          meeting the tolerance among the convex hulls of 4 to 64 points spread
+          over the sphere (2N-4 triangles: 4, 6, ..., 124) and the geodesic
+          frequencies below (up to the triangles of level MaxLevel); the hulls
+          serve coarse tolerances, where the geodesic counts 20, 80, 180 are far
+          apart. 'Geodesic Frequencies': the icosahedron with every face
           split into n*n triangles (20*n^2 triangles, n from 1 to 2^MaxLevel),
           so the triangle count follows the tolerance closely, with about 12%
           less error than the icosphere for the same triangles. 'Icosphere

@@ -380,6 +380,12 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
   const int maxIndex =
     opt.Mode == TessellationMode::FixedLevel ? fixed : MaxMeshIndex(family, maxLevel);
   plan.LevelCount.assign(std::size_t(maxIndex) + 1, 0);
+  std::vector<std::int64_t> meshPoints(std::size_t(maxIndex) + 1), meshTriangles(meshPoints.size());
+  for (int l = 0; l <= maxIndex; ++l)
+  {
+    meshPoints[l] = std::int64_t(MeshPoints(family, l));
+    meshTriangles[l] = std::int64_t(MeshTriangles(family, l));
+  }
   plan.VertexScale.assign(std::size_t(maxIndex) + 1, 1.0);
   double maxAbs = 0;
   double minBound = std::numeric_limits<double>::infinity();
@@ -419,9 +425,8 @@ MolecularPlan PlanMolecularSpheres(const MolecularInput& in, const MolecularOpti
     plan.MaxWorldError = std::max(plan.MaxWorldError, err);
     minBound = std::min(minBound, err);
     maxAbs = std::max(maxAbs, std::max({ std::fabs(c[0]), std::fabs(c[1]), std::fabs(c[2]) }) + 1.5 * r);
-    const std::int64_t f = family == SphereFamily::Geodesic ? level : (std::int64_t(1) << level);
-    np += 10 * f * f + 2; // 10*4^L+2 or 10n^2+2
-    nt += 20 * f * f;
+    np += meshPoints[level];
+    nt += meshTriangles[level];
   }
   for (std::size_t l = 0; l < plan.LevelCount.size(); ++l)
     if (plan.LevelCount[l])

@@ -5,7 +5,8 @@
 // scale: 1 inscribed, 2/(2-e) balanced) and moved to its centre, no
 // sphere generated per atom. The level is fixed, or the smallest one whose
 // error bound meets a world tolerance or a pixel tolerance for a camera, per
-// atom (icosphere levels, or the finer geodesic frequencies: Family). Bonds become open cylinders of BondResolution sides from each atom's
+// atom (icosphere levels, the finer geodesic frequencies, or the
+// fewest-triangle front of hulls and geodesic frequencies: Family). Bonds become open cylinders of BondResolution sides from each atom's
 // centre to the bond's midpoint, so each half takes its atom's colour.
 //
 // Two steps, so a caller can allocate its own arrays of exactly the right
@@ -68,8 +69,10 @@ struct MolecularOptions
   double PixelTolerance = 0.5; // ScreenTolerance: the same in pixels
   SphereCamera Camera;         // ScreenTolerance
   int MaxLevel = 6;            // cap of the tolerance modes, clamped to MaxSphereLevel
-  // Meshes of the tolerance modes: icosphere levels 0..MaxLevel, or geodesic
-  // frequencies 1..2^MaxLevel (finer steps, ~12% fewer triangles per error).
+  // Meshes of the tolerance modes: icosphere levels 0..MaxLevel, geodesic
+  // frequencies 1..2^MaxLevel (finer steps, ~12% fewer triangles per error),
+  // or Fewest: the fewest-triangle front of spread-point hulls (4..124
+  // triangles) and geodesic frequencies, up to 20*4^MaxLevel triangles.
   // FixedLevel always uses the icosphere of Level.
   SphereFamily Family = SphereFamily::Icosphere;
   SpherePlacement Placement = SpherePlacement::Inscribed; // see slSphereTessellation.h
@@ -89,7 +92,7 @@ struct MolecularOptions
 struct MolecularPlan
 {
   SphereFamily Family = SphereFamily::Icosphere; // of AtomLevel's indices
-  std::vector<std::int16_t> AtomLevel;         // level or frequency; -1: skipped
+  std::vector<std::int16_t> AtomLevel;         // level, frequency or front index; -1: skipped
   std::vector<std::int64_t> AtomPointOffset;   // NumberOfAtoms + 1 (exclusive prefix sum)
   std::vector<std::int64_t> AtomTriangleOffset; // NumberOfAtoms + 1
   std::vector<std::int64_t> KeptBonds;         // indices into MolecularInput::Bonds
@@ -102,7 +105,7 @@ struct MolecularPlan
   std::size_t AtomsOverBound = 0; // tolerance not met even at MaxLevel
   double MaxWorldError = 0;       // max over kept atoms of R * SphereError(level, placement)
   double MaxPixelError = 0;       // ScreenTolerance: max of the pixel bound
-  std::vector<std::size_t> LevelCount; // atoms per level (or frequency), 0..max index
+  std::vector<std::size_t> LevelCount; // atoms per level (frequency, front index), 0..max index
   std::vector<double> VertexScale;     // SphereVertexScale of each level used
   bool DoublePoints = false;
   std::size_t KeptAtoms() const;

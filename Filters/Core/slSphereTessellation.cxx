@@ -261,12 +261,319 @@ std::unique_ptr<UnitSphere> Geodesic(const UnitSphere& ico, int n)
   return s;
 }
 
+// ---- Hulls of spread points.
+using Vec3 = std::array<double, 3>;
+
+Vec3 Sub(const Vec3& a, const Vec3& b)
+{
+  return { a[0] - b[0], a[1] - b[1], a[2] - b[2] };
+}
+
+Vec3 Cross3(const Vec3& a, const Vec3& b)
+{
+  return { a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+}
+
+double Dot3(const Vec3& a, const Vec3& b)
+{
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+Vec3 Unit3(Vec3 a)
+{
+  const double n = std::sqrt(Dot3(a, a));
+  return { a[0] / n, a[1] / n, a[2] / n };
+}
+
+// > 0 if p is on the outer side of the triangle (a, b, c) (CCW from outside).
+double Orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p)
+{
+  return Dot3(Cross3(Sub(b, a), Sub(c, a)), Sub(p, a));
+}
+
+// Incremental hull of unit vectors: each point, strictly outside the hull so
+// far, replaces the faces it sees by a fan from the horizon. O(n^2).
+bool Hull(const std::vector<Vec3>& P, std::vector<std::uint32_t>& out, bool check = true)
+{
+  out.clear();
+  const int n = int(P.size());
+  if (n < 4)
+    return false;
+  // A first tetrahedron: 0, the point farthest from 0, the one farthest from
+  // their line, the one farthest from their plane.
+  int a = 0, b = -1, c = -1, d = -1;
+  double best = 0;
+  for (int i = 1; i < n; ++i)
+  {
+    const Vec3 v = Sub(P[i], P[a]);
+    if (Dot3(v, v) > best)
+      best = Dot3(v, v), b = i;
+  }
+  if (b < 0 || best < 1e-20)
+    return false;
+  best = 0;
+  for (int i = 1; i < n; ++i)
+  {
+    const Vec3 x = Cross3(Sub(P[b], P[a]), Sub(P[i], P[a]));
+    if (Dot3(x, x) > best)
+      best = Dot3(x, x), c = i;
+  }
+  if (c < 0 || best < 1e-20)
+    return false;
+  best = 0;
+  for (int i = 1; i < n; ++i)
+  {
+    const double o = std::fabs(Orient(P[a], P[b], P[c], P[i]));
+    if (o > best)
+      best = o, d = i;
+  }
+  if (d < 0 || best < 1e-12)
+    return false;
+  if (Orient(P[a], P[b], P[c], P[d]) > 0)
+    std::swap(b, c); // d below (a, b, c): that face looks outward
+  std::vector<std::array<int, 3>> faces = { { a, b, c }, { a, d, b }, { b, d, c }, { c, d, a } };
+  std::vector<char> alive(4, 1), visible;
+  std::vector<int> edgeFace(std::size_t(n) * n, -1); // directed edge (u, v) -> its face
+  auto link = [&](int f) {
+    const auto& t = faces[f];
+    for (int e = 0; e < 3; ++e)
+      edgeFace[std::size_t(t[e]) * n + t[(e + 1) % 3]] = f;
+  };
+  for (int f = 0; f < 4; ++f)
+    link(f);
+  constexpr double eps = 1e-13; // unit vectors: orient is a volume of order 1/n
+  std::vector<std::array<int, 2>> horizon;
+  for (int p = 0; p < n; ++p)
+  {
+    if (p == a || p == b || p == c || p == d)
+      continue;
+    visible.assign(faces.size(), 0);
+    bool any = false;
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      if (alive[f])
+      {
+        const auto& t = faces[f];
+        const double o = Orient(P[t[0]], P[t[1]], P[t[2]], P[p]);
+        if (std::fabs(o) <= eps)
+          return false; // on a face's plane: degenerate (cospherical ties)
+        if (o > 0)
+          visible[f] = 1, any = true;
+      }
+    if (!any)
+      return false; // inside: not a sphere point, or a duplicate
+    horizon.clear();
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      if (visible[f])
+      {
+        const auto t = faces[f];
+        for (int e = 0; e < 3; ++e)
+        {
+          const int u = t[e], v = t[(e + 1) % 3];
+          const int g = edgeFace[std::size_t(v) * n + u];
+          if (g < 0 || !visible[g])
+            horizon.push_back({ u, v });
+        }
+      }
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      if (visible[f])
+      {
+        alive[f] = 0;
+        const auto t = faces[f];
+        for (int e = 0; e < 3; ++e)
+        {
+          int& slot = edgeFace[std::size_t(t[e]) * n + t[(e + 1) % 3]];
+          if (slot == int(f))
+            slot = -1;
+        }
+      }
+    for (const auto& h : horizon)
+    {
+      faces.push_back({ h[0], h[1], p });
+      alive.push_back(1);
+      link(int(faces.size()) - 1);
+    }
+  }
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (alive[f])
+      for (int k = 0; k < 3; ++k)
+        out.push_back(std::uint32_t(faces[f][k]));
+  // Check: 2n-4 faces, every directed edge has its reverse (closed, each
+  // edge in exactly two faces with opposite directions), every point used,
+  // convex and outward (no point above any face's plane: every normal points
+  // away from the hull).
+  const std::size_t nt = out.size() / 3;
+  bool ok = nt == std::size_t(2 * n - 4);
+  if (!check || !ok)
+  {
+    if (!ok)
+      out.clear();
+    return ok;
+  }
+  std::vector<int> uses(n, 0);
+  std::vector<char> edge(std::size_t(n) * n, 0);
+  for (std::size_t t = 0; ok && t < nt; ++t)
+    for (int e = 0; e < 3; ++e)
+    {
+      const std::uint32_t u = out[3 * t + e], v = out[3 * t + (e + 1) % 3];
+      ok = ok && !edge[std::size_t(u) * n + v];
+      edge[std::size_t(u) * n + v] = 1;
+      uses[u]++;
+    }
+  for (std::size_t t = 0; ok && t < nt; ++t)
+    for (int e = 0; e < 3; ++e)
+      ok = ok && edge[std::size_t(out[3 * t + (e + 1) % 3]) * n + out[3 * t + e]];
+  for (int i = 0; ok && i < n; ++i)
+    ok = uses[i] > 0;
+  for (std::size_t t = 0; ok && t < nt; ++t)
+  {
+    const Vec3 &x = P[out[3 * t]], &y = P[out[3 * t + 1]], &z = P[out[3 * t + 2]];
+    for (int i = 0; ok && i < n; ++i)
+      ok = Orient(x, y, z, P[i]) <= eps;
+  }
+  if (!ok)
+    out.clear();
+  return ok;
+}
+
+// Smallest cos of the angle between a hull triangle's corners and its
+// circumcentre (the covering radius r: cos r), over the triangles.
+double CoveringCos(const std::vector<Vec3>& P, const std::vector<std::uint32_t>& tris)
+{
+  double m = 1;
+  for (std::size_t t = 0; t < tris.size(); t += 3)
+  {
+    const Vec3 &x = P[tris[t]], &y = P[tris[t + 1]], &z = P[tris[t + 2]];
+    m = std::min(m, Dot3(Unit3(Cross3(Sub(y, x), Sub(z, x))), x));
+  }
+  return m;
+}
+
+// N points spread to a small covering radius (see the header), with their hull.
+bool SpreadPoints(int n, std::vector<Vec3>& best, std::vector<std::uint32_t>& bestTris)
+{
+  const double pi = 3.14159265358979323846;
+  std::vector<Vec3> P(n), Q(n);
+  const double golden = pi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i)
+  {
+    const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(1.0 - z * z);
+    P[i] = { r * std::cos(golden * i), r * std::sin(golden * i), z };
+  }
+  constexpr int repulsion = 40, minimax = 40, capSteps = 40;
+  for (int it = 0; it < repulsion; ++it)
+  {
+    const double step = 0.5 / std::sqrt(double(n)) * (1.0 - double(it) / repulsion);
+    for (int i = 0; i < n; ++i)
+    {
+      Vec3 f = { 0, 0, 0 };
+      for (int j = 0; j < n; ++j)
+        if (j != i)
+        {
+          const Vec3 v = Sub(P[i], P[j]);
+          const double d2 = Dot3(v, v), w = 1.0 / (d2 * d2 * d2);
+          for (int k = 0; k < 3; ++k)
+            f[k] += w * v[k];
+        }
+      const double radial = Dot3(f, P[i]);
+      for (int k = 0; k < 3; ++k)
+        f[k] -= radial * P[i][k];
+      const double fl = std::sqrt(Dot3(f, f));
+      Q[i] = P[i];
+      if (fl > 0)
+        Q[i] = Unit3({ P[i][0] + step * f[0] / fl, P[i][1] + step * f[1] / fl,
+          P[i][2] + step * f[2] / fl });
+    }
+    P.swap(Q);
+  }
+  std::vector<std::uint32_t> tris;
+  if (!Hull(P, tris))
+    return false;
+  best = P;
+  bestTris = tris;
+  double bestCos = CoveringCos(P, tris);
+  std::vector<std::vector<Vec3>> cell(n);
+  for (int it = 0; it < minimax; ++it)
+  {
+    for (auto& c : cell)
+      c.clear();
+    for (std::size_t t = 0; t < tris.size(); t += 3)
+    {
+      const Vec3 &x = P[tris[t]], &y = P[tris[t + 1]], &z = P[tris[t + 2]];
+      const Vec3 cc = Unit3(Cross3(Sub(y, x), Sub(z, x)));
+      for (int e = 0; e < 3; ++e)
+        cell[tris[t + e]].push_back(cc);
+    }
+    for (int i = 0; i < n; ++i)
+    {
+      // Badoiu-Clarkson towards the centre of the smallest ball holding the
+      // corners (all unit: the farthest from c is the one of least c.f):
+      // step towards the farthest corner by 1/(k+1).
+      Vec3 c = P[i];
+      for (int k = 1; k <= capSteps; ++k)
+      {
+        std::size_t far = 0;
+        double lo = 2;
+        for (std::size_t j = 0; j < cell[i].size(); ++j)
+        {
+          const double cs = Dot3(c, cell[i][j]);
+          if (cs < lo)
+            lo = cs, far = j;
+        }
+        const Vec3& f = cell[i][far];
+        for (int q = 0; q < 3; ++q)
+          c[q] += (f[q] - c[q]) / (k + 1);
+      }
+      c = Unit3(c);
+      Q[i] = Unit3({ 0.5 * (P[i][0] + c[0]), 0.5 * (P[i][1] + c[1]), 0.5 * (P[i][2] + c[2]) });
+    }
+    std::vector<std::uint32_t> next;
+    if (!Hull(Q, next, false)) // checked once at the end
+      break;
+    P.swap(Q);
+    tris.swap(next);
+    const double cs = CoveringCos(P, tris);
+    if (cs > bestCos)
+    {
+      bestCos = cs;
+      best = P;
+      bestTris = tris;
+    }
+  }
+  return Hull(best, bestTris);
+}
+
+std::unique_ptr<UnitSphere> HullSphere(int n)
+{
+  std::vector<Vec3> P;
+  std::vector<std::uint32_t> tris;
+  if (!SpreadPoints(n, P, tris))
+    return nullptr;
+  auto s = std::make_unique<UnitSphere>();
+  s->Level = -1;
+  s->HullPoints = n;
+  for (const Vec3& p : P)
+    s->Points.insert(s->Points.end(), p.begin(), p.end());
+  s->Triangles = tris;
+  ComputeError(*s);
+  return s;
+}
+
 // Built once, read without the lock afterwards.
 std::mutex CacheMutex;
 std::array<std::unique_ptr<UnitSphere>, MaxSphereLevel + 1> Cache;
 std::array<std::atomic<const UnitSphere*>, MaxSphereLevel + 1> Ready{};
 std::array<std::unique_ptr<UnitSphere>, MaxGeodesicFrequency + 1> GeoCache;
 std::array<std::atomic<const UnitSphere*>, MaxGeodesicFrequency + 1> GeoReady{};
+
+std::array<std::unique_ptr<UnitSphere>, MaxHullPoints + 1> HullCache;
+std::array<std::atomic<const UnitSphere*>, MaxHullPoints + 1> HullReady{};
+std::atomic<bool> HullBuilt{ false };
+
+// The fewest-triangle front: its meshes up to geodesic frequency 3, then
+// frequencies FrontTailFrequency.. at FrontTail + (f - FrontTailFrequency).
+constexpr int FrontTailFrequency = 4;
+std::vector<const UnitSphere*> FrontHead;
+std::atomic<bool> FrontReady{ false };
 
 double Focal(const SphereCamera& c)
 {
@@ -332,9 +639,109 @@ const UnitSphere& GetGeodesicSphere(int frequency)
   return *GeoCache[frequency];
 }
 
+bool SphereConvexHull(const double* points, int n, std::vector<std::uint32_t>& triangles)
+{
+  std::vector<Vec3> P(std::size_t(std::max(0, n)));
+  for (int i = 0; i < n; ++i)
+    P[i] = { points[3 * i], points[3 * i + 1], points[3 * i + 2] };
+  return Hull(P, triangles);
+}
+
+namespace
+{
+// All hulls, built together (the front needs every one of their errors).
+void BuildHulls()
+{
+  if (HullBuilt.load(std::memory_order_acquire))
+    return;
+  std::lock_guard<std::mutex> lock(CacheMutex);
+  if (HullBuilt.load(std::memory_order_relaxed))
+    return;
+  for (int n = MinHullPoints; n <= MaxHullPoints; ++n)
+  {
+    HullCache[n] = HullSphere(n);
+    HullReady[n].store(HullCache[n].get(), std::memory_order_release);
+  }
+  HullBuilt.store(true, std::memory_order_release);
+}
+
+const std::vector<const UnitSphere*>& Front()
+{
+  if (FrontReady.load(std::memory_order_acquire))
+    return FrontHead;
+  BuildHulls();
+  std::vector<const UnitSphere*> all;
+  for (int f = 1; f < FrontTailFrequency; ++f)
+    all.push_back(&GetGeodesicSphere(f));
+  for (int n = MinHullPoints; n <= MaxHullPoints; ++n)
+    if (const UnitSphere* h = HullReady[n].load(std::memory_order_acquire))
+      all.push_back(h);
+  // By triangles, geodesic first at equal counts (stable: they come first).
+  std::stable_sort(all.begin(), all.end(), [](const UnitSphere* x, const UnitSphere* y) {
+    return x->NumberOfTriangles() < y->NumberOfTriangles();
+  });
+  std::vector<const UnitSphere*> front;
+  for (const UnitSphere* m : all)
+    if (front.empty() || m->MaxError < front.back()->MaxError)
+    {
+      if (!front.empty() && front.back()->NumberOfTriangles() == m->NumberOfTriangles())
+        front.back() = m; // same triangles, less error
+      else
+        front.push_back(m);
+    }
+  std::lock_guard<std::mutex> lock(CacheMutex);
+  if (!FrontReady.load(std::memory_order_relaxed))
+  {
+    FrontHead = front;
+    FrontReady.store(true, std::memory_order_release);
+  }
+  return FrontHead;
+}
+}
+
+const UnitSphere* GetHullSphere(int points)
+{
+  points = std::max(MinHullPoints, std::min(MaxHullPoints, points));
+  BuildHulls();
+  return HullReady[points].load(std::memory_order_acquire);
+}
+
 const UnitSphere& GetSphereMesh(SphereFamily family, int index)
 {
+  if (family == SphereFamily::Fewest)
+  {
+    const auto& head = Front();
+    if (index < 0)
+      index = 0;
+    if (std::size_t(index) < head.size())
+      return *head[index];
+    return GetGeodesicSphere(FrontTailFrequency + (index - int(head.size())));
+  }
   return family == SphereFamily::Geodesic ? GetGeodesicSphere(index) : GetUnitIcosphere(index);
+}
+
+std::size_t MeshPoints(SphereFamily family, int index)
+{
+  if (family == SphereFamily::Fewest)
+  {
+    const auto& head = Front();
+    if (index >= 0 && std::size_t(index) < head.size())
+      return head[index]->NumberOfPoints();
+    const std::size_t f = std::size_t(std::max(
+      1, std::min(MaxGeodesicFrequency, FrontTailFrequency + (index - int(head.size())))));
+    return 10 * f * f + 2;
+  }
+  if (family == SphereFamily::Geodesic)
+  {
+    const std::size_t f = std::size_t(std::max(1, std::min(MaxGeodesicFrequency, index)));
+    return 10 * f * f + 2;
+  }
+  return IcospherePoints(std::max(0, std::min(MaxSphereLevel, index)));
+}
+
+std::size_t MeshTriangles(SphereFamily family, int index)
+{
+  return 2 * MeshPoints(family, index) - 4; // closed genus-0 triangle meshes
 }
 
 int MinMeshIndex(SphereFamily family)
@@ -345,6 +752,19 @@ int MinMeshIndex(SphereFamily family)
 int MaxMeshIndex(SphereFamily family, int maxLevel)
 {
   maxLevel = std::max(0, std::min(MaxSphereLevel, maxLevel));
+  if (family == SphereFamily::Fewest)
+  {
+    const auto& head = Front();
+    const int top = 1 << maxLevel;
+    if (top >= FrontTailFrequency)
+      return int(head.size()) + (top - FrontTailFrequency);
+    const std::size_t cap = IcosphereTriangles(maxLevel);
+    int last = 0;
+    for (std::size_t i = 0; i < head.size(); ++i)
+      if (head[i]->NumberOfTriangles() <= cap)
+        last = int(i);
+    return last;
+  }
   return family == SphereFamily::Geodesic ? (1 << maxLevel) : maxLevel;
 }
 

@@ -55,6 +55,30 @@
 // rc^2 = 16 pi / (3 sqrt(3) T), error ~ rc^2 / 2): no inscribed mesh does
 // much better than this family.
 //
+// Hulls (the coarse family, for few triangles). The convex hull of N points
+// spread over the unit sphere, N = 4 .. MaxHullPoints: 2N-4 triangles, N
+// points, so the counts step by 2 where the geodesic family jumps 20, 80,
+// 180. The points: a spherical Fibonacci set, then a few dozen repulsion
+// steps (force ~ 1/d^5), then a few dozen minimax steps that move every point
+// towards the centre of the smallest cap holding the circumcentres of its
+// hull triangles (its Voronoi cell's corners), which lowers the covering
+// radius; the configuration with the smallest covering radius seen is kept.
+// Deterministic, built once per process at first use (all N together, ~0.1 s
+// of CPU) and cached. The hull: an incremental convex hull (every
+// point on the sphere is a hull vertex), checked closed, 2-manifold, outward
+// and convex before use; an N that failed the check would be left out of the
+// family (none does: tested). Its error is computed exactly from the mesh like
+// every other mesh's (max over the triangles of TriangleSphereGap), not from
+// the covering radius, though the two agree: 1 - cos(r) inscribed.
+//
+// Fewest triangles (SphereFamily::Fewest, the filter's default for the
+// tolerance modes). Every hull, and geodesic frequencies 1..3, ordered by
+// triangle count (ties: geodesic first), keeping only the meshes with less
+// error than every mesh before them (the Pareto front), then the geodesic
+// frequencies 4 .. 2^MaxLevel (their errors keep falling: tested). The error
+// falls strictly along the index, so the first index meeting a tolerance is
+// the fewest-triangle mesh of all these meeting it.
+//
 // Not here: anything VTK, UV spheres, adaptive (non-uniform) subdivision.
 #ifndef slSphereTessellation_h
 #define slSphereTessellation_h
@@ -70,20 +94,27 @@ namespace sortlast
 constexpr int MaxSphereLevel = 8;
 /// Highest geodesic frequency: 2^MaxSphereLevel (the same triangles).
 constexpr int MaxGeodesicFrequency = 1 << MaxSphereLevel;
+/// Point counts of the hull family: 2N-4 triangles.
+constexpr int MinHullPoints = 4;
+constexpr int MaxHullPoints = 64;
 
 /// Which meshes the tolerance modes choose from: the icosphere levels (4x
 /// steps) or the geodesic frequencies 1..2^MaxLevel (fine steps, less error
-/// per triangle). A mesh "index" is a level or a frequency.
+/// per triangle), or the fewest-triangle front of hulls and geodesic
+/// frequencies (above). A mesh "index" is a level, a frequency, or a position
+/// in that front.
 enum class SphereFamily
 {
   Icosphere = 0,
-  Geodesic = 1
+  Geodesic = 1,
+  Fewest = 2
 };
 
 struct UnitSphere
 {
   int Level = 0;     // icosphere level (Icosphere family), or -1
   int Frequency = 0; // geodesic frequency (Geodesic family), or 0
+  int HullPoints = 0; // hull of that many spread points, or 0
   std::vector<double> Points;           // 3 per point, |p| = 1: also the exact normal
   std::vector<float> Normals;           // the same, rounded to float
   std::vector<std::uint32_t> Triangles; // 3 point ids per triangle, outward (CCW)
@@ -106,11 +137,30 @@ double IcosphereError(int level);
 /// The cached geodesic sphere of `frequency` (clamped to [1, MaxGeodesicFrequency]).
 const UnitSphere& GetGeodesicSphere(int frequency);
 
-/// The mesh `index` of a family: a level (Icosphere) or a frequency (Geodesic).
+/// The cached hull of `points` spread points (clamped to [MinHullPoints,
+/// MaxHullPoints]), or nullptr if its construction failed the check.
+const UnitSphere* GetHullSphere(int points);
+
+/// The convex hull of n points on the unit sphere (3 doubles each, unit
+/// length): 2n-4 outward (counter-clockwise from outside) triangles, every
+/// point a vertex. False (and no triangles) if the points are degenerate
+/// (fewer than 4, all on one plane, a point not strictly outside the hull of
+/// the ones before it, or duplicates) or the result fails the closed /
+/// manifold / outward / convex check.
+bool SphereConvexHull(const double* points, int n, std::vector<std::uint32_t>& triangles);
+
+/// The mesh `index` of a family: a level (Icosphere), a frequency
+/// (Geodesic), or a position in the fewest-triangle front (Fewest).
 const UnitSphere& GetSphereMesh(SphereFamily family, int index);
 
-/// Smallest index of a family (0 or 1), and the largest allowed by a level
-/// cap (maxLevel, or the frequency 2^maxLevel: the same triangle count).
+/// Points and triangles of the mesh `index` (without building a geodesic or
+/// icosphere mesh: closed forms).
+std::size_t MeshPoints(SphereFamily family, int index);
+std::size_t MeshTriangles(SphereFamily family, int index);
+
+/// Smallest index of a family (0, 1, 0), and the largest allowed by a level
+/// cap: maxLevel, the frequency 2^maxLevel, or the last front mesh with at
+/// most 20*4^maxLevel triangles.
 int MinMeshIndex(SphereFamily family);
 int MaxMeshIndex(SphereFamily family, int maxLevel);
 
@@ -144,7 +194,8 @@ double SphereVertexScale(SphereFamily family, int index, SpherePlacement placeme
 /// Smallest level in [0, maxLevel] whose error R*SphereError(L) is at most
 /// `tolerance`. If none is, returns maxLevel and sets *met = false (when given).
 /// tolerance <= 0 or not finite gives maxLevel (and *met = false unless R = 0).
-/// Geodesic family: the smallest frequency in [1, 2^maxLevel] likewise.
+/// Geodesic family: the smallest frequency in [1, 2^maxLevel] likewise;
+/// Fewest: the smallest front index (the fewest triangles) likewise.
 int LevelForWorldTolerance(double radius, double tolerance, int maxLevel, bool* met = nullptr,
   SpherePlacement placement = SpherePlacement::Inscribed,
   SphereFamily family = SphereFamily::Icosphere);
@@ -176,7 +227,8 @@ double PixelsPerWorldUnitBound(const SphereCamera& camera, const double center[3
 /// most `pixelTolerance`; maxLevel and *met = false if none is. Spheres wholly
 /// behind the eye get level 0 (they are not seen) and *met = true.
 /// Geodesic family: the smallest frequency in [1, 2^maxLevel] likewise (1
-/// for spheres behind the eye).
+/// for spheres behind the eye); Fewest: the smallest front index (0 behind
+/// the eye: the 4-triangle hull).
 int LevelForPixelTolerance(const SphereCamera& camera, const double center[3], double radius,
   double pixelTolerance, int maxLevel, bool* met = nullptr,
   SpherePlacement placement = SpherePlacement::Inscribed,

@@ -9,16 +9,25 @@
 //   points through an independent pinhole / parallel camera, the measured
 //   pixel error never exceeds the tolerance;
 // - the same for the geodesic frequencies (finer steps), whose errors also fall
-//   monotonically with the frequency.
+//   monotonically with the frequency;
+// - the hulls of spread points: closed, outward, 2-manifold, convex, measured
+//   max distance (inscribed and balanced) <= the cached error; the hull
+//   construction against brute force on random points, bad input refused;
+// - the fewest-triangle front: error strictly falling with the index, and the
+//   chosen mesh the fewest-triangle one among all meshes meeting a world
+//   tolerance (brute force), the screen bound measured per atom.
 #include "slCheck.h"
 #include "slSphereTessellation.h"
 
 #include <algorithm>
+#include <array>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <random>
 #include <utility>
+#include <vector>
 
 namespace
 {
@@ -183,6 +192,14 @@ double MeasuredPixelError(const Projector& pr, const double c[3], double r, int 
 
 int main()
 {
+  {
+    // First use builds every hull (the fewest-triangle front needs them all).
+    const std::clock_t t0 = std::clock();
+    sortlast::GetHullSphere(sortlast::MinHullPoints);
+    const double ms = 1000.0 * double(std::clock() - t0) / CLOCKS_PER_SEC;
+    std::printf("hulls %d..%d built in %.1f ms CPU (once per process)\n", sortlast::MinHullPoints,
+      sortlast::MaxHullPoints, ms);
+  }
   // Counts, points on the sphere, closed and outward, for levels 0..7.
   for (int l = 0; l <= 7; ++l)
   {
@@ -534,9 +551,10 @@ int main()
     SL_CHECK(coarser > 300);
   }
 
-  // Geodesic screen tolerance: measured pixel error <= tolerance.
+  // Geodesic and fewest-triangle screen tolerance: measured pixel error <= tolerance.
+  for (const auto geo : { sortlast::SphereFamily::Geodesic, sortlast::SphereFamily::Fewest })
   {
-    const auto geo = sortlast::SphereFamily::Geodesic;
+    const int lo = sortlast::MinMeshIndex(geo);
     std::mt19937 g(19);
     std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
     int checked = 0;
@@ -567,18 +585,260 @@ int main()
       if (!met)
         continue;
       SL_CHECK(sortlast::PixelErrorBound(cam, c, r, f, placement, geo) <= tol);
-      if (f > 1)
+      if (f > lo)
         SL_CHECK(sortlast::PixelErrorBound(cam, c, r, f - 1, placement, geo) > tol);
-      const double measured = MeasuredPixelError(
-        pr, c, r, f, f <= 8 ? 6 : 2, sortlast::SphereVertexScale(geo, f, placement), geo);
+      const double measured = MeasuredPixelError(pr, c, r, f,
+        sortlast::MeshTriangles(geo, f) <= 1280 ? 6 : 2, sortlast::SphereVertexScale(geo, f, placement), geo);
       SL_CHECK(measured <= tol * (1 + 1e-9));
       tightest = std::max(tightest, measured / tol);
       ++checked;
     }
-    std::printf("geodesic screen tolerance: %d atoms checked, worst measured/tolerance %.3f\n",
-      checked, tightest);
+    std::printf("%s screen tolerance: %d atoms checked, worst measured/tolerance %.3f\n",
+      geo == sortlast::SphereFamily::Fewest ? "fewest-triangle" : "geodesic", checked, tightest);
     SL_CHECK(checked > 150);
     SL_CHECK(tightest > 0.2);
   }
+
+  // Hulls of spread points (the coarse family): built, closed, outward,
+  // 2-manifold (CheckClosedOutward), 2N-4 triangles, unit points, convex (no
+  // point above any face's plane); the cached error against the measured max
+  // distance (dense sampling) and against the convex-polytope form 1 - min
+  // face-plane distance; balanced two-sided distance measured <= e/(2-e).
+  {
+    std::printf("points  triangles  error  measured  balanced  measured  covering deg  error*triangles\n");
+    const auto bal = sortlast::SpherePlacement::Balanced;
+    for (int n = sortlast::MinHullPoints; n <= sortlast::MaxHullPoints; ++n)
+    {
+      const UnitSphere* h = sortlast::GetHullSphere(n);
+      SL_CHECK(h != nullptr);
+      if (!h)
+        continue;
+      const UnitSphere& s = *h;
+      SL_CHECK(s.HullPoints == n && s.Level == -1 && s.Frequency == 0);
+      SL_CHECK(s.NumberOfPoints() == std::size_t(n));
+      SL_CHECK(s.NumberOfTriangles() == std::size_t(2 * n - 4));
+      double worstLen = 0;
+      for (std::size_t i = 0; i < s.NumberOfPoints(); ++i)
+      {
+        worstLen = std::max(worstLen, std::fabs(Norm(&s.Points[3 * i]) - 1));
+        SL_CHECK(std::fabs(double(s.Normals[3 * i + 2]) - s.Points[3 * i + 2]) < 1e-7);
+      }
+      SL_CHECK(worstLen < 1e-15);
+      CheckClosedOutward(s);
+      double minPlane = 1, maxRc = 0, measured = 0, measuredBal = 0, lmax = 0;
+      int above = 0;
+      const double sc = sortlast::SphereVertexScale(sortlast::SphereFamily::Fewest, 0, bal) * 0 +
+        2.0 / (2.0 - s.MaxError);
+      const int m = 24;
+      for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+      {
+        const double* a = &s.Points[3 * s.Triangles[3 * t]];
+        const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+        const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+        const double ab[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+        const double ac[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
+        double nrm[3] = { ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+          ab[0] * ac[1] - ab[1] * ac[0] };
+        const double nl = Norm(nrm);
+        for (double& x : nrm)
+          x /= nl;
+        const double h0 = nrm[0] * a[0] + nrm[1] * a[1] + nrm[2] * a[2];
+        minPlane = std::min(minPlane, h0);
+        maxRc = std::max(maxRc, std::acos(std::min(1.0, h0)));
+        for (std::size_t i = 0; i < s.NumberOfPoints(); ++i)
+        {
+          const double* p = &s.Points[3 * i];
+          above += nrm[0] * p[0] + nrm[1] * p[1] + nrm[2] * p[2] > h0 + 1e-12;
+        }
+        lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+        measured = std::max(measured, SampledGap(a, b, c, m));
+        for (int i = 0; i <= m; ++i)
+          for (int j = 0; j <= m - i; ++j)
+          {
+            const double u = double(i) / m, v = double(j) / m, w = 1 - u - v;
+            const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
+              sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
+            measuredBal = std::max(measuredBal, std::fabs(Norm(p) - 1));
+          }
+      }
+      SL_CHECK(above == 0);
+      SL_CHECK_NEAR(s.MaxError, 1 - minPlane, 1e-14);
+      SL_CHECK(measured <= s.MaxError + 1e-13);
+      SL_CHECK(s.MaxError - measured <= 0.5 * lmax / (double(m) * m) + 1e-13);
+      const double eb = s.MaxError / (2 - s.MaxError);
+      SL_CHECK(measuredBal <= eb + 1e-13);
+      SL_CHECK(eb - measuredBal <= sc * 0.5 * lmax / (double(m) * m) + 1e-13);
+      std::printf("%6d  %9zu  %.5f  %.5f  %.5f  %.5f  %6.2f  %.3f\n", n, s.NumberOfTriangles(),
+        s.MaxError, measured, eb, measuredBal, maxRc * 180 / M_PI, s.MaxError * s.NumberOfTriangles());
+    }
+  }
+
+  // The hull construction on its own, against brute force: random points on
+  // the sphere (general position), the faces are exactly the triples with
+  // every other point strictly below their plane, oriented outward; bad
+  // input (fewer than 4, coplanar, a duplicate, an inner point, cospherical
+  // ties such as the cube's square faces) is refused.
+  {
+    std::mt19937 g(41);
+    int compared = 0;
+    for (int trial = 0; trial < 60; ++trial)
+    {
+      const int n = 4 + trial % 30;
+      std::vector<double> pts(3 * n);
+      for (int i = 0; i < n; ++i)
+        RandomUnit(g, &pts[3 * i]);
+      std::vector<std::uint32_t> tris;
+      SL_CHECK(sortlast::SphereConvexHull(pts.data(), n, tris));
+      std::map<std::array<std::uint32_t, 3>, int> got, want;
+      for (std::size_t t = 0; t < tris.size(); t += 3)
+      {
+        // Canonical rotation (smallest id first) keeps the orientation.
+        std::array<std::uint32_t, 3> v = { tris[t], tris[t + 1], tris[t + 2] };
+        std::rotate(v.begin(), std::min_element(v.begin(), v.end()), v.end());
+        got[v]++;
+      }
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+          for (int k = 0; k < n; ++k)
+          {
+            if (!(i < j && i < k && j != k))
+              continue;
+            const double *a = &pts[3 * i], *b = &pts[3 * j], *c = &pts[3 * k];
+            const double ab[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+            const double ac[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
+            const double nr[3] = { ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+              ab[0] * ac[1] - ab[1] * ac[0] };
+            bool face = true;
+            for (int q = 0; q < n && face; ++q)
+              if (q != i && q != j && q != k)
+                face = nr[0] * (pts[3 * q] - a[0]) + nr[1] * (pts[3 * q + 1] - a[1]) +
+                    nr[2] * (pts[3 * q + 2] - a[2]) < 0;
+            if (face)
+              want[{ std::uint32_t(i), std::uint32_t(j), std::uint32_t(k) }]++;
+          }
+      SL_CHECK(got == want);
+      SL_CHECK(tris.size() == std::size_t(3 * (2 * n - 4)));
+      ++compared;
+    }
+    SL_CHECK(compared == 60);
+    std::vector<std::uint32_t> tris;
+    const double three[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+    SL_CHECK(!sortlast::SphereConvexHull(three, 3, tris) && tris.empty());
+    const double s2 = std::sqrt(0.5);
+    const double ring[15] = { 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0, s2, s2, 0 };
+    SL_CHECK(!sortlast::SphereConvexHull(ring, 5, tris) && tris.empty());
+    const double dup[15] = { 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, 1, 0 };
+    SL_CHECK(!sortlast::SphereConvexHull(dup, 5, tris) && tris.empty());
+    const double inner[15] = { 1, 0, 0, 0, 1, 0, 0, 0, 1, -0.6, -0.6, -0.6, 0.1, 0.1, 0.1 };
+    SL_CHECK(!sortlast::SphereConvexHull(inner, 5, tris) && tris.empty());
+    const double k = 1 / std::sqrt(3.0);
+    std::vector<double> cube;
+    for (int i = 0; i < 8; ++i)
+      cube.insert(cube.end(), { i & 1 ? k : -k, i & 2 ? k : -k, i & 4 ? k : -k });
+    SL_CHECK(!sortlast::SphereConvexHull(cube.data(), 8, tris) && tris.empty());
+  }
+
+  // The fewest-triangle front: strictly fewer triangles -> strictly more
+  // error along the index (the binary search relies on it), its head made of
+  // hulls and geodesic frequencies 1..3, the tail geodesic frequencies 4..;
+  // MeshPoints / MeshTriangles agree with the meshes; the level cap.
+  {
+    const auto few = sortlast::SphereFamily::Fewest;
+    SL_CHECK(sortlast::MinMeshIndex(few) == 0);
+    const int top = sortlast::MaxMeshIndex(few, 6);
+    int hulls = 0, geodesic = 0;
+    for (int i = 0; i <= top; ++i)
+    {
+      const UnitSphere& m = sortlast::GetSphereMesh(few, i);
+      SL_CHECK(m.NumberOfPoints() == sortlast::MeshPoints(few, i));
+      SL_CHECK(m.NumberOfTriangles() == sortlast::MeshTriangles(few, i));
+      hulls += m.HullPoints > 0;
+      geodesic += m.Frequency > 0;
+      SL_CHECK((m.HullPoints > 0) != (m.Frequency > 0));
+      if (i > 0)
+      {
+        const UnitSphere& p = sortlast::GetSphereMesh(few, i - 1);
+        SL_CHECK(m.NumberOfTriangles() > p.NumberOfTriangles());
+        SL_CHECK(m.MaxError < p.MaxError);
+      }
+    }
+    SL_CHECK(sortlast::GetSphereMesh(few, top).Frequency == 64);
+    SL_CHECK(sortlast::GetSphereMesh(few, 0).NumberOfTriangles() == 4);
+    SL_CHECK(hulls > 30);
+    SL_CHECK(geodesic >= 61); // 4..64 at least
+    for (int L = 0; L <= 3; ++L)
+    {
+      const int t = sortlast::MaxMeshIndex(few, L);
+      SL_CHECK(sortlast::MeshTriangles(few, t) <= sortlast::IcosphereTriangles(L));
+      SL_CHECK(sortlast::MeshTriangles(few, t + 1) > sortlast::IcosphereTriangles(L));
+    }
+    std::printf("fewest-triangle front: %d hulls, geodesic from frequency %d, %d meshes up to level 6\n",
+      hulls, sortlast::GetSphereMesh(few, top - 60).Frequency, top + 1);
+  }
+
+  // Fewest world tolerance against brute force: the chosen mesh meets the
+  // tolerance and has the fewest triangles among EVERY mesh (all hulls,
+  // geodesic frequencies 1..2^maxLevel, icosphere levels 0..maxLevel) within
+  // the level cap that meets it.
+  {
+    const auto few = sortlast::SphereFamily::Fewest;
+    struct Candidate
+    {
+      std::size_t Triangles;
+      double Error;
+    };
+    std::vector<Candidate> all[6];
+    for (int cap = 0; cap <= 5; ++cap)
+    {
+      const std::size_t most = sortlast::IcosphereTriangles(cap);
+      for (int n = sortlast::MinHullPoints; n <= sortlast::MaxHullPoints; ++n)
+        if (std::size_t(2 * n - 4) <= most)
+          all[cap].push_back({ std::size_t(2 * n - 4), sortlast::GetHullSphere(n)->MaxError });
+      for (int f = 1; f <= (1 << cap); ++f)
+        all[cap].push_back({ std::size_t(20) * f * f, sortlast::GetGeodesicSphere(f).MaxError });
+      for (int l = 0; l <= cap; ++l)
+        all[cap].push_back({ sortlast::IcosphereTriangles(l), sortlast::IcosphereError(l) });
+    }
+    std::mt19937 g(8);
+    std::uniform_real_distribution<double> lr(-2, 1), lt(-4, 0);
+    int met = 0, hullChosen = 0;
+    for (int trial = 0; trial < 3000; ++trial)
+    {
+      const int cap = trial % 6;
+      const double r = std::pow(10.0, lr(g)), tol = std::pow(10.0, lt(g));
+      const auto pl = trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+      auto placed = [&](double e) { return pl == sortlast::SpherePlacement::Balanced ? e / (2 - e) : e; };
+      std::size_t best = 0;
+      for (const Candidate& c : all[cap])
+        if (r * placed(c.Error) <= tol && (best == 0 || c.Triangles < best))
+          best = c.Triangles;
+      bool ok = false;
+      const int i = sortlast::LevelForWorldTolerance(r, tol, cap, &ok, pl, few);
+      SL_CHECK(i >= 0 && i <= sortlast::MaxMeshIndex(few, cap));
+      SL_CHECK(ok == (best != 0));
+      if (ok)
+      {
+        SL_CHECK(sortlast::MeshTriangles(few, i) == best);
+        SL_CHECK(r * sortlast::SphereError(few, i, pl) <= tol);
+        ++met;
+        hullChosen += sortlast::GetSphereMesh(few, i).HullPoints > 0;
+      }
+      else
+        SL_CHECK(i == sortlast::MaxMeshIndex(few, cap));
+    }
+    std::printf("fewest world tolerance: %d of 3000 met, %d by a hull\n", met, hullChosen);
+    SL_CHECK(met > 1500 && hullChosen > 300);
+    // The benchmark's coarse end (Benchmarks/results/spheres.md): at 0.1 and
+    // 0.0708 VTK's fewest UV sphere has 78 and 110 triangles; half is 39, 55.
+    const auto bal = sortlast::SpherePlacement::Balanced;
+    bool ok1 = false, ok2 = false;
+    const int i1 = sortlast::LevelForWorldTolerance(1, 0.1, 6, &ok1, bal, few);
+    const int i2 = sortlast::LevelForWorldTolerance(1, 0.0708, 6, &ok2, bal, few);
+    std::printf("fewest, balanced: tol 0.1 -> %zu triangles, tol 0.0708 -> %zu\n",
+      sortlast::MeshTriangles(few, i1), sortlast::MeshTriangles(few, i2));
+    SL_CHECK(ok1 && sortlast::MeshTriangles(few, i1) <= 39);
+    SL_CHECK(ok2 && sortlast::MeshTriangles(few, i2) <= 55);
+  }
+
   return sortlast::test::Result();
 }

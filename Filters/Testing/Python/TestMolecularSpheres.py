@@ -143,7 +143,8 @@ for mode in (dict(TessellationMode="World Tolerance", WorldTolerance=0.02), cam,
     p = MolecularSpheres(Input=scene, **mode)
     s = MolecularSpheres(Input=serial_src, **mode)
     tp, ts = triangles(p), triangles(s)
-    slt.check(tp == ts and tp > 80 * na, "demo %s: parallel %d vs serial %d" % (mode, tp, ts))
+    # At least the coarsest mesh (the 4-triangle hull) per atom.
+    slt.check(tp == ts and tp >= 4 * na, "demo %s: parallel %d vs serial %d" % (mode, tp, ts))
     Delete(p)
     Delete(s)
 # World tolerance: each atom's level is the smallest meeting it (radius only).
@@ -153,7 +154,8 @@ wt = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTole
 levels = numpy.array([next(l for l in range(4) if r * ERR[l] <= 0.025 or l == 3) for r in wr])
 slt.check(len(set(levels)) == 2, "demo world tolerance: levels %s" % set(levels))
 slt.check(triangles(wt) == int(numpy.sum(20 * 4 ** levels)), "demo world tolerance count")
-# The default tolerance meshes (geodesic frequencies, balanced placement):
+# The default tolerance meshes (fewest triangles: hulls of spread points and
+# geodesic frequencies; balanced placement):
 # the mesh straddles each sphere within the tolerance, so the output bounds
 # are the atoms' extents within +-tolerance; far fewer triangles.
 wg = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025)
@@ -166,6 +168,11 @@ slt.check(numpy.all(numpy.abs(gb[0::2] - wlo) <= 0.025 + 1e-4) and
           "demo geodesic balanced bounds %s vs atoms %s %s" % (gb, wlo, whi))
 slt.check(triangles(wg) < 0.45 * triangles(wt), "demo geodesic balanced: %d vs icosphere inscribed %d" % (
     triangles(wg), triangles(wt)))
+# Never more triangles than the geodesic frequencies alone (the front holds them).
+wgeo = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025,
+                        SphereFamily="Geodesic Frequencies")
+slt.check(triangles(wg) <= triangles(wgeo), "demo fewest %d vs geodesic %d" % (triangles(wg), triangles(wgeo)))
+Delete(wgeo)
 Delete(wg)
 
 # --- Re-execution (ReuseOutputMemory) --------------------------------------------
