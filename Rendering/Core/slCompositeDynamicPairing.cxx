@@ -100,9 +100,12 @@ bool CompositeDynamicPairing::RunRoot()
         queue.pop_front();
         this->Pairs.emplace_back(last, 0);
         order(last, OrderSend, 0, 0);
-        if (this->Options->Sparse)
+        if (this->Options->Sparse && this->Pairs.size() > 1)
         {
-          this->CanonicalizeOwn(); // while the last holder encodes
+          // Only when pairs merged before: the root was waiting for them
+          // anyway. At P = 2 rank 1 sends at once and MergeFinal
+          // canonicalises chunk by chunk while it encodes the next one.
+          this->CanonicalizeOwn();
         }
         ok = this->ReceiveSpan(last, TagData, 0, this->N, SparseDecode::MergeFinal) && ok;
         done(last, true);

@@ -8,12 +8,11 @@ bool CompositePairwiseTree::Run()
   const int rank = this->Comm->Rank();
   const int size = this->Comm->Size();
   bool ok = true;
-  if (rank == 0 && size > 1 && this->Options->Sparse)
-  {
-    // The root waits for its first message anyway: make its own background
-    // canonical now, so the merges need not (MergeFinal becomes Merge).
-    this->CanonicalizeOwn();
-  }
+  // No up-front canonicalisation on the root: rank 1 sends at once, so the
+  // root hardly waits, and a pass over its image before the first receive
+  // would delay the whole pipeline (the sender blocks until the root
+  // receives). Its last merge canonicalises chunk by chunk instead
+  // (MergeFinal), while the sender encodes the next chunk.
   for (int s = 1; s < size; s <<= 1)
   {
     if (rank & s)

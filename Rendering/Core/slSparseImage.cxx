@@ -6,12 +6,32 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SL_SPARSE_AVX2 1
+#include <immintrin.h>
+#define SL_TARGET_AVX2 __attribute__((target("avx2")))
+#include <atomic>
+#endif
 
 namespace sortlast
 {
 
 namespace
 {
+#if SL_SPARSE_AVX2
+std::atomic<int> SparseSimdLevel{ static_cast<int>(SparseSimd::Best) };
+#endif
+
+// Whether the AVX2 kernels run (the CPU has AVX2 and SetSparseSimd allows it).
+inline bool UseAvx2()
+{
+#if SL_SPARSE_AVX2
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has && SparseSimdLevel.load(std::memory_order_relaxed) == static_cast<int>(SparseSimd::Best);
+#else
+  return false;
+#endif
+}
 // Bit k set when pixel k of the cnt (<= 64) depths at z is active.
 inline std::uint64_t ActiveMask(const float* z, std::size_t cnt)
 {
@@ -117,6 +137,20 @@ inline std::size_t LastActiveEnd(const float* z, std::size_t n)
   return n;
 }
 } // namespace
+
+void SetSparseSimd(SparseSimd level)
+{
+#if SL_SPARSE_AVX2
+  SparseSimdLevel.store(static_cast<int>(level), std::memory_order_relaxed);
+#else
+  (void)level;
+#endif
+}
+
+bool SparseSimdUsesAvx2()
+{
+  return UseAvx2();
+}
 
 std::vector<std::int32_t> InterlacedRowMap(int h, int p2)
 {
@@ -272,6 +306,55 @@ struct RunBuilder : RunTracker
   }
 };
 
+#if SL_SPARSE_AVX2
+// OpaqueBuilder::Active's conversion, 8 pixels per step: ordered depth bits
+// to d, RGB triples to o (16-byte stores: 4 bytes of slack beyond the last
+// triple are overwritten); *alpha &= every colour word. Returns the pixels done.
+SL_TARGET_AVX2 std::size_t ActiveAvx2(const std::uint8_t* c, const float* z, std::size_t len,
+  unsigned char* d, std::uint8_t* o, std::uint32_t* alpha)
+{
+  const __m256i hi = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i shuf = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128,
+    -128, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128, -128);
+  __m256i acc = _mm256_set1_epi32(-1);
+  std::size_t j = 0;
+  for (; j + 8 <= len; j += 8)
+  {
+    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(z + j));
+    const __m256i m = _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), hi));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + 4 * j), m);
+    const __m256i px = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(c + 4 * j));
+    acc = _mm256_and_si256(acc, px);
+    const __m256i packed = _mm256_shuffle_epi8(px, shuf);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 3 * j), _mm256_castsi256_si128(packed));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 3 * j + 12), _mm256_extracti128_si256(packed, 1));
+  }
+  alignas(32) std::uint32_t a8[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(a8), acc);
+  for (int k = 0; k < 8; ++k)
+  {
+    *alpha &= a8[k];
+  }
+  return j;
+}
+
+// ActiveMask for 64 depths.
+SL_TARGET_AVX2 std::uint64_t ActiveMask64Avx2(const float* z)
+{
+  const __m256i one = _mm256_set1_epi32(0x3f800000);
+  std::uint64_t mask = 0;
+  for (int k = 0; k < 64; k += 16)
+  {
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(z + k));
+    const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(z + k + 8));
+    const unsigned ma = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(one, a))));
+    const unsigned mb = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(one, b))));
+    mask |= static_cast<std::uint64_t>(ma | (mb << 8)) << k;
+  }
+  return mask;
+}
+#endif
+
 // The opaque fast path's builder: active pixels go out as ordered depth bits
 // (into D) and RGB triples (into RGB, 2 bytes of slack at the end), found with
 // 64-pixel activity bit masks; AlphaAnd tells whether every alpha was 255.
@@ -290,6 +373,12 @@ struct OpaqueBuilder : RunTracker
     std::uint8_t* o = this->RGB + 3 * this->NumberOfActive;
     std::size_t j = 0;
     std::uint32_t acc = 0xffffffffu;
+#if SL_SPARSE_AVX2
+    if (len >= 8 && UseAvx2())
+    {
+      j = ActiveAvx2(c, z, len, d, o, &acc);
+    }
+#endif
 #if defined(__SSE2__)
     {
       const __m128i hi = _mm_set1_epi32(static_cast<int>(0x80000000u));
@@ -315,7 +404,7 @@ struct OpaqueBuilder : RunTracker
       }
       alignas(16) std::uint32_t a4[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(a4), alpha);
-      acc = a4[0] & a4[1] & a4[2] & a4[3];
+      acc &= a4[0] & a4[1] & a4[2] & a4[3];
     }
 #endif
     for (std::size_t q = j; q < len; ++q)
@@ -343,33 +432,61 @@ struct OpaqueBuilder : RunTracker
     const float* z = depth + a;
     const std::uint8_t* c = color + 4 * a;
     std::size_t rowMin = ~std::size_t(0), rowMax = 0;
+    constexpr std::size_t npos = ~std::size_t(0);
+    std::size_t open = npos;
+#if SL_SPARSE_AVX2
+    const bool avx2 = UseAvx2();
+#endif
     for (std::size_t base = 0; base < n; base += 64)
     {
       const std::size_t cnt = std::min<std::size_t>(64, n - base);
+#if SL_SPARSE_AVX2
+      const std::uint64_t mask =
+        cnt == 64 && avx2 ? ActiveMask64Avx2(z + base) : ActiveMask(z + base, cnt);
+#else
       const std::uint64_t mask = ActiveMask(z + base, cnt);
+#endif
+      // Active runs are emitted whole (one Active() call per run, not per
+      // 64-pixel block): `open` is where the current active run began.
+      const std::uint64_t valid = cnt == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << cnt) - 1;
       std::size_t pos = 0;
       while (pos < cnt)
       {
-        const std::uint64_t m = mask >> pos;
-        if (m == 0)
+        const std::uint64_t above = valid & (~std::uint64_t(0) << pos);
+        if (open != npos)
+        {
+          const std::uint64_t inv = ~mask & above;
+          if (!inv)
+          {
+            break; // the run goes on in the next block
+          }
+          const std::size_t t = static_cast<std::size_t>(__builtin_ctzll(inv));
+          this->Active(c + 4 * open, z + open, base + t - open);
+          rowMin = std::min(rowMin, open);
+          rowMax = std::max(rowMax, base + t);
+          open = npos;
+          pos = t;
+        }
+        const std::uint64_t m = mask & (valid & (~std::uint64_t(0) << pos));
+        if (!m)
         {
           this->Inactive(cnt - pos);
           break;
         }
         const std::size_t t = static_cast<std::size_t>(__builtin_ctzll(m));
-        if (t)
+        if (t > pos)
         {
-          this->Inactive(t);
-          pos += t;
+          this->Inactive(t - pos);
         }
-        const std::uint64_t inv = ~(mask >> pos);
-        std::size_t len = inv ? static_cast<std::size_t>(__builtin_ctzll(inv)) : 64;
-        len = std::min(len, cnt - pos);
-        this->Active(c + 4 * (base + pos), z + base + pos, len);
-        rowMin = std::min(rowMin, base + pos);
-        rowMax = std::max(rowMax, base + pos + len);
-        pos += len;
+        open = base + t;
+        pos = t;
       }
+    }
+    if (open != npos)
+    {
+      this->Active(c + 4 * open, z + open, n - open);
+      rowMin = std::min(rowMin, open);
+      rowMax = n;
     }
     if (rowMax)
     {
@@ -661,13 +778,83 @@ inline std::uint32_t UnorderBits(std::uint32_t m)
   return m ^ (static_cast<std::uint32_t>(static_cast<std::int32_t>(~m) >> 31) | 0x80000000u);
 }
 
+#if SL_SPARSE_AVX2
+// 8 RGB triples at c (exactly bytes [0, 24) are read) -> 8 RGBA words, alpha 255.
+SL_TARGET_AVX2 inline __m256i LoadRgb8Avx2(const unsigned char* c)
+{
+  const __m256i shuf = _mm256_setr_epi8(0, 1, 2, -128, 3, 4, 5, -128, 6, 7, 8, -128, 9, 10, 11,
+    -128, 4, 5, 6, -128, 7, 8, 9, -128, 10, 11, 12, -128, 13, 14, 15, -128);
+  const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c));
+  const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 8));
+  const __m256i rgb = _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
+  return _mm256_or_si256(
+    _mm256_shuffle_epi8(rgb, shuf), _mm256_set1_epi32(static_cast<int>(0xff000000u)));
+}
+
+// Depth bits from ordered bits, 8 at a time (UnorderBits below).
+SL_TARGET_AVX2 inline __m256i UnorderBits8Avx2(__m256i m)
+{
+  const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i notm = _mm256_xor_si256(m, _mm256_set1_epi32(-1));
+  return _mm256_xor_si256(m, _mm256_or_si256(_mm256_srai_epi32(notm, 31), sign));
+}
+
+// MergeOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
+SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l)
+{
+  const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i belowOne = _mm256_set1_epi32(0x3f7fffff);
+  std::size_t j = 0;
+  for (; j + 8 <= l; j += 8)
+  {
+    __m256i* pz = reinterpret_cast<__m256i*>(depth + j);
+    __m256i* pc = reinterpret_cast<__m256i*>(color + 4 * j);
+    const __m256i mi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
+    const __m256i ci = LoadRgb8Avx2(c + 3 * j);
+    const __m256i u = _mm256_loadu_si256(pz), oc = _mm256_loadu_si256(pc);
+    const __m256i mo = _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), sign));
+    // unsigned comparisons as signed ones of sign-flipped values
+    const __m256i lt = _mm256_cmpgt_epi32(_mm256_xor_si256(mo, sign), _mm256_xor_si256(mi, sign));
+    const __m256i eq = _mm256_cmpeq_epi32(mi, mo);
+    const __m256i clt = _mm256_cmpgt_epi32(_mm256_xor_si256(oc, sign), _mm256_xor_si256(ci, sign));
+    const __m256i inactive = _mm256_cmpgt_epi32(u, belowOne);
+    const __m256i take = _mm256_or_si256(_mm256_or_si256(inactive, lt), _mm256_and_si256(eq, clt));
+    _mm256_storeu_si256(pz, _mm256_blendv_epi8(u, UnorderBits8Avx2(mi), take));
+    _mm256_storeu_si256(pc, _mm256_blendv_epi8(oc, ci, take));
+  }
+  return j;
+}
+
+// WriteOpaque, 8 pixels per step; returns the pixels done.
+SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l)
+{
+  std::size_t j = 0;
+  for (; j + 8 <= l; j += 8)
+  {
+    const __m256i mi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(depth + j), UnorderBits8Avx2(mi));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(color + 4 * j), LoadRgb8Avx2(c + 3 * j));
+  }
+  return j;
+}
+#endif
+
 // z-merge of l opaque incoming pixels (ordered depth bits d, RGB triples c)
 // into (color, depth): the smaller key wins (slZMerge.h), every incoming
 // pixel is active.
 inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
   const unsigned char* c, std::size_t l)
 {
-  for (std::size_t j = 0; j < l; ++j)
+  std::size_t j0 = 0;
+#if SL_SPARSE_AVX2
+  if (l >= 8 && UseAvx2())
+  {
+    j0 = MergeOpaqueAvx2(color, depth, d, c, l);
+  }
+#endif
+  for (std::size_t j = j0; j < l; ++j)
   {
     const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
     const std::uint32_t mi = LoadBits32(d + 4 * j);
@@ -683,7 +870,14 @@ inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* 
 inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
   const unsigned char* c, std::size_t l)
 {
-  for (std::size_t j = 0; j < l; ++j)
+  std::size_t j0 = 0;
+#if SL_SPARSE_AVX2
+  if (l >= 8 && UseAvx2())
+  {
+    j0 = WriteOpaqueAvx2(color, depth, d, c, l);
+  }
+#endif
+  for (std::size_t j = j0; j < l; ++j)
   {
     StoreBits32(depth + j, UnorderBits(LoadBits32(d + 4 * j)));
     StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);

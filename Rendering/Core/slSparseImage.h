@@ -87,6 +87,20 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap = nullptr,
   PixelRect* bounds = nullptr);
 
+/// Vector code the sparse kernels (EncodeSparse, DecodeSparse, ActiveRect)
+/// may use. Best: AVX2 versions where the CPU has AVX2 (checked at run time;
+/// the build itself assumes only SSE2), else SSE2. Portable: SSE2 / scalar
+/// only (what a CPU without AVX2 runs; the tests run both). Process-wide;
+/// encodings and decoded images are byte-identical at every level.
+enum class SparseSimd : int
+{
+  Best = 0,
+  Portable = 1
+};
+void SetSparseSimd(SparseSimd level);
+/// True when the AVX2 kernels are the ones running now.
+bool SparseSimdUsesAvx2();
+
 /// Row order that interlaces an image of h rows for p2 (a power of two) final
 /// spans: rows sorted by (bit-reversed (row mod p2), row / p2), so contiguous
 /// halves, quarters, ... of the virtual image each take rows from all over

@@ -530,6 +530,96 @@ void TestSparseCodec()
   SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 10, 0, 100, SparseDecode::Merge, bg));
 }
 
+// The AVX2 sparse kernels (slSparseImage.h SparseSimd::Best) against the
+// portable ones and the scalar reference: byte-identical encodings and
+// decoded images, on images with long runs (the vector loops), negative and
+// tied depths, one translucent pixel deep inside a long opaque run (the
+// vector alpha test), runs crossing 64-pixel blocks, and every tail length.
+void TestSimdLevels()
+{
+  std::printf("TestSimdLevels: AVX2 kernels %s on this CPU\n",
+    [] { SetSparseSimd(SparseSimd::Best); return SparseSimdUsesAvx2(); }() ? "run" : "do NOT run (portable only)");
+  std::mt19937 g(5);
+  const std::uint8_t bg[4] = { 9, 8, 7, 6 };
+  std::vector<PixelKey> encP, encB;
+  std::vector<std::uint32_t> runs;
+  for (int trial = 0; trial < 60; ++trial)
+  {
+    const int w = 1 + static_cast<int>(g() % 300), h = 1 + static_cast<int>(g() % 9);
+    const std::size_t n = static_cast<std::size_t>(w) * h;
+    SoA im = RandomImage(g, w, h, 0), other = RandomImage(g, w, h, trial % 2 ? 4 : 1);
+    // Runs of random lengths 1..150, active ones opaque with depths drawn
+    // from a few values (ties), some negative.
+    std::size_t i = 0;
+    bool act = g() % 2;
+    while (i < n)
+    {
+      const std::size_t len = std::min<std::size_t>(n - i, 1 + g() % 150);
+      for (std::size_t k = i; k < i + len; ++k)
+      {
+        if (act)
+        {
+          const float vals[] = { 0.25f, 0.5f, -0.0f, -0.75f, 0.999f };
+          im.Z[k] = vals[g() % 5];
+          im.C[4 * k + 3] = 255;
+          if (g() % 4 == 0)
+          {
+            std::memcpy(&im.C[4 * k], &other.C[4 * k], 3); // colour ties with the other image
+            im.Z[k] = other.Z[k] < 1.0f ? other.Z[k] : im.Z[k];
+          }
+        }
+      }
+      i += len;
+      act = !act;
+    }
+    if (trial % 5 == 4 && n > 20)
+    {
+      for (std::size_t k = n / 2; k < n; ++k)
+      {
+        if (im.Z[k] < 1.0f)
+        {
+          im.C[4 * k + 3] = 254; // translucent: the 8-byte Sparse format
+          break;
+        }
+      }
+    }
+    const PixelRect rect = (trial % 3) ? ActiveRect(im.Z.data(), w, h) : PixelRect{ 0, 0, w, h };
+    const std::size_t b = (trial % 4 == 3) ? g() % (n + 1) : 0;
+    const std::size_t e = b + g() % (n - b + 1);
+    SetSparseSimd(SparseSimd::Portable);
+    const std::size_t bytesP = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encP, runs);
+    SetSparseSimd(SparseSimd::Best);
+    const std::size_t bytesB = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encB, runs);
+    SL_CHECK(bytesP == bytesB && std::memcmp(encP.data(), encB.data(), bytesP) == 0);
+    const std::size_t m = e - b;
+    for (int mode = 0; mode < 3; ++mode)
+    {
+      const SparseDecode dm = mode == 0 ? SparseDecode::Merge : (mode == 1 ? SparseDecode::MergeFinal : SparseDecode::Copy);
+      SoA ref;
+      ref.C.assign(other.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), other.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
+      ref.Z.assign(other.Z.begin() + static_cast<std::ptrdiff_t>(b), other.Z.begin() + static_cast<std::ptrdiff_t>(e));
+      SoA xP = ref, xB = ref;
+      if (mode == 2)
+      {
+        ref.C.assign(im.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), im.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
+        ref.Z.assign(im.Z.begin() + static_cast<std::ptrdiff_t>(b), im.Z.begin() + static_cast<std::ptrdiff_t>(e));
+        CanonicalizeBackground(ref.C.data(), ref.Z.data(), m, bg);
+      }
+      else
+      {
+        RefMerge(ref.C.data(), ref.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m, mode == 1 ? bg : nullptr);
+      }
+      SetSparseSimd(SparseSimd::Portable);
+      SL_CHECK(DecodeSparse(encP.data(), bytesP, xP.C.data(), xP.Z.data(), w, 0, m, dm, bg));
+      SetSparseSimd(SparseSimd::Best);
+      SL_CHECK(DecodeSparse(encB.data(), bytesB, xB.C.data(), xB.Z.data(), w, 0, m, dm, bg));
+      SL_CHECK(xP == ref);
+      SL_CHECK(xB == ref);
+    }
+  }
+  SetSparseSimd(SparseSimd::Best);
+}
+
 void TestSizes()
 {
   const std::uint8_t bg[4] = { 10, 20, 30, 0 };
@@ -894,7 +984,11 @@ int main(int argc, char* argv[])
 {
   TestKernels();
   TestKernelsInPlace();
+  SetSparseSimd(SparseSimd::Portable); // the fallback kernels, as a CPU without AVX2 runs them
   TestSparseCodec();
+  SetSparseSimd(SparseSimd::Best);
+  TestSparseCodec();
+  TestSimdLevels();
   TestSizes();
   TestReuseAndSwitch();
   TestMismatch();
