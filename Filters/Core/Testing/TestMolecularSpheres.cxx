@@ -12,7 +12,9 @@
 // - 1 thread and 4 threads, 32- and 64-bit ids, populated (madvise) or not
 //   give identical output;
 // - the geodesic family: counts 20n^2, the same geometry checks, smallest
-//   frequency meeting the tolerance, fewer triangles than icosphere levels.
+//   frequency meeting the tolerance, fewer triangles than icosphere levels;
+// - the fewest-triangle family (hulls + geodesic): the same, and never more
+//   triangles per atom than the geodesic frequencies.
 #include "slCheck.h"
 #include "slMolecularSpheres.h"
 
@@ -166,7 +168,7 @@ double CheckAtoms(const Atoms& a, const Result& r, bool normals, bool colors)
         edges[{ v, w }]++;
       }
     }
-    if (l <= 3)
+    if (t1 - t0 <= 1280) // icosphere levels <= 3, small geodesic and hull meshes
       for (const auto& kv : edges)
       {
         const auto rev = edges.find({ kv.first.second, kv.first.first });
@@ -401,6 +403,96 @@ int main()
     }
     SL_CHECK(each && monotone);
     CheckAtoms(line, sr, true, true);
+  }
+
+  // Fewest-triangle family (the filter's default for the tolerance modes):
+  // per atom the front index meeting the tolerance with the one before it not
+  // meeting it, counts from the meshes, geometry / normals / colours / closed
+  // surfaces, coarse atoms on hulls, never more triangles per atom than the
+  // geodesic frequency chosen for the same tolerance; balanced points at
+  // R*2/(2-e); the screen tolerance bound per atom.
+  {
+    const auto few = sortlast::SphereFamily::Fewest;
+    const auto geo = sortlast::SphereFamily::Geodesic;
+    Atoms a = RandomAtoms(400, 23, 0);
+    for (std::size_t i = 0; i < a.R.size(); ++i)
+      a.R[i] = std::pow(10.0, -1.5 + 2.0 * double(i) / a.R.size());
+    for (const auto pl : { sortlast::SpherePlacement::Inscribed, sortlast::SpherePlacement::Balanced })
+    {
+      sortlast::MolecularOptions opt;
+      opt.Mode = sortlast::TessellationMode::WorldTolerance;
+      opt.WorldTolerance = 0.01;
+      opt.Family = few;
+      opt.Placement = pl;
+      const Result r = Run(a, opt, true);
+      SL_CHECK(r.Plan.Family == few);
+      opt.Family = geo;
+      const sortlast::MolecularPlan g = sortlast::PlanMolecularSpheres(a.In(), opt);
+      bool meets = true, smallest = true, fewer = true;
+      std::int64_t tris = 0, pts = 0;
+      int onHull = 0;
+      double worstScale = 0;
+      for (std::size_t i = 0; i < a.R.size(); ++i)
+      {
+        const int f = r.Plan.AtomLevel[i];
+        meets = meets && a.R[i] * sortlast::SphereError(few, f, pl) <= opt.WorldTolerance;
+        smallest = smallest && (f == 0 || a.R[i] * sortlast::SphereError(few, f - 1, pl) > opt.WorldTolerance);
+        fewer = fewer && sortlast::MeshTriangles(few, f) <= sortlast::MeshTriangles(geo, g.AtomLevel[i]);
+        tris += std::int64_t(sortlast::GetSphereMesh(few, f).NumberOfTriangles());
+        pts += std::int64_t(sortlast::GetSphereMesh(few, f).NumberOfPoints());
+        onHull += sortlast::GetSphereMesh(few, f).HullPoints > 0;
+        const double sc = sortlast::SphereVertexScale(few, f, pl);
+        for (std::int64_t p = r.Plan.AtomPointOffset[i]; p < r.Plan.AtomPointOffset[i + 1]; ++p)
+        {
+          double len = 0;
+          for (int k = 0; k < 3; ++k)
+            len += (r.Point(p, k) - a.P[3 * i + k]) * (r.Point(p, k) - a.P[3 * i + k]);
+          worstScale = std::max(worstScale, std::fabs(std::sqrt(len) - a.R[i] * sc));
+        }
+      }
+      SL_CHECK(meets && smallest && fewer);
+      SL_CHECK(tris == r.Plan.NumberOfTriangles && pts == r.Plan.NumberOfPoints);
+      SL_CHECK(onHull > 100);
+      SL_CHECK(r.Plan.NumberOfTriangles < g.NumberOfTriangles);
+      SL_CHECK(r.Plan.MaxWorldError <= opt.WorldTolerance);
+      SL_CHECK(worstScale < 4e-6);
+      if (pl == sortlast::SpherePlacement::Inscribed)
+        SL_CHECK(CheckAtoms(a, r, true, true) < 4e-6);
+      std::printf("world tolerance %.3g, %s, %zu atoms: fewest %lld triangles (%d atoms on hulls), "
+                  "geodesic %lld\n", opt.WorldTolerance,
+        pl == sortlast::SpherePlacement::Balanced ? "balanced" : "inscribed", a.R.size(),
+        (long long)r.Plan.NumberOfTriangles, onHull, (long long)g.NumberOfTriangles);
+    }
+
+    Atoms line;
+    for (int i = 0; i < 100; ++i)
+    {
+      line.P.insert(line.P.end(), { 0.0, 0.0, -2.0 - 0.5 * i });
+      line.R.push_back(1.0);
+      line.C.insert(line.C.end(), { 1, 2, 3 });
+    }
+    sortlast::MolecularOptions so;
+    so.Mode = sortlast::TessellationMode::ScreenTolerance;
+    so.Family = few;
+    so.Placement = sortlast::SpherePlacement::Balanced;
+    so.PixelTolerance = 3;
+    so.Camera.Position[2] = 10;
+    so.Camera.ViewportHeight = 400;
+    const Result sr = Run(line, so);
+    SL_CHECK(sr.Plan.AtomsOverBound == 0 && sr.Plan.MaxPixelError <= so.PixelTolerance);
+    bool each = true, monotone = true;
+    int onHull = 0;
+    for (std::size_t i = 0; i < line.R.size(); ++i)
+    {
+      const int f = sr.Plan.AtomLevel[i];
+      each = each && sortlast::PixelErrorBound(so.Camera, &line.P[3 * i], 1.0, f, so.Placement, few) <=
+          so.PixelTolerance;
+      monotone = monotone && (i == 0 || f <= sr.Plan.AtomLevel[i - 1]);
+      onHull += sortlast::GetSphereMesh(few, f).HullPoints > 0;
+    }
+    SL_CHECK(each && monotone && onHull > 10);
+    std::printf("screen tolerance %.3g px, fewest, balanced: %d of 100 atoms on hulls\n",
+      so.PixelTolerance, onHull);
   }
 
   // MADV_POPULATE_WRITE on or off (and 1 or 2 threads): identical output, on
