@@ -283,19 +283,22 @@ SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
   }
 }
 
-template <int Mode, bool Count, int LW>
-SL_AVX512 void RasterSmall512(const SmallArgs& args)
+// A reads the triangle: SmallView (one SmallArgs) or BatchView (lane j of a
+// 16-triangle setup batch, Batch16).
+template <int Mode, bool Count, int LW, class A>
+SL_AVX512 inline void RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
-  std::uint8_t* const __restrict color = args.Color;
-  float* const __restrict depth = args.Depth;
-  std::uint32_t* const __restrict visibility = args.Visibility;
-  std::uint32_t* const __restrict counter = args.Counter;
-  const int W = args.Width, X0 = args.X0, X1 = args.X1, Y0 = args.Y0, Y1 = args.Y1, MinY = args.MinY;
-  const bool phongFrame = args.PhongFrame, linear = args.Linear;
-  const std::int32_t E0 = args.E[0], E1 = args.E[1], E2 = args.E[2];
-  const std::int32_t Sx0 = args.Sx[0], Sx1 = args.Sx[1], Sx2 = args.Sx[2];
-  const std::int32_t Sy0 = args.Sy[0], Sy1 = args.Sy[1], Sy2 = args.Sy[2];
+  std::uint8_t* const __restrict color = args.Color();
+  float* const __restrict depth = args.Depth();
+  std::uint32_t* const __restrict visibility = args.Visibility();
+  std::uint32_t* const __restrict counter = args.Counter();
+  const int W = args.Width(), X0 = args.X0(), X1 = args.X1(), Y0 = args.Y0(), Y1 = args.Y1(),
+            MinY = args.MinY();
+  const bool phongFrame = args.PhongFrame(), linear = args.Linear();
+  const std::int32_t E0 = args.E(0), E1 = args.E(1), E2 = args.E(2);
+  const std::int32_t Sx0 = args.Sx(0), Sx1 = args.Sx(1), Sx2 = args.Sx(2);
+  const std::int32_t Sy0 = args.Sy(0), Sy1 = args.Sy(1), Sy2 = args.Sy(2);
   const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m512i lx = _mm512_and_si512(iota, _mm512_set1_epi32(LW - 1));
   const __m512i ly = _mm512_srli_epi32(iota, LW == 16 ? 4 : (LW == 8 ? 3 : 2));
@@ -305,18 +308,18 @@ SL_AVX512 void RasterSmall512(const SmallArgs& args)
   };
   const __m512i vo0 = lane(Sx0, Sy0), vo1 = lane(Sx1, Sy1), vo2 = lane(Sx2, Sy2);
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), v255 = _mm512_set1_ps(255.0f);
-  const __m512 dzdx = _mm512_set1_ps(args.DzDx), dzdy = _mm512_set1_ps(args.DzDy);
-  const __m512 zorig = _mm512_set1_ps(args.ZOrigin), invA = _mm512_set1_ps(args.InvA);
-  const __m512 iw0 = _mm512_set1_ps(args.IW[0]), iw1 = _mm512_set1_ps(args.IW[1]),
-               iw2 = _mm512_set1_ps(args.IW[2]);
-  const __m512i bias1 = _mm512_set1_epi32(args.Bias[1]), bias2 = _mm512_set1_epi32(args.Bias[2]);
-  const __m512i vrgba0 = _mm512_set1_epi32(static_cast<int>(args.Rgba0));
+  const __m512 dzdx = _mm512_set1_ps(args.DzDx()), dzdy = _mm512_set1_ps(args.DzDy());
+  const __m512 zorig = _mm512_set1_ps(args.ZOrigin()), invA = _mm512_set1_ps(args.InvA());
+  const __m512 iw0 = _mm512_set1_ps(args.IW(0)), iw1 = _mm512_set1_ps(args.IW(1)),
+               iw2 = _mm512_set1_ps(args.IW(2));
+  const __m512i bias1 = _mm512_set1_epi32(args.Bias(1)), bias2 = _mm512_set1_epi32(args.Bias(2));
+  const __m512i vrgba0 = _mm512_set1_epi32(static_cast<int>(args.Rgba0()));
   __m512 c0[4], d1[4], d2[4];
   for (int c = 0; c < 4; ++c)
   {
-    c0[c] = _mm512_set1_ps(args.C0[c]);
-    d1[c] = _mm512_set1_ps(args.D1[c]);
-    d2[c] = _mm512_set1_ps(args.D2[c]);
+    c0[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.C0(c));
+    d1[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.D1(c));
+    d2[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.D2(c));
   }
   for (int y = Y0; y <= Y1; y += LH)
   {
@@ -387,14 +390,60 @@ SL_AVX512 void RasterSmall512(const SmallArgs& args)
   }
 }
 
+struct SmallView
+{
+  const SmallArgs& S;
+  std::uint8_t* Color() const { return S.Color; }
+  float* Depth() const { return S.Depth; }
+  std::uint32_t* Visibility() const { return S.Visibility; }
+  std::uint32_t* Counter() const { return S.Counter; }
+  int Width() const { return S.Width; }
+  int X0() const { return S.X0; }
+  int X1() const { return S.X1; }
+  int Y0() const { return S.Y0; }
+  int Y1() const { return S.Y1; }
+  int MinY() const { return S.MinY; }
+  bool PhongFrame() const { return S.PhongFrame; }
+  bool Linear() const { return S.Linear; }
+  std::int32_t E(int k) const { return S.E[k]; }
+  std::int32_t Sx(int k) const { return S.Sx[k]; }
+  std::int32_t Sy(int k) const { return S.Sy[k]; }
+  std::int32_t Bias(int k) const { return S.Bias[k]; }
+  float ZOrigin() const { return S.ZOrigin; }
+  float DzDx() const { return S.DzDx; }
+  float DzDy() const { return S.DzDy; }
+  float InvA() const { return S.InvA; }
+  float IW(int k) const { return S.IW[k]; }
+  float C0(int c) const { return S.C0[c]; }
+  float D1(int c) const { return S.D1[c]; }
+  float D2(int c) const { return S.D2[c]; }
+  std::uint32_t Rgba0() const { return S.Rgba0; }
+};
+
+template <int Mode, bool Count, int LW>
+SL_AVX512 void RasterSmall512(const SmallArgs& args)
+{
+  RasterSmall512Impl<Mode, Count, LW>(SmallView{ args });
+}
+
 // The first tests of SetupRange for 16 triangles: bad index or NaN vertex
 // (culled), all outside one frustum plane (rejected), then for triangles
 // needing no clipping zero area or culled facing (culled) and no pixel
 // centre in the box (empty). Counts those; returns the mask of the others.
-__attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,bmi2"))) std::uint32_t ClassifyAvx512(
+#define SL_AVX512_BMI2 __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,bmi2")))
+// What the classifier learnt, for the batched setup (SetupBatch512).
+struct Classified
+{
+  __m512i Ix[3], Fx[3], Fy[3];
+  __m512i Px0, Px1, Py0, Py1; // pixel box, clamped to the viewport
+  __m512i MinX, MaxX, MinY, MaxY; // fixed-point extent
+  __mmask16 NoClip, Neg;
+};
+
+SL_AVX512_BMI2 inline __attribute__((always_inline)) std::uint32_t ClassifyCore(
   const std::uint32_t* tri, std::uint32_t np, const std::uint16_t* outcode, const std::int32_t* fixed,
   int width, int height, bool cullBack, bool cullFront, std::size_t& culled, std::size_t& rejected,
-  std::size_t& empty)
+  std::size_t& empty, Classified& out)
 {
   const __m512i idx3 = _mm512_mullo_epi32(
     _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15), _mm512_set1_epi32(3));
@@ -458,7 +507,238 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,bmi2"))) std::uin
   culled += static_cast<std::size_t>(__builtin_popcount((~valid & 0xffffu) | nan | degenerate));
   rejected += static_cast<std::size_t>(__builtin_popcount(rej));
   empty += static_cast<std::size_t>(__builtin_popcount(emp));
+  for (int k = 0; k < 3; ++k)
+  {
+    out.Ix[k] = ix[k];
+    out.Fx[k] = fx[k];
+    out.Fy[k] = fy[k];
+  }
+  out.Px0 = px0;
+  out.Px1 = px1;
+  out.Py0 = py0;
+  out.Py1 = py1;
+  out.MinX = minx;
+  out.MaxX = maxx;
+  out.MinY = miny;
+  out.MaxY = maxy;
+  out.NoClip = noclip;
+  out.Neg = neg;
   return static_cast<std::uint32_t>(rest & ~degenerate & ~emp);
+}
+
+SL_AVX512_BMI2 std::uint32_t ClassifyAvx512(const std::uint32_t* tri, std::uint32_t np,
+  const std::uint16_t* outcode, const std::int32_t* fixed, int width, int height, bool cullBack,
+  bool cullFront, std::size_t& culled, std::size_t& rejected, std::size_t& empty)
+{
+  Classified c;
+  return ClassifyCore(
+    tri, np, outcode, fixed, width, height, cullBack, cullFront, culled, rejected, empty, c);
+}
+
+// Setup of 16 triangles at once for the common case, lane by lane the same
+// operations in the same order (and precision: double lanes where
+// SetupDepthPlane uses double) as SetupFixed + SetupDepthPlane + the small
+// path of RasterTriangle, so the pixels drawn from it are identical.
+struct alignas(64) Batch16
+{
+  std::int32_t E[3][16], Sx[3][16], Sy[3][16], Bias[3][16];
+  std::int32_t X0[16], X1[16], Y0[16], Y1[16];
+  float ZOrigin[16], DzDx[16], DzDy[16], InvA[16], IW[3][16];
+  float C0[4][16], D1[4][16], D2[4][16];
+  std::uint32_t Rgba0[16];
+  std::uint32_t Fast;   // lanes set up here (the rest of the live ones take the general path)
+  std::uint32_t Flat;   // one colour
+  std::uint32_t Linear; // screen-linear colours
+};
+
+struct BatchTarget
+{
+  std::uint8_t* Color;
+  float* Depth;
+  std::uint32_t* Counter;
+  int Width;
+};
+
+struct BatchView
+{
+  const Batch16& B;
+  const BatchTarget& T;
+  int J;
+  std::uint8_t* Color() const { return T.Color; }
+  float* Depth() const { return T.Depth; }
+  std::uint32_t* Visibility() const { return nullptr; }
+  std::uint32_t* Counter() const { return T.Counter; }
+  int Width() const { return T.Width; }
+  int X0() const { return B.X0[J]; }
+  int X1() const { return B.X1[J]; }
+  int Y0() const { return B.Y0[J]; }
+  int Y1() const { return B.Y1[J]; }
+  int MinY() const { return B.Y0[J]; }
+  bool PhongFrame() const { return false; }
+  bool Linear() const { return (B.Linear >> J) & 1u; }
+  std::int32_t E(int k) const { return B.E[k][J]; }
+  std::int32_t Sx(int k) const { return B.Sx[k][J]; }
+  std::int32_t Sy(int k) const { return B.Sy[k][J]; }
+  std::int32_t Bias(int k) const { return B.Bias[k][J]; }
+  float ZOrigin() const { return B.ZOrigin[J]; }
+  float DzDx() const { return B.DzDx[J]; }
+  float DzDy() const { return B.DzDy[J]; }
+  float InvA() const { return B.InvA[J]; }
+  float IW(int k) const { return B.IW[k][J]; }
+  float C0(int c) const { return B.C0[c][J]; }
+  float D1(int c) const { return B.D1[c][J]; }
+  float D2(int c) const { return B.D2[c][J]; }
+  std::uint32_t Rgba0() const { return B.Rgba0[J]; }
+};
+
+template <bool Count>
+SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
+{
+  const BatchView v{ b, target, j };
+  const int w = b.X1[j] - b.X0[j] + 1;
+  if ((b.Flat >> j) & 1u)
+  {
+    if (w <= 4)
+      RasterSmall512Impl<0, Count, 4>(v);
+    else if (w <= 8)
+      RasterSmall512Impl<0, Count, 8>(v);
+    else
+      RasterSmall512Impl<0, Count, 16>(v);
+  }
+  else
+  {
+    if (w <= 4)
+      RasterSmall512Impl<1, Count, 4>(v);
+    else if (w <= 8)
+      RasterSmall512Impl<1, Count, 8>(v);
+    else
+      RasterSmall512Impl<1, Count, 16>(v);
+  }
+}
+
+// Classifies 16 triangles (ClassifyCore) and sets up, into b, the live ones
+// that need no clipping, lie within 64 pixels and cover more than a
+// one-pixel box (b.Fast), for a Gouraud frame of a mesh with vertex colours
+// lit (lit[]). Returns the live mask.
+SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32_t np,
+  const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
+  const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
+  std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4])
+{
+  Classified c;
+  const std::uint32_t live =
+    ClassifyCore(tri, np, outcode, fixed, width, height, cullBack, cullFront, culled, rejected, empty, c);
+  const __m512i lim = _mm512_set1_epi32(64 * RasterSubpixelScale);
+  __mmask16 fast = static_cast<__mmask16>(live) & c.NoClip;
+  fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxX, c.MinX), lim);
+  fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxY, c.MinY), lim);
+  fast &= ~(_mm512_cmpeq_epi32_mask(c.Px0, c.Px1) & _mm512_cmpeq_epi32_mask(c.Py0, c.Py1));
+  b.Fast = fast;
+  if (!fast)
+  {
+    return live;
+  }
+  if (box)
+  {
+    // the union of the drawn boxes (ImageBounds), as DrawTriangle keeps it
+    const int x0 = _mm512_mask_reduce_min_epi32(fast, c.Px0), y0 = _mm512_mask_reduce_min_epi32(fast, c.Py0);
+    const int x1 = _mm512_mask_reduce_max_epi32(fast, c.Px1), y1 = _mm512_mask_reduce_max_epi32(fast, c.Py1);
+    const bool none = box[2] < box[0];
+    box[0] = none || x0 < box[0] ? x0 : box[0];
+    box[1] = none || y0 < box[1] ? y0 : box[1];
+    box[2] = none || x1 > box[2] ? x1 : box[2];
+    box[3] = none || y1 > box[3] ? y1 : box[3];
+  }
+  // counter-clockwise: a back-facing triangle swaps vertices 1 and 2
+  const __mmask16 back = c.Neg;
+  const __m512i ox1 = _mm512_mask_blend_epi32(back, c.Ix[1], c.Ix[2]);
+  const __m512i ox2 = _mm512_mask_blend_epi32(back, c.Ix[2], c.Ix[1]);
+  const __m512i ox[3] = { c.Ix[0], ox1, ox2 };
+  const __m512i X[3] = { c.Fx[0], _mm512_mask_blend_epi32(back, c.Fx[1], c.Fx[2]),
+    _mm512_mask_blend_epi32(back, c.Fx[2], c.Fx[1]) };
+  const __m512i Y[3] = { c.Fy[0], _mm512_mask_blend_epi32(back, c.Fy[1], c.Fy[2]),
+    _mm512_mask_blend_epi32(back, c.Fy[2], c.Fy[1]) };
+  __m512 z[3], iw[3];
+  __m512i rgba[3];
+  for (int k = 0; k < 3; ++k)
+  {
+    z[k] = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fast, ox[k], windowZ, 4);
+    iw[k] = _mm512_mask_i32gather_ps(_mm512_set1_ps(1.0f), fast, ox[k], invW, 4);
+    rgba[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
+    _mm512_store_ps(b.IW[k], iw[k]);
+  }
+  _mm512_store_si512(b.X0, c.Px0);
+  _mm512_store_si512(b.X1, c.Px1);
+  _mm512_store_si512(b.Y0, c.Py0);
+  _mm512_store_si512(b.Y1, c.Py1);
+  // edges (RasterTriangle's small path, int32)
+  const __m512i cx = _mm512_add_epi32(_mm512_slli_epi32(c.Px0, RasterSubpixelBits),
+    _mm512_set1_epi32(RasterSubpixelScale / 2));
+  const __m512i cy = _mm512_add_epi32(_mm512_slli_epi32(c.Py0, RasterSubpixelBits),
+    _mm512_set1_epi32(RasterSubpixelScale / 2));
+  const __m512i izero = _mm512_setzero_si512();
+  for (int k = 0; k < 3; ++k)
+  {
+    const int ka = k == 2 ? 0 : k + 1;
+    const int kb = k == 0 ? 2 : k - 1;
+    const __m512i dx = _mm512_sub_epi32(X[kb], X[ka]);
+    const __m512i dy = _mm512_sub_epi32(Y[kb], Y[ka]);
+    const __mmask16 notTopLeft = _mm512_cmpgt_epi32_mask(dy, izero) |
+      (_mm512_cmpeq_epi32_mask(dy, izero) & _mm512_cmpgt_epi32_mask(dx, izero));
+    const __m512i bias = _mm512_mask_blend_epi32(notTopLeft, izero, _mm512_set1_epi32(-1));
+    const __m512i e = _mm512_add_epi32(_mm512_sub_epi32(_mm512_mullo_epi32(dx, _mm512_sub_epi32(cy, Y[ka])),
+                                         _mm512_mullo_epi32(dy, _mm512_sub_epi32(cx, X[ka]))),
+      bias);
+    _mm512_store_si512(b.Bias[k], bias);
+    _mm512_store_si512(b.E[k], e);
+    _mm512_store_si512(b.Sx[k], _mm512_sub_epi32(izero, _mm512_slli_epi32(dy, RasterSubpixelBits)));
+    _mm512_store_si512(b.Sy[k], _mm512_slli_epi32(dx, RasterSubpixelBits));
+  }
+  // depth plane (SetupDepthPlane) in double, 8 lanes at a time
+  for (int h = 0; h < 2; ++h)
+  {
+    auto lo = [h](__m512i v) SL_AVX512_BMI2 {
+      return _mm512_cvtepi32_pd(h == 0 ? _mm512_castsi512_si256(v) : _mm512_extracti64x4_epi64(v, 1));
+    };
+    auto lof = [h](__m512 v) SL_AVX512_BMI2 {
+      return _mm512_cvtps_pd(h == 0 ? _mm512_castps512_ps256(v) : _mm512_extractf32x8_ps(v, 1));
+    };
+    const __m512d X0 = lo(X[0]), Y0 = lo(Y[0]);
+    const __m512d x1 = _mm512_sub_pd(lo(X[1]), X0), y1 = _mm512_sub_pd(lo(Y[1]), Y0);
+    const __m512d x2 = _mm512_sub_pd(lo(X[2]), X0), y2 = _mm512_sub_pd(lo(Y[2]), Y0);
+    const __m512d a = _mm512_sub_pd(_mm512_mul_pd(x1, y2), _mm512_mul_pd(x2, y1));
+    // (lanes not set up have a = 0: their results are not used)
+    const __m512d ia = _mm512_div_pd(_mm512_set1_pd(1.0), a);
+    const __m512d z0 = lof(z[0]);
+    const __m512d z1 = _mm512_sub_pd(lof(z[1]), z0), z2 = _mm512_sub_pd(lof(z[2]), z0);
+    const __m512d dzdx = _mm512_mul_pd(_mm512_sub_pd(_mm512_mul_pd(z1, y2), _mm512_mul_pd(z2, y1)), ia);
+    const __m512d dzdy = _mm512_mul_pd(_mm512_sub_pd(_mm512_mul_pd(z2, x1), _mm512_mul_pd(z1, x2)), ia);
+    const __m512d scale = _mm512_set1_pd(RasterSubpixelScale), half = _mm512_set1_pd(RasterSubpixelScale / 2);
+    const __m512d cxd = _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(lo(c.Px0), scale), half), X0);
+    const __m512d cyd = _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(lo(c.Py0), scale), half), Y0);
+    const __m512d zo = _mm512_add_pd(_mm512_add_pd(z0, _mm512_mul_pd(dzdx, cxd)), _mm512_mul_pd(dzdy, cyd));
+    _mm256_store_ps(b.ZOrigin + 8 * h, _mm512_cvtpd_ps(zo));
+    _mm256_store_ps(b.DzDx + 8 * h, _mm512_cvtpd_ps(_mm512_mul_pd(dzdx, scale)));
+    _mm256_store_ps(b.DzDy + 8 * h, _mm512_cvtpd_ps(_mm512_mul_pd(dzdy, scale)));
+    _mm256_store_ps(b.InvA + 8 * h, _mm512_cvtpd_ps(ia));
+  }
+  // colours: base + 0.5 and differences, per channel
+  const __m512i m8 = _mm512_set1_epi32(0xff);
+  for (int ch = 0; ch < 4; ++ch)
+  {
+    const __m512 u0 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[0], 8 * ch), m8));
+    const __m512 u1 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[1], 8 * ch), m8));
+    const __m512 u2 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[2], 8 * ch), m8));
+    _mm512_store_ps(b.C0[ch], _mm512_add_ps(u0, _mm512_set1_ps(0.5f)));
+    _mm512_store_ps(b.D1[ch], _mm512_sub_ps(u1, u0));
+    _mm512_store_ps(b.D2[ch], _mm512_sub_ps(u2, u0));
+  }
+  _mm512_store_si512(b.Rgba0, rgba[0]);
+  b.Flat = _mm512_cmpeq_epi32_mask(rgba[0], rgba[1]) & _mm512_cmpeq_epi32_mask(rgba[1], rgba[2]);
+  const __m512 wmin = _mm512_min_ps(iw[0], _mm512_min_ps(iw[1], iw[2]));
+  const __m512 wmax = _mm512_max_ps(iw[0], _mm512_max_ps(iw[1], iw[2]));
+  b.Linear = _mm512_cmp_ps_mask(wmax, _mm512_mul_ps(wmin, _mm512_set1_ps(1.005f)), _CMP_LE_OQ);
+  return live;
 }
 #endif
 } // namespace
@@ -872,16 +1152,56 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // 16 triangles at a time: drop the culled, rejected and empty ones
       // (counted there, same classification and order as below) without a
       // branch each; the rest take the path below.
+      // Gouraud frames: the ones needing no clipping, within 64 pixels and
+      // not a single-pixel box are also set up there, 16 at a time, and
+      // drawn straight away (same bytes as the path below).
+      const bool batch = useLit && this->Shading == RasterShading::Gouraud;
+      const Target& target = this->Targets[t];
+      const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width };
+      alignas(64) Batch16 setup;
       for (; ti + 16 <= tEnd; ti += 16)
       {
-        std::uint32_t live = ClassifyAvx512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb,
-          V.Fixed.data() + 2 * vb, this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling,
-          td.Culled, td.Rejected, td.Empty);
+        std::uint32_t live, fast = 0;
+        if (batch)
+        {
+          int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
+          live = SetupBatch512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
+            V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
+            mesh.BackfaceCulling, mesh.FrontfaceCulling, td.Culled, td.Rejected, td.Empty, setup,
+            this->NoDraw ? nullptr : box);
+          fast = setup.Fast;
+          td.Count += static_cast<std::size_t>(__builtin_popcount(fast));
+          if (this->NoDraw)
+          {
+            live &= ~fast;
+            fast = 0;
+          }
+          td.BoxX0 = box[0];
+          td.BoxY0 = box[1];
+          td.BoxX1 = box[2];
+          td.BoxY1 = box[3];
+        }
+        else
+        {
+          live = ClassifyAvx512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
+            this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, td.Culled, td.Rejected,
+            td.Empty);
+        }
         while (live)
         {
           const int j = __builtin_ctz(live);
           live &= live - 1;
-          one(ti + j);
+          if ((fast >> j) & 1u)
+          {
+            if (bt.Counter)
+              DrawBatch512<true>(setup, bt, j);
+            else
+              DrawBatch512<false>(setup, bt, j);
+          }
+          else
+          {
+            one(ti + j);
+          }
         }
       }
     }
