@@ -26,10 +26,13 @@ REPEATS = 3
 # World tolerances (unit sphere) of the per-mode triangle-count sweep, and our
 # tolerance-mode configurations (SphereFamily, SpherePlacement).
 TOLS = [float(t) for t in numpy.geomspace(2e-4, 0.1, 19)]
+DEFAULT_CONFIG = "fewest triangles (hulls + geodesic), balanced (the default: Auto)"
 CONFIGS = [("icosphere levels, inscribed", "Icosphere Levels", "Inscribed"),
            ("icosphere levels, balanced", "Icosphere Levels", "Balanced"),
            ("geodesic, inscribed", "Geodesic Frequencies", "Inscribed"),
-           ("geodesic, balanced (the default: Auto)", "Geodesic Frequencies", "Auto")]
+           ("geodesic, balanced", "Geodesic Frequencies", "Auto"),
+           ("fewest triangles (hulls + geodesic), inscribed", "Fewest Triangles", "Inscribed"),
+           (DEFAULT_CONFIG, "Fewest Triangles", "Auto")]
 if os.environ.get("SPHERES_BENCH_QUICK"):
     SYSTEMS = SYSTEMS[:1]
     TOLS = TOLS[len(TOLS) // 2::3]
@@ -217,6 +220,22 @@ def anchors(work):
             uvb = best_uv(2 * tol / (1 + tol))
             res["sweep"].append(dict(tol=tol, uv=uv, uv_balanced=uvb))
         print("sweep: UV spheres for %d tolerances" % len(TOLS), flush=True)
+    sweep_path = os.path.join(work, "sweep.json")
+    if "front" not in res and os.path.exists(sweep_path):
+        # The meshes the default configuration chose in the sweep (ours ran
+        # first): the best UV sphere at each one's inscribed and balanced error.
+        res["front"] = []
+        seen = set()
+        for row in json.load(open(sweep_path)):
+            o = row["ours"][DEFAULT_CONFIG]
+            if o["triangles"] in seen:
+                continue
+            seen.add(o["triangles"])
+            res["front"].append(dict(triangles=o["triangles"], error=o["inscribed_error"],
+                                     balanced_error=o["measured_error"], uv=best_uv(o["inscribed_error"]),
+                                     uv_at_balanced=best_uv(o["measured_error"])))
+        res["front"].sort(key=lambda x: x["triangles"])
+        print("front: UV spheres for %d meshes" % len(res["front"]), flush=True)
     for name, n, level in SYSTEMS:
         p, r, z, rgb = load_atoms(work, name)
         target = next(l["error"] for l in levels if l["level"] == level)
@@ -348,7 +367,7 @@ def ours(work, plugin):
                 e = mesh_error(pp, t)
                 rr = numpy.linalg.norm(pp, axis=1)
                 measured = max(float(rr.max()) - 1.0, 1.0 - float(rr.min()) * (1.0 - e))
-                row["ours"][label] = dict(triangles=int(len(t)), measured_error=measured)
+                row["ours"][label] = dict(triangles=int(len(t)), measured_error=measured, inscribed_error=e)
                 assert measured <= tol * (1 + 1e-9) + 1e-15, (label, tol, measured)
                 Delete(m)
             sweep.append(row)
@@ -373,7 +392,7 @@ def ours(work, plugin):
         # ours: Fixed Level, all threads; ours_1thread; ours_nopopulate: all
         # threads, fresh pages faulted one by one (the session-1 path);
         # ours_tolerance: World Tolerance = the same max error, default meshes
-        # (geodesic frequencies, balanced), all threads.
+        # (fewest triangles: hulls + geodesic frequencies, balanced), all threads.
         # Cold rows: fresh output arrays every execution (ReuseOutputMemory off;
         # through the proxy ParaView keeps a shallow copy of the output anyway).
         # ours_warm: re-execution of the VTK algorithm itself (Modified + Update,
@@ -471,6 +490,20 @@ def report(work, outdir):
             uv["theta"], uv["phi"], uv["error"], uv["triangles"], ratio, sq["theta"], sq["error"],
             sq["triangles"], rsq, row["balanced_error"], ub["theta"], ub["phi"], ub["triangles"], rb))
         summary["table"].append(dict(row, ico_over_uv=ratio, ico_over_square_uv=rsq, balanced_ico_over_uv=rb))
+    if anc.get("front"):
+        lines += ["", "The default tolerance meshes (fewest triangles: hulls of N spread points, 2N-4 "
+                  "triangles, and geodesic frequencies), each mesh the World Tolerance sweep below chose, "
+                  "measured from the filter's output:", "",
+                  "| triangles | inscribed error | error x triangles | best UV at that error | ours / UV | "
+                  "balanced error | best UV at the balanced error | ours balanced / UV |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for row in anc["front"]:
+            uv, ub = row["uv"], row["uv_at_balanced"]
+            lines.append("| %d | %.4g | %.2f | %d x %d: %d | %.3f | %.4g | %d x %d: %d | %.3f |" % (
+                row["triangles"], row["error"], row["error"] * row["triangles"], uv["theta"], uv["phi"],
+                uv["triangles"], row["triangles"] / uv["triangles"], row["balanced_error"], ub["theta"],
+                ub["phi"], ub["triangles"], row["triangles"] / ub["triangles"]))
+        summary["front_table"] = anc["front"]
     lines += ["", "## Systems", "",
               "| system | atoms | max error (A) | method | triangles | wall s | Mtri/s (wall) | CPU s | Mtri per CPU s | bytes/tri | ours: tri/s ratio (wall) | ours: tri per CPU-s ratio |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -478,7 +511,7 @@ def report(work, outdir):
         o = mine[s["name"]]
         rows = [("ours (all threads)", o["ours"]), ("ours (1 thread)", o["ours_1thread"]),
                 ("ours, no populate (session 1's path, all threads)", o["ours_nopopulate"]),
-                ("ours, World Tolerance = same error (geodesic, balanced; all threads)", o["ours_tolerance"]),
+                ("ours, World Tolerance = same error (fewest triangles, balanced; all threads)", o["ours_tolerance"]),
                 ("ours WARM: re-execution, same atoms, into the previous output's memory (all threads)",
                  o["ours_warm"]),
                 ("vtkGlyph3D + vtkSphereSource %dx%d (1 thread)" % (s["glyph"]["theta"], s["glyph"]["phi"]), s["glyph"])]
@@ -541,6 +574,9 @@ def report(work, outdir):
                                   max_vs_balanced_uv=vb[-1])
         lines.append("| %s | %.3f | %.3f | %.3f | %.3f |" % (c[0], v[len(v) // 2], v[-1], vb[len(vb) // 2], vb[-1]))
     summary["tolerance_sweep"] = dict(rows=sweep, uv=anc["sweep"], summary=mode_summary)
+    dflt_ratios = [(r["ours"][DEFAULT_CONFIG]["triangles"] / asw[round(r["tol"], 15)]["uv"]["triangles"], r)
+                   for r in sweep]
+    dflt_max, dflt_row = max(dflt_ratios, key=lambda x: x[0])
     # The equilateral bound.
     import math
     eq = 8 * math.pi / (3 * math.sqrt(3))
@@ -550,7 +586,9 @@ def report(work, outdir):
               "error x T >= 8 pi / (3 sqrt 3) = %.3f. Measured error x triangles: icosphere levels %s; geodesic "
               "frequencies 5.0-5.1 (core test TestSphereTessellation prints them); VTK's best UV sphere %s "
               "(-> pi^2 = 9.87). So an inscribed mesh cannot go below ~%.2f of the UV sphere, and the "
-              "geodesic family reaches ~%.2f." % (
+              "geodesic family reaches ~%.2f. The hulls (4..124 triangles) have error x triangles 2.7-5.3: "
+              "below the bound at the coarsest meshes, where the UV sphere is far from its limit too "
+              "(and the bound's small-triangle approximation does not hold)." % (
                   eq, ", ".join("%.2f" % (r["ico_error"] * r["ico_triangles"]) for r in anc["table"]),
                   ", ".join("%.2f" % v for v in uvet), eq / uvet[-1], 5.05 / uvet[-1])]
     # Targets.
@@ -570,16 +608,23 @@ def report(work, outdir):
         ico_over_uv_triangles_max=max(tri), ico_over_square_uv_triangles_max=max(trisq),
         balanced_ico_over_uv_triangles_max=max(trib), target_ico_over_uv=0.5,
         tri_per_s_vs_glyph_before_min=min(gnp), warm_tri_per_s_vs_glyph_min=min(gw),
-        tolerance_modes=mode_summary)
+        tolerance_modes=mode_summary, default_tolerance_config=DEFAULT_CONFIG,
+        default_over_uv_triangles_max=dflt_max, default_over_uv_triangles_max_tol=dflt_row["tol"])
     lines += ["", "## Targets", "",
               "- triangles/s vs vtkGlyph3D (target >= 10x), per system (%s): wall, all threads: %s; "
               "wall, 1 thread: %s; triangles per CPU-second, 1 thread (robust to load): %s -> %s" % (
                   ", ".join(s["name"] for s in anc["systems"]),
                   ", ".join("%.1fx" % v for v in g), ", ".join("%.1fx" % v for v in g1),
                   ", ".join("%.1fx" % v for v in gc), "met" if min(g) >= 10 else "NOT met (wall, all threads)"),
-              "- triangles per mode at equal max error vs VTK's UV sphere (target <= 0.5), tolerance modes "
-              "(World and Screen Tolerance; sweep above), median / max over the tolerances: %s" % "; ".join(
-                  "%s %.3f / %.3f" % (k, v["median"], v["max"]) for k, v in mode_summary.items()),
+              "- triangles at equal max error vs VTK's UV sphere (target <= 0.5), the tolerance modes with "
+              "their defaults (World and Screen Tolerance; %s): max over the %d tolerances of the sweep "
+              "%.3f (at tol %.3g: %d vs UV %d), median %.3f -> %s" % (
+                  DEFAULT_CONFIG, len(sweep), dflt_max, dflt_row["tol"],
+                  dflt_row["ours"][DEFAULT_CONFIG]["triangles"], asw[round(dflt_row["tol"], 15)]["uv"]["triangles"],
+                  mode_summary[DEFAULT_CONFIG]["median"], "met" if dflt_max <= 0.5 else "NOT met"),
+              "- the other configurations, median / max over the tolerances: %s" % "; ".join(
+                  "%s %.3f / %.3f" % (k, v["median"], v["max"]) for k, v in mode_summary.items()
+                  if k != DEFAULT_CONFIG),
               "- threads: vtkGlyph3D (VTK 9.2.6) is serial, 1 thread (its CPU time equals its wall time above); "
               "ours 'all threads' = %d threads (std::thread, NumberOfThreads 0), 'ours (1 thread)' is the "
               "same-thread-count comparison" % os.cpu_count(),
