@@ -596,6 +596,53 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
 {
   const BatchView v{ b, target, j };
   const int w = b.X1[j] - b.X0[j] + 1;
+  if (w == 1 && b.Y0[j] == b.Y1[j])
+  {
+    // one pixel centre in the box: RasterTriangle's scalar fragment
+    if ((b.E[0][j] | b.E[1][j] | b.E[2][j]) < 0)
+    {
+      return;
+    }
+    const int x = b.X0[j], y = b.Y0[j];
+    const std::size_t i = static_cast<std::size_t>(y) * target.Width + x;
+    if (Count)
+    {
+      ++target.Counter[i];
+    }
+    const float z = std::min(1.0f,
+      std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * 0.0f + b.DzDx[j] * 0.0f));
+    if (!(z <= target.Depth[i]))
+    {
+      return;
+    }
+    target.Depth[i] = z;
+    if ((b.Flat >> j) & 1u)
+    {
+      std::memcpy(target.Color + 4 * i, &b.Rgba0[j], 4);
+      return;
+    }
+    const float invA = b.InvA[j];
+    const float w1 = static_cast<float>(b.E[1][j] - b.Bias[1][j]) * invA;
+    const float w2 = static_cast<float>(b.E[2][j] - b.Bias[2][j]) * invA;
+    float b1 = w1, b2 = w2;
+    if (!((b.Linear >> j) & 1u))
+    {
+      const float w0 = 1.0f - w1 - w2;
+      const float q0 = w0 * b.IW[0][j], q1 = w1 * b.IW[1][j], q2 = w2 * b.IW[2][j];
+      const float sc = 1.0f / (q0 + q1 + q2);
+      b1 = q1 * sc;
+      b2 = q2 * sc;
+    }
+    const __m128 c0 = _mm_setr_ps(b.C0[0][j], b.C0[1][j], b.C0[2][j], b.C0[3][j]);
+    const __m128 d1 = _mm_setr_ps(b.D1[0][j], b.D1[1][j], b.D1[2][j], b.D1[3][j]);
+    const __m128 d2 = _mm_setr_ps(b.D2[0][j], b.D2[1][j], b.D2[2][j], b.D2[3][j]);
+    const __m128 c = _mm_add_ps(c0, _mm_add_ps(_mm_mul_ps(_mm_set1_ps(b1), d1), _mm_mul_ps(_mm_set1_ps(b2), d2)));
+    const __m128i q = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(c, _mm_setzero_ps()), _mm_set1_ps(255.0f)));
+    const __m128i p16 = _mm_packs_epi32(q, q);
+    const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(p16, p16));
+    std::memcpy(target.Color + 4 * i, &packed, 4);
+    return;
+  }
   if ((b.Flat >> j) & 1u)
   {
     if (w <= 4)
@@ -617,8 +664,7 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
 }
 
 // Classifies 16 triangles (ClassifyCore) and sets up, into b, the live ones
-// that need no clipping, lie within 64 pixels and cover more than a
-// one-pixel box (b.Fast), for a Gouraud frame of a mesh with vertex colours
+// that need no clipping and lie within 64 pixels (b.Fast), for a Gouraud frame of a mesh with vertex colours
 // lit (lit[]). Returns the live mask.
 SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32_t np,
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
@@ -632,7 +678,6 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   __mmask16 fast = static_cast<__mmask16>(live) & c.NoClip;
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxX, c.MinX), lim);
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxY, c.MinY), lim);
-  fast &= ~(_mm512_cmpeq_epi32_mask(c.Px0, c.Px1) & _mm512_cmpeq_epi32_mask(c.Py0, c.Py1));
   b.Fast = fast;
   if (!fast)
   {
@@ -1152,8 +1197,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // 16 triangles at a time: drop the culled, rejected and empty ones
       // (counted there, same classification and order as below) without a
       // branch each; the rest take the path below.
-      // Gouraud frames: the ones needing no clipping, within 64 pixels and
-      // not a single-pixel box are also set up there, 16 at a time, and
+      // Gouraud frames: the ones needing no clipping and within 64 pixels
+      // are also set up there, 16 at a time, and
       // drawn straight away (same bytes as the path below).
       const bool batch = useLit && this->Shading == RasterShading::Gouraud;
       const Target& target = this->Targets[t];
