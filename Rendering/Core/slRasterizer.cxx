@@ -356,6 +356,12 @@ SL_AVX512 inline void RasterSmall512Impl(const A& args)
       const __m512 d = LoadBlock<LW>(depth + i, W, cov);
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, _CMP_LE_OQ);
       StoreBlock<LW>(depth + i, W, pass, z);
+      if (!pass)
+      {
+        // most blocks of an overdrawn scene lose the depth test everywhere
+        // (molecules: 3 of 4): skip their colours
+        continue;
+      }
       float* cp = reinterpret_cast<float*>(color + 4 * i);
       if (phongFrame)
       {
