@@ -8,7 +8,7 @@ pvbatch at -np 1..4. References are independent of the filter:
 - per-atom colours: every output colour is one of the input's rgb_colors;
 - the Gaussian Cube reader's vtkMolecule: radii from vtkPeriodicTable;
 - parallel = serial: the same filter on the whole scene held by rank 0 only;
-- the default tolerance meshes (geodesic, balanced): bounds within the
+- the default tolerance meshes (fewest triangles, balanced): bounds within the
   tolerance on either side of the atoms' extents;
 - re-execution writing into the previous output's arrays: equal to a fresh
   filter's output, and never into an array someone else still holds;
@@ -165,8 +165,8 @@ wg.UpdatePipeline()
 gb = numpy.array(wg.GetDataInformation().GetBounds())
 slt.check(numpy.all(numpy.abs(gb[0::2] - wlo) <= 0.025 + 1e-4) and
           numpy.all(numpy.abs(gb[1::2] - whi) <= 0.025 + 1e-4),
-          "demo geodesic balanced bounds %s vs atoms %s %s" % (gb, wlo, whi))
-slt.check(triangles(wg) < 0.45 * triangles(wt), "demo geodesic balanced: %d vs icosphere inscribed %d" % (
+          "demo default (fewest, balanced) bounds %s vs atoms %s %s" % (gb, wlo, whi))
+slt.check(triangles(wg) < 0.45 * triangles(wt), "demo default (fewest, balanced): %d vs icosphere inscribed %d" % (
     triangles(wg), triangles(wt)))
 # Never more triangles than the geodesic frequencies alone (the front holds them).
 wgeo = MolecularSpheres(Input=scene, TessellationMode="World Tolerance", WorldTolerance=0.025,
