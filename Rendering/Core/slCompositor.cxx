@@ -200,33 +200,60 @@ bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
 
 namespace
 {
-// Chunking of sparse whole-row spans: at least this many pixels to scan per
-// chunk (per-message cost stays small), at most this many chunks.
-constexpr std::size_t MinChunkPixels = 49152;
-constexpr std::size_t MaxChunks = 12;
+// Chunking of sparse spans into whole rows: at least this many pixels to
+// scan per chunk (per-message cost stays small), at most this many chunks.
+constexpr std::size_t MinChunkPixels = 16384;
+constexpr std::size_t MaxChunks = 16;
+
+// End of chunk k (1-based) of `chunks` over rows [yA, yB): the first and the
+// last chunk are half as tall as the others, so the pipeline fills (receiver
+// idle until chunk 1 is encoded) and drains (sender idle while the last one
+// is decoded) in half the time.
+std::size_t ChunkEndRow(std::size_t yA, std::size_t yB, std::size_t k, std::size_t chunks)
+{
+  if (chunks < 3)
+  {
+    return yA + (yB - yA) * k / chunks;
+  }
+  const std::size_t total = 2 * chunks - 2; // 1 + 2 (chunks - 2) + 1 half-units
+  const std::size_t units = k == chunks ? total : 2 * k - 1;
+  return yA + (yB - yA) * units / total;
+}
 } // namespace
 
 bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end)
 {
   const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
-  const bool whole = begin == 0 && end == this->N;
-  if (this->RowMap || end - begin < 2 * MinChunkPixels || (!this->RectKnown && !whole))
+  const bool whole = begin == 0 && end == this->N && !this->RowMap;
+  if (end - begin < 2 * MinChunkPixels || (!this->RectKnown && !whole))
   {
     const std::size_t bytes = this->Encode(begin, end);
     return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
   }
   // Rows to scan: the known rectangle's, else the whole span's (learning the
-  // exact rectangle on the way).
+  // exact rectangle on the way). With a row map the span's rows are virtual
+  // (spread over the image): chunks split them evenly, and the rectangle
+  // only serves to estimate the pixels to scan.
   const bool learn = !this->RectKnown;
   const PixelRect scan = learn ? PixelRect{ 0, 0, this->Width, this->Height } : this->Rect;
   std::size_t yA = begin / w, yB = (end + w - 1) / w;
-  if (!scan.Empty())
+  std::size_t scanPixels = 0;
+  if (this->RowMap)
   {
-    yA = std::max(yA, static_cast<std::size_t>(scan.Y0));
-    yB = std::min(yB, static_cast<std::size_t>(scan.Y1));
+    scanPixels = (scan.Empty() || this->Height <= 0)
+      ? 0
+      : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0) *
+        static_cast<std::size_t>(scan.Y1 - scan.Y0) / static_cast<std::size_t>(this->Height);
   }
-  const std::size_t scanPixels =
-    (scan.Empty() || yB <= yA) ? 0 : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0);
+  else
+  {
+    if (!scan.Empty())
+    {
+      yA = std::max(yA, static_cast<std::size_t>(scan.Y0));
+      yB = std::min(yB, static_cast<std::size_t>(scan.Y1));
+    }
+    scanPixels = (scan.Empty() || yB <= yA) ? 0 : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0);
+  }
   const std::size_t chunks = std::max<std::size_t>(1, std::min(MaxChunks, scanPixels / MinChunkPixels));
   PixelRect exact;
   bool ok = true;
@@ -236,7 +263,7 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
     std::size_t b = end;
     if (k < chunks)
     {
-      b = std::min(end, std::max(a, (yA + (yB - yA) * k / chunks) * w));
+      b = std::min(end, std::max(a, ChunkEndRow(yA, yB, k, chunks) * w));
       if (b == a)
       {
         continue;
@@ -247,7 +274,7 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
       StageTimer t(this->Stats.EncodeMs);
       PixelRect bounds;
       bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, this->SendBuffer,
-        this->RunsScratch, nullptr, &bounds);
+        this->RunsScratch, this->RowMap, &bounds);
       exact = UnionRect(exact, bounds);
     }
     ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;

@@ -22,9 +22,10 @@
 //
 // Sparse (per frame, Options.Sparse): spans travel as slSparseImage.h
 // encodings (bounding rectangle + runs of active pixels) instead of whole colour
-// + depth spans; a whole-image span is sent as a few row-band chunks (one
-// message each, pipelined: the receiver merges one while the sender encodes
-// the next). The result is identical; only the bytes moved differ.
+// + depth spans; a span sent one way (SendSpan) goes as up to 16 row-band
+// chunks (one message each, pipelined: the receiver merges one while the
+// sender encodes the next). The result is identical; only the bytes moved
+// and the message count differ.
 //
 // Bounds hint (slImage.h ImageRGBAZ::Bounds, optional): when a rank's image
 // says where its active pixels are, the sparse encoder scans only that
@@ -184,10 +185,11 @@ private:
   bool Decode(const void* data, std::size_t bytes, std::size_t begin, std::size_t end,
     SparseDecode mode);
   std::size_t Encode(std::size_t begin, std::size_t end);
-  /// Sparse spans without a row map travel as one or more messages (chunks
-  /// of whole rows, each a complete SparseHeader encoding of its own pixel
-  /// count), so that the receiver decodes chunk k while the sender encodes
-  /// chunk k + 1. The receiver learns each chunk's size from its header.
+  /// Sparse spans travel as one or more messages (chunks of whole rows,
+  /// virtual ones with a row map; each a complete SparseHeader encoding of
+  /// its own pixel count; the first and last chunks half as tall), so that
+  /// the receiver decodes chunk k while the sender encodes chunk k + 1. The
+  /// receiver learns each chunk's size from its header.
   bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end);
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
