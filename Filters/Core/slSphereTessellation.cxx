@@ -459,7 +459,8 @@ bool SpreadPoints(int n, std::vector<Vec3>& best, std::vector<std::uint32_t>& be
     const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(1.0 - z * z);
     P[i] = { r * std::cos(golden * i), r * std::sin(golden * i), z };
   }
-  constexpr int repulsion = 40, minimax = 40, capSteps = 40;
+  constexpr int repulsion = 40, minimax = 30;
+  constexpr double step = 0.7; // of the way to the cap's centre
   for (int it = 0; it < repulsion; ++it)
   {
     const double step = 0.5 / std::sqrt(double(n)) * (1.0 - double(it) / repulsion);
@@ -505,26 +506,40 @@ bool SpreadPoints(int n, std::vector<Vec3>& best, std::vector<std::uint32_t>& be
     }
     for (int i = 0; i < n; ++i)
     {
-      // Badoiu-Clarkson towards the centre of the smallest ball holding the
-      // corners (all unit: the farthest from c is the one of least c.f):
-      // step towards the farthest corner by 1/(k+1).
+      // Exact smallest cap holding the corners: over pairs (their midpoint
+      // direction) and triples (their circumcentre), the candidate of largest
+      // min cos that holds every corner.
+      const auto& C = cell[i];
+      const std::size_t k = C.size();
       Vec3 c = P[i];
-      for (int k = 1; k <= capSteps; ++k)
-      {
-        std::size_t far = 0;
-        double lo = 2;
-        for (std::size_t j = 0; j < cell[i].size(); ++j)
+      double bestCs = -2;
+      auto tryCentre = [&](const Vec3& u, double cs) {
+        if (!(cs > bestCs))
+          return;
+        for (std::size_t q = 0; q < k; ++q)
+          if (Dot3(u, C[q]) < cs - 1e-15)
+            return;
+        bestCs = cs;
+        c = u;
+      };
+      for (std::size_t x = 0; x < k; ++x)
+        for (std::size_t y = x + 1; y < k; ++y)
         {
-          const double cs = Dot3(c, cell[i][j]);
-          if (cs < lo)
-            lo = cs, far = j;
+          const Vec3 u = Unit3({ C[x][0] + C[y][0], C[x][1] + C[y][1], C[x][2] + C[y][2] });
+          tryCentre(u, Dot3(u, C[x]));
+          for (std::size_t z = y + 1; z < k; ++z)
+          {
+            const Vec3 x3 = Cross3(Sub(C[y], C[x]), Sub(C[z], C[x]));
+            if (!(Dot3(x3, x3) > 1e-24))
+              continue; // on one great circle: no circumcentre
+            Vec3 w = Unit3(x3);
+            if (Dot3(w, P[i]) < 0)
+              w = { -w[0], -w[1], -w[2] };
+            tryCentre(w, Dot3(w, C[x]));
+          }
         }
-        const Vec3& f = cell[i][far];
-        for (int q = 0; q < 3; ++q)
-          c[q] += (f[q] - c[q]) / (k + 1);
-      }
-      c = Unit3(c);
-      Q[i] = Unit3({ 0.5 * (P[i][0] + c[0]), 0.5 * (P[i][1] + c[1]), 0.5 * (P[i][2] + c[2]) });
+      Q[i] = Unit3({ P[i][0] + step * (c[0] - P[i][0]), P[i][1] + step * (c[1] - P[i][1]),
+        P[i][2] + step * (c[2] - P[i][2]) });
     }
     std::vector<std::uint32_t> next;
     if (!Hull(Q, next, false)) // checked once at the end

@@ -60,11 +60,11 @@
 // points, so the counts step by 2 where the geodesic family jumps 20, 80,
 // 180. The points: a spherical Fibonacci set, then a few dozen repulsion
 // steps (force ~ 1/d^5), then a few dozen minimax steps that move every point
-// towards the centre of the smallest cap holding the circumcentres of its
-// hull triangles (its Voronoi cell's corners), which lowers the covering
-// radius; the configuration with the smallest covering radius seen is kept.
-// Deterministic, built once per process at first use (all N together, ~0.1 s
-// of CPU) and cached. The hull: an incremental convex hull (every
+// 0.7 of the way to the centre of the smallest cap holding the circumcentres
+// of its hull triangles (its Voronoi cell's corners; exact, over the pairs and
+// triples of corners), which lowers the covering radius; the configuration
+// with the smallest covering radius seen is kept. Deterministic, built once
+// per process at first use (all N together, ~50 ms of CPU) and cached. The hull: an incremental convex hull (every
 // point on the sphere is a hull vertex), checked closed, 2-manifold, outward
 // and convex before use; an N that failed the check would be left out of the
 // family (none does: tested). Its error is computed exactly from the mesh like
