@@ -221,21 +221,33 @@ std::size_t ChunkEndRow(std::size_t yA, std::size_t yB, std::size_t k, std::size
 }
 } // namespace
 
-bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end)
+void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
+  PixelRect* scanRect, bool* learn)
 {
+  bounds.clear();
+  bounds.push_back(begin);
   const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
   const bool whole = begin == 0 && end == this->N && !this->RowMap;
+  *learn = false;
+  if (!this->RectKnown && !whole && end - begin >= 2 * MinChunkPixels)
+  {
+    StageTimer t(this->Stats.EncodeMs);
+    this->RectKnown = true;
+    this->Rect = ActiveRect(this->Depth, this->Width, this->Height); // includes merged data
+  }
   if (end - begin < 2 * MinChunkPixels || (!this->RectKnown && !whole))
   {
-    const std::size_t bytes = this->Encode(begin, end);
-    return this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
+    *scanRect = this->Rect; // one chunk; Encode() knows what to do
+    bounds.push_back(end);
+    return;
   }
   // Rows to scan: the known rectangle's, else the whole span's (learning the
   // exact rectangle on the way). With a row map the span's rows are virtual
   // (spread over the image): chunks split them evenly, and the rectangle
   // only serves to estimate the pixels to scan.
-  const bool learn = !this->RectKnown;
-  const PixelRect scan = learn ? PixelRect{ 0, 0, this->Width, this->Height } : this->Rect;
+  *learn = !this->RectKnown;
+  const PixelRect scan = *learn ? PixelRect{ 0, 0, this->Width, this->Height } : this->Rect;
+  *scanRect = scan;
   std::size_t yA = begin / w, yB = (end + w - 1) / w;
   std::size_t scanPixels = 0;
   if (this->RowMap)
@@ -255,30 +267,47 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
     scanPixels = (scan.Empty() || yB <= yA) ? 0 : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0);
   }
   const std::size_t chunks = std::max<std::size_t>(1, std::min(MaxChunks, scanPixels / MinChunkPixels));
-  PixelRect exact;
-  bool ok = true;
-  std::size_t a = begin;
-  for (std::size_t k = 1; k <= chunks; ++k)
+  for (std::size_t k = 1; k < chunks; ++k)
   {
-    std::size_t b = end;
-    if (k < chunks)
+    const std::size_t b = std::min(end, std::max(bounds.back(), ChunkEndRow(yA, yB, k, chunks) * w));
+    if (b > bounds.back())
     {
-      b = std::min(end, std::max(a, ChunkEndRow(yA, yB, k, chunks) * w));
-      if (b == a)
-      {
-        continue;
-      }
+      bounds.push_back(b);
     }
-    std::size_t bytes = 0;
-    {
-      StageTimer t(this->Stats.EncodeMs);
-      PixelRect bounds;
-      bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, this->SendBuffer,
-        this->RunsScratch, this->RowMap, &bounds);
-      exact = UnionRect(exact, bounds);
-    }
+  }
+  if (end > bounds.back() || bounds.size() == 1)
+  {
+    bounds.push_back(end);
+  }
+}
+
+std::size_t Compositor::EncodeChunk(
+  std::size_t a, std::size_t b, const PixelRect& scan, bool single, PixelRect* exact)
+{
+  if (single)
+  {
+    return this->Encode(a, b);
+  }
+  StageTimer t(this->Stats.EncodeMs);
+  PixelRect bounds;
+  const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan,
+    this->SendBuffer, this->RunsScratch, this->RowMap, &bounds);
+  *exact = UnionRect(*exact, bounds);
+  return bytes;
+}
+
+bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end)
+{
+  PixelRect scan, exact;
+  bool learn = false;
+  this->PlanChunks(begin, end, this->ChunkBounds, &scan, &learn);
+  const bool single = this->ChunkBounds.size() == 2 && !learn;
+  bool ok = true;
+  for (std::size_t k = 0; k + 1 < this->ChunkBounds.size(); ++k)
+  {
+    const std::size_t bytes =
+      this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
     ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
-    a = b;
   }
   if (learn)
   {
@@ -429,14 +458,73 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
       mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
     return true;
   }
-  const std::size_t bytes = this->Encode(sendBegin, sendEnd);
+  // Sparse: both directions in row-band chunks, step k = encode own chunk k,
+  // exchange, decode the partner's chunk k (working sets stay in cache). The
+  // partner's chunk count is learnt from the headers (pixels received); when
+  // one side has more chunks the other only receives / only sends.
+  PixelRect scan, exact;
+  bool learn = false;
+  this->PlanChunks(sendBegin, sendEnd, this->ChunkBounds, &scan, &learn);
+  const bool single = this->ChunkBounds.size() == 2 && !learn;
   const std::size_t capacity = SparseBound(nk);
   if (this->ReceiveBuffer.size() < capacity / 8)
   {
     this->ReceiveBuffer.resize(capacity / 8);
   }
-  return exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), capacity, &got1) &&
-    this->Decode(this->ReceiveBuffer.data(), got1, keepBegin, keepEnd, mode);
+  bool ok = true;
+  std::size_t k = 0, pos = keepBegin;
+  bool receiving = true; // at least one message comes, even for a zero-pixel span
+  while (k + 1 < this->ChunkBounds.size() || receiving)
+  {
+    const bool sending = k + 1 < this->ChunkBounds.size();
+    std::size_t bytes = 0;
+    if (sending)
+    {
+      bytes = this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
+      ++k;
+    }
+    got1 = 0;
+    bool stepOk = true;
+    const std::size_t cap = SparseBound(keepEnd - pos);
+    if (sending && receiving)
+    {
+      stepOk = exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), cap, &got1);
+    }
+    else if (sending)
+    {
+      stepOk = this->SendBytes(this->SendBuffer.data(), bytes, partner, tag);
+    }
+    else
+    {
+      stepOk = this->ReceiveBytes(this->ReceiveBuffer.data(), cap, partner, tag, &got1);
+    }
+    if (!stepOk)
+    {
+      return false;
+    }
+    if (receiving)
+    {
+      SparseHeader h;
+      if (got1 < sizeof(SparseHeader))
+      {
+        return false;
+      }
+      std::memcpy(&h, this->ReceiveBuffer.data(), sizeof(h));
+      if (h.Pixels > keepEnd - pos || (h.Pixels == 0 && pos < keepEnd))
+      {
+        return false;
+      }
+      ok = this->Decode(this->ReceiveBuffer.data(), got1, pos, pos + h.Pixels, mode) && ok;
+      pos += h.Pixels;
+      receiving = pos < keepEnd;
+    }
+  }
+  if (learn)
+  {
+    this->RectKnown = true;
+    this->Rect = exact;
+  }
+  return ok;
 }
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm)

@@ -191,6 +191,16 @@ private:
   /// the receiver decodes chunk k while the sender encodes chunk k + 1. The
   /// receiver learns each chunk's size from its header.
   bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end);
+  /// The chunk boundaries of a sparse span (bounds[0] = begin, last = end),
+  /// the rectangle to scan, and whether the scan learns the exact rectangle
+  /// (whole image, none known yet).
+  void PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
+    PixelRect* scan, bool* learn);
+  /// Encodes [a, b) into SendBuffer: through Encode() when `single`, else
+  /// inside `scan`, growing *exact by the chunk's bounds. Returns the bytes.
+  std::size_t EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan, bool single,
+    PixelRect* exact);
+  std::vector<std::size_t> ChunkBounds;
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
   bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
