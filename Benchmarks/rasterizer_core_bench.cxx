@@ -230,9 +230,9 @@ int main(int argc, char** argv)
     for (auto v : cnt)
       frags += v;
     std::printf("shading %d threads %d: cpu %.2f total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
-                "rasterized %zu empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
+                "rasterized %zu (hidden %zu) empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
       int(sh), threads, bestCpu, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
-      best.TrianglesRasterized, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
+      best.TrianglesRasterized, best.TrianglesHidden, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
       im.CountActivePixels());
   }
   return 0;

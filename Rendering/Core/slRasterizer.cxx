@@ -286,9 +286,10 @@ SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
 // A reads the triangle: SmallView (one SmallArgs) or BatchView (lane j of a
 // 16-triangle setup batch, Batch16).
 template <int Mode, bool Count, int LW, class A>
-SL_AVX512 inline void RasterSmall512Impl(const A& args)
+SL_AVX512 inline bool RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
+  __mmask16 anyPass = 0;
   std::uint8_t* const __restrict color = args.Color();
   float* const __restrict depth = args.Depth();
   std::uint32_t* const __restrict visibility = args.Visibility();
@@ -356,6 +357,7 @@ SL_AVX512 inline void RasterSmall512Impl(const A& args)
       const __m512 d = LoadBlock<LW>(depth + i, W, cov);
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, _CMP_LE_OQ);
       StoreBlock<LW>(depth + i, W, pass, z);
+      anyPass |= pass;
       if (!pass)
       {
         // most blocks of an overdrawn scene lose the depth test everywhere
@@ -394,6 +396,7 @@ SL_AVX512 inline void RasterSmall512Impl(const A& args)
       StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed));
     }
   }
+  return anyPass != 0;
 }
 
 struct SmallView
@@ -550,10 +553,12 @@ struct alignas(64) Batch16
   std::int32_t E[3][16], Sx[3][16], Sy[3][16], Bias[3][16];
   std::int32_t X0[16], X1[16], Y0[16], Y1[16];
   float ZOrigin[16], DzDx[16], DzDy[16], InvA[16], IW[3][16];
+  float ZNear[16]; // at most the depth of any fragment (HiZ test), clamped to [0, 1]
   float C0[4][16], D1[4][16], D2[4][16];
   std::uint32_t Rgba0[16];
   std::uint32_t Fast;   // lanes set up here (the rest of the live ones take the general path)
   std::uint32_t Flat;   // one colour
+  std::uint32_t Hidden; // skipped by the HiZ test (not in Fast nor in the live mask returned)
   std::uint32_t Linear; // screen-linear colours
 };
 
@@ -563,7 +568,31 @@ struct BatchTarget
   float* Depth;
   std::uint32_t* Counter;
   int Width;
+  // HiZ: per 8 x 8 tile of the depth buffer an upper bound of its depths
+  // (exact max after the batch path draws into it; stale, i.e. higher, after
+  // other paths draw: depths only decrease); only whole tiles are kept.
+  float* TileMax;
+  int TilesX, TilesY; // whole tiles
+  // tiles drawn into since the last FlushTiles (each listed once)
+  std::uint8_t* Dirty;
+  std::uint32_t* DirtyList;
+  std::size_t* DirtyCount;
 };
+
+// Depth of every pixel in whole tile (tx, ty), maximum.
+SL_AVX512 inline float TileDepthMax(const float* depth, int W, int tx, int ty)
+{
+  const float* p = depth + static_cast<std::size_t>(8 * ty) * W + 8 * tx;
+  __m256 m = _mm256_loadu_ps(p);
+  for (int r = 1; r < 8; ++r)
+  {
+    m = _mm256_max_ps(m, _mm256_loadu_ps(p + static_cast<std::size_t>(r) * W));
+  }
+  __m128 h = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps(m, 1));
+  h = _mm_max_ps(h, _mm_movehl_ps(h, h));
+  h = _mm_max_ss(h, _mm_shuffle_ps(h, h, 1));
+  return _mm_cvtss_f32(h);
+}
 
 struct BatchView
 {
@@ -597,8 +626,9 @@ struct BatchView
   std::uint32_t Rgba0() const { return B.Rgba0[J]; }
 };
 
+// Draws lane j of b; returns whether a fragment passed the depth test.
 template <bool Count>
-SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
+SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& target, int j)
 {
   const BatchView v{ b, target, j };
   const int w = b.X1[j] - b.X0[j] + 1;
@@ -607,7 +637,7 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
     // one pixel centre in the box: RasterTriangle's scalar fragment
     if ((b.E[0][j] | b.E[1][j] | b.E[2][j]) < 0)
     {
-      return;
+      return false;
     }
     const int x = b.X0[j], y = b.Y0[j];
     const std::size_t i = static_cast<std::size_t>(y) * target.Width + x;
@@ -619,13 +649,13 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
       std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * 0.0f + b.DzDx[j] * 0.0f));
     if (!(z <= target.Depth[i]))
     {
-      return;
+      return false;
     }
     target.Depth[i] = z;
     if ((b.Flat >> j) & 1u)
     {
       std::memcpy(target.Color + 4 * i, &b.Rgba0[j], 4);
-      return;
+      return true;
     }
     const float invA = b.InvA[j];
     const float w1 = static_cast<float>(b.E[1][j] - b.Bias[1][j]) * invA;
@@ -647,27 +677,64 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
     const __m128i p16 = _mm_packs_epi32(q, q);
     const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(p16, p16));
     std::memcpy(target.Color + 4 * i, &packed, 4);
-    return;
+    return true;
   }
   if ((b.Flat >> j) & 1u)
   {
     if (w <= 4)
-      RasterSmall512Impl<0, Count, 4>(v);
+      return RasterSmall512Impl<0, Count, 4>(v);
     else if (w <= 8)
-      RasterSmall512Impl<0, Count, 8>(v);
+      return RasterSmall512Impl<0, Count, 8>(v);
     else
-      RasterSmall512Impl<0, Count, 16>(v);
+      return RasterSmall512Impl<0, Count, 16>(v);
   }
   else
   {
     if (w <= 4)
-      RasterSmall512Impl<1, Count, 4>(v);
+      return RasterSmall512Impl<1, Count, 4>(v);
     else if (w <= 8)
-      RasterSmall512Impl<1, Count, 8>(v);
+      return RasterSmall512Impl<1, Count, 8>(v);
     else
-      RasterSmall512Impl<1, Count, 16>(v);
+      return RasterSmall512Impl<1, Count, 16>(v);
   }
 }
+
+template <bool Count>
+SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
+{
+  const int tx0 = b.X0[j] >> 3, tx1 = b.X1[j] >> 3, ty0 = b.Y0[j] >> 3, ty1 = b.Y1[j] >> 3;
+  const bool hiz = !Count && target.TileMax && tx1 < target.TilesX && ty1 < target.TilesY;
+  if (DrawBatchPixels<Count>(b, target, j) && hiz)
+  {
+    // recomputed once per batch (FlushTiles): neighbours share tiles
+    for (int ty = ty0; ty <= ty1; ++ty)
+    {
+      for (int tx = tx0; tx <= tx1; ++tx)
+      {
+        const std::uint32_t k = static_cast<std::uint32_t>(ty) * target.TilesX + tx;
+        if (!target.Dirty[k])
+        {
+          target.Dirty[k] = 1;
+          target.DirtyList[(*target.DirtyCount)++] = k;
+        }
+      }
+    }
+  }
+}
+
+// The exact maximum depth of every tile drawn into since the last call.
+SL_AVX512 void FlushTiles(const BatchTarget& target)
+{
+  for (std::size_t n = 0; n < *target.DirtyCount; ++n)
+  {
+    const std::uint32_t k = target.DirtyList[n];
+    target.TileMax[k] = TileDepthMax(target.Depth, target.Width, static_cast<int>(k % target.TilesX),
+      static_cast<int>(k / target.TilesX));
+    target.Dirty[k] = 0;
+  }
+  *target.DirtyCount = 0;
+}
+
 
 // Classifies 16 triangles (ClassifyCore) and sets up, into b, the live ones
 // that need no clipping and lie within 64 pixels (b.Fast), for a Gouraud frame of a mesh with vertex colours
@@ -675,16 +742,18 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
 SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32_t np,
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
-  std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4])
+  std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
+  int tilesY)
 {
   Classified c;
-  const std::uint32_t live =
+  std::uint32_t live =
     ClassifyCore(tri, np, outcode, fixed, width, height, cullBack, cullFront, culled, rejected, empty, c);
   const __m512i lim = _mm512_set1_epi32(64 * RasterSubpixelScale);
   __mmask16 fast = static_cast<__mmask16>(live) & c.NoClip;
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxX, c.MinX), lim);
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxY, c.MinY), lim);
   b.Fast = fast;
+  b.Hidden = 0;
   if (!fast)
   {
     return live;
@@ -789,6 +858,51 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const __m512 wmin = _mm512_min_ps(iw[0], _mm512_min_ps(iw[1], iw[2]));
   const __m512 wmax = _mm512_max_ps(iw[0], _mm512_max_ps(iw[1], iw[2]));
   b.Linear = _mm512_cmp_ps_mask(wmax, _mm512_mul_ps(wmin, _mm512_set1_ps(1.005f)), _CMP_LE_OQ);
+  {
+    // ZNear, a lower bound of every fragment's depth: the plane at a covered
+    // pixel centre is a convex combination of the vertex depths; the float
+    // evaluation z = (ZOrigin + DzDy dy) + DzDx dx (|dx|, |dy| <= 64) and
+    // the roundings of the plane to float are off by at most 4 ulp of
+    // M = |ZOrigin| + 64 (|DzDx| + |DzDy|), i.e. 2^-22 M, and the double
+    // plane by ~2^-21 (slivers); (M + 4) 2^-20 covers both 4 times. Clamped
+    // like the fragments' depths; NaN gives 0 (never hidden).
+    const __m512 zmin = _mm512_min_ps(z[0], _mm512_min_ps(z[1], z[2]));
+    const __m512 absMask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
+    const __m512 m = _mm512_add_ps(_mm512_and_ps(_mm512_load_ps(b.ZOrigin), absMask),
+      _mm512_mul_ps(_mm512_set1_ps(64.0f),
+        _mm512_add_ps(_mm512_and_ps(_mm512_load_ps(b.DzDx), absMask), _mm512_and_ps(_mm512_load_ps(b.DzDy), absMask))));
+    const __m512 zn = _mm512_sub_ps(zmin, _mm512_mul_ps(_mm512_add_ps(m, _mm512_set1_ps(4.0f)), _mm512_set1_ps(0x1p-20f)));
+    const __m512 znc = _mm512_min_ps(_mm512_max_ps(zn, _mm512_setzero_ps()), _mm512_set1_ps(1.0f));
+    _mm512_store_ps(b.ZNear, znc);
+    if (tileMax)
+    {
+      // HiZ, for boxes within 2 x 2 whole tiles: behind the farthest depth
+      // of each tile (as it was before this batch: stale maxima are only
+      // higher), no fragment can pass the depth test (GL_LEQUAL): dropped
+      // here, without a branch per triangle.
+      const __m512i tx0 = _mm512_srai_epi32(c.Px0, 3), tx1 = _mm512_srai_epi32(c.Px1, 3);
+      const __m512i ty0 = _mm512_srai_epi32(c.Py0, 3), ty1 = _mm512_srai_epi32(c.Py1, 3);
+      const __m512i one = _mm512_set1_epi32(1);
+      __mmask16 test = fast & _mm512_cmplt_epi32_mask(tx1, _mm512_set1_epi32(tilesX)) &
+        _mm512_cmplt_epi32_mask(ty1, _mm512_set1_epi32(tilesY)) &
+        _mm512_cmple_epi32_mask(_mm512_sub_epi32(tx1, tx0), one) &
+        _mm512_cmple_epi32_mask(_mm512_sub_epi32(ty1, ty0), one);
+      if (test)
+      {
+        const __m512i tw = _mm512_set1_epi32(tilesX);
+        const __m512i r0 = _mm512_mullo_epi32(ty0, tw), r1 = _mm512_mullo_epi32(ty1, tw);
+        const __m512 big = _mm512_set1_ps(2.0f);
+        __m512 tm = _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx0), tileMax, 4);
+        tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx1), tileMax, 4));
+        tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx0), tileMax, 4));
+        tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), tileMax, 4));
+        const __mmask16 hidden = _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
+        b.Hidden = hidden;
+        b.Fast = fast & ~hidden;
+        live &= ~static_cast<std::uint32_t>(hidden);
+      }
+    }
+  }
   return live;
 }
 #endif
@@ -812,6 +926,7 @@ struct Rasterizer::Internals
     std::vector<PhongRecord> Phong;
     std::size_t Count = 0;
     std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
+    std::size_t Hidden = 0; // skipped whole by the HiZ test (counted in Count too)
     // union of the pixel boxes this thread drew (ImageRGBAZ::Bounds)
     int BoxX0 = 0, BoxY0 = 0, BoxX1 = -1, BoxY1 = -1;
   };
@@ -853,6 +968,9 @@ struct Rasterizer::Internals
   };
   std::vector<Target> Targets;
   std::vector<ExtraBuffers> Extras;
+  std::vector<std::vector<float>> TileMax; // per target (BatchTarget::TileMax)
+  std::vector<std::vector<std::uint8_t>> TileDirty;
+  std::vector<std::vector<std::uint32_t>> TileDirtyList;
   void ClearTarget(int t);
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
@@ -1208,7 +1326,10 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // drawn straight away (same bytes as the path below).
       const bool batch = useLit && this->Shading == RasterShading::Gouraud;
       const Target& target = this->Targets[t];
-      const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width };
+      std::size_t dirtyCount = 0;
+      const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width,
+        (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
+        this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount };
       alignas(64) Batch16 setup;
       for (; ti + 16 <= tEnd; ti += 16)
       {
@@ -1219,9 +1340,10 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           live = SetupBatch512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             mesh.BackfaceCulling, mesh.FrontfaceCulling, td.Culled, td.Rejected, td.Empty, setup,
-            this->NoDraw ? nullptr : box);
+            this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY);
           fast = setup.Fast;
-          td.Count += static_cast<std::size_t>(__builtin_popcount(fast));
+          td.Count += static_cast<std::size_t>(__builtin_popcount(fast | setup.Hidden));
+          td.Hidden += static_cast<std::size_t>(__builtin_popcount(setup.Hidden));
           if (this->NoDraw)
           {
             live &= ~fast;
@@ -1253,6 +1375,10 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           {
             one(ti + j);
           }
+        }
+        if (dirtyCount)
+        {
+          FlushTiles(bt);
         }
       }
     }
@@ -1595,6 +1721,13 @@ void Rasterizer::Internals::ClearTarget(int t)
   {
     std::fill(g.Counter, g.Counter + n, 0u);
   }
+  if (this->UseAvx512)
+  {
+    const std::size_t tiles = static_cast<std::size_t>(this->Width / 8) * (this->Height / 8);
+    this->TileMax[t].assign(tiles, t == 0 ? 1.0f : 2.0f);
+    this->TileDirty[t].assign(tiles, 0);
+    this->TileDirtyList[t].resize(tiles);
+  }
 }
 
 #if SL_RASTER_AVX2
@@ -1905,7 +2038,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     {
       td.Count = 0;
       td.Phong.clear();
-      td.Rejected = td.Clipped = td.Culled = td.Empty = 0;
+      td.Rejected = td.Clipped = td.Culled = td.Empty = td.Hidden = 0;
       td.BoxX0 = td.BoxY0 = 0;
       td.BoxX1 = td.BoxY1 = -1;
     }
@@ -1919,6 +2052,9 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   }
   I.Targets.assign(splits, Internals::Target());
   I.Extras.resize(splits);
+  I.TileMax.resize(splits);
+  I.TileDirty.resize(splits);
+  I.TileDirtyList.resize(splits);
   for (int t = 0; t < splits; ++t)
   {
     Internals::Target& g = I.Targets[t];
@@ -2008,6 +2144,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     st.TrianglesCulled += td.Culled;
     st.TrianglesEmpty += td.Empty;
     st.TrianglesRasterized += td.Count;
+    st.TrianglesHidden += td.Hidden;
   }
 
   // ---- deferred per-pixel lighting (Phong)

@@ -18,6 +18,14 @@
 //              coverage masks), top-left fill rule, z-buffer (GL_LEQUAL, like
 //              VTK), colour interpolation perspective-correct (screen-linear
 //              when 1/w varies by < 0.5 % over the triangle)
+//              With AVX-512, Gouraud frames set up 16 triangles at a time
+//              (those needing no clipping, within 64 pixels: the same
+//              operations in the same order as the scalar setup, double
+//              lanes for the depth plane) and skip, without a branch each,
+//              the ones behind the farthest depth of every 8 x 8 tile they
+//              touch (HiZ: a per-tile maximum, exact after each batch, else
+//              higher; a lower bound of the triangle's fragment depths with
+//              its rounding margin; never with a CoverageCounter)
 //              (parallel: thread t draws the t-th contiguous range of
 //              triangles into its own buffers; a per-pixel merge in thread
 //              order with GL_LEQUAL then equals one thread drawing all)
@@ -86,6 +94,10 @@ struct RasterStats
   std::size_t TrianglesCulled = 0;    // NaN, bad index, zero area after snapping, facing
   std::size_t TrianglesEmpty = 0;     // cover no pixel centre (bounding box test)
   std::size_t TrianglesRasterized = 0; // set up and binned (after clipping: pieces)
+  // of those, skipped whole by the HiZ test: behind the farthest depth of
+  // every 8 x 8 tile they touch (AVX-512 path, not with a CoverageCounter);
+  // the image is the same with or without it
+  std::size_t TrianglesHidden = 0;
   int Threads = 0;
 };
 

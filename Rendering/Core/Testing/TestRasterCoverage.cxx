@@ -730,6 +730,138 @@ void TestThreadMergeOrder()
   }
 }
 
+// The HiZ test (AVX-512 Gouraud path: triangles behind the farthest depth of
+// every 8 x 8 tile they touch are skipped) must not change a byte: five
+// layers of 3-pixel triangles drawn front to back (the later layers are
+// hidden), then the first layer once more with other colours: equal
+// depths, so under GL_LEQUAL the copy must win every pixel it covers (same
+// colour and depth as the copy drawn alone). Every SIMD level gives the
+// same bytes and statistics; with AVX-512 some triangles were hidden.
+void TestHiZ()
+{
+  std::mt19937 rng(11);
+  const int w = 96, h = 88;
+  std::vector<double> pts;
+  std::vector<float> nrm;
+  std::vector<std::uint8_t> col;
+  std::vector<std::uint32_t> tri;
+  auto layer = [&](double z0, bool jitter, double slope) {
+    std::uniform_real_distribution<double> U(-0.4, 0.4);
+    for (double y = 4; y < h - 4; y += 3)
+    {
+      for (double x = 4; x < w - 4; x += 3)
+      {
+        const double c[4][2] = { { x, y }, { x + 3, y }, { x + 3, y + 3 }, { x, y + 3 } };
+        double q[4][2];
+        for (int k = 0; k < 4; ++k)
+        {
+          q[k][0] = c[k][0] + (jitter ? U(rng) : 0.0);
+          q[k][1] = c[k][1] + (jitter ? U(rng) : 0.0);
+        }
+        for (const int* t : { (const int[3]){ 0, 1, 2 }, (const int[3]){ 0, 2, 3 } })
+        {
+          for (int k = 0; k < 3; ++k)
+          {
+            const double px = q[t[k]][0], py = q[t[k]][1];
+            pts.insert(pts.end(), { px, py, z0 + slope * (0.004 * px - 0.003 * py) });
+            nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
+            col.insert(col.end(), { std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), 255 });
+            tri.push_back(static_cast<std::uint32_t>(tri.size()));
+          }
+        }
+      }
+    }
+  };
+  // nearer = larger z (PixelCamera); the first layer jittered and flat (a
+  // tile's farthest depth is then the copy's depth: a bound off by 1 ulp
+  // hides it), the others sloped
+  for (int l = 0; l < 5; ++l)
+  {
+    layer(0.5 - 0.25 * l, l == 0, l == 0 ? 0.0 : 0.1);
+  }
+  const std::size_t first = pts.size() / 5; // points of layer 0
+  const std::size_t copyBegin = pts.size();
+  for (std::size_t i = 0; i < first; ++i)
+  {
+    pts.push_back(pts[i]);
+  }
+  for (std::size_t i = 0; i < first / 3; ++i)
+  {
+    nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
+    col.insert(col.end(), { std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), 255 });
+    tri.push_back(static_cast<std::uint32_t>(tri.size()));
+  }
+  RasterScene s = ScreenScene(w, h, pts, tri);
+  s.Meshes[0].Normals = nrm.data();
+  s.Meshes[0].Colors = col.data();
+  s.Lights.push_back(RasterLight());
+  // the copy alone
+  const std::vector<double> copyPts(pts.begin() + copyBegin, pts.end());
+  std::vector<std::uint32_t> copyTri(first / 3);
+  for (std::size_t i = 0; i < copyTri.size(); ++i)
+  {
+    copyTri[i] = static_cast<std::uint32_t>(i);
+  }
+  const std::vector<float> copyNrm(nrm.begin() + copyBegin, nrm.end());
+  const std::vector<std::uint8_t> copyCol(col.begin() + 4 * (copyBegin / 3), col.end());
+  RasterScene sc = ScreenScene(w, h, copyPts, copyTri);
+  sc.Meshes[0].Normals = copyNrm.data();
+  sc.Meshes[0].Colors = copyCol.data();
+  sc.Lights.push_back(RasterLight());
+  RasterOptions o;
+  o.NumberOfThreads = 1;
+  o.Shading = RasterShading::Gouraud;
+  Rasterizer r;
+  ImageRGBAZ alone;
+  SL_CHECK(r.Render(sc, o, alone));
+  ImageRGBAZ ref;
+  RasterStats refStats;
+  for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
+  {
+    o.Simd = level;
+    ImageRGBAZ im;
+    RasterStats st;
+    SL_CHECK(r.Render(s, o, im, &st));
+    std::size_t copyPx = 0, wrong = 0;
+    for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
+    {
+      if (alone.Depth[i] < 1.0f)
+      {
+        ++copyPx;
+        wrong += (im.Depth[i] != alone.Depth[i] ||
+                   !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4, alone.Color.begin() + 4 * i))
+          ? 1
+          : 0;
+      }
+    }
+    std::printf("hiz: level %d: %zu of %zu triangles hidden; the tied copy wrong in %zu of %zu pixels\n",
+      int(level), st.TrianglesHidden, st.TrianglesRasterized, wrong, copyPx);
+    SL_CHECK(wrong == 0 && copyPx > static_cast<std::size_t>(w * h / 2));
+    if (level == RasterSimd::Scalar)
+    {
+      ref = im;
+      refStats = st;
+      SL_CHECK(st.TrianglesHidden == 0);
+      continue;
+    }
+    SL_CHECK(im.Color == ref.Color && im.Depth == ref.Depth);
+    SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized && st.TrianglesEmpty == refStats.TrianglesEmpty &&
+      st.TrianglesCulled == refStats.TrianglesCulled);
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (level == RasterSimd::AVX512 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi2"))
+    {
+      // most of layers 1-4 lie behind layer 0 (drawn first)
+      SL_CHECK(st.TrianglesHidden > st.TrianglesRasterized / 3);
+    }
+    else
+#endif
+    {
+      SL_CHECK(st.TrianglesHidden == 0);
+    }
+  }
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -741,5 +873,6 @@ int main()
   TestSimdLevels();
   TestShadeVertices();
   TestThreadMergeOrder();
+  TestHiZ();
   return sortlast::test::Result();
 }
