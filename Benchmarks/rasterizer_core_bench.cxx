@@ -5,7 +5,7 @@
 // llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh. Not built by CMake:
 //   c++ -O3 -std=c++17 -IRendering/Core -IFilters/Core -IRendering/Core/Testing \
 //     Benchmarks/rasterizer_core_bench.cxx <build>/lib/libSortLast{Rendering,Filters}Core.a -lpthread
-//   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus]
+//   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus] [zoom, 1.2]
 #include "slDemoScene.h"
 #include "slRasterizer.h"
 
@@ -135,7 +135,9 @@ int main(int argc, char** argv)
   const double up[3] = { 0, 1, 0 };
   rtest::LookAt(eye, c, up, scene.Camera.View);
   std::copy(eye, eye + 3, scene.Camera.Position);
-  const double n = d - r, f = d + r, cot = 1 / std::tan(15 * M_PI / 180);
+  // zoom as the benchmark's camera (vtkCamera::Zoom 1.2 after ResetCamera)
+  const double zoom = argc > 5 ? std::atof(argv[5]) : 1.2;
+  const double n = d - r, f = d + r, cot = zoom / std::tan(15 * M_PI / 180);
   double* Pm = scene.Camera.Projection;
   std::fill(Pm, Pm + 16, 0.0);
   Pm[0] = cot;

@@ -129,6 +129,9 @@ public:
   vtkGetMacro(NumberOfRejectedTriangles, vtkIdType);
   vtkGetMacro(NumberOfCulledTriangles, vtkIdType);
   vtkGetMacro(NumberOfRasterizedTriangles, vtkIdType);
+  /// Of the rasterized: skipped whole by the early depth test (behind every
+  /// 8 x 8 tile they touch; same image), see sortlast::RasterStats.
+  vtkGetMacro(NumberOfHiddenTriangles, vtkIdType);
   /// Props of the last Render that were not drawn (translucent, 2D, volumes,
   /// non-surface representations, mappers without polygonal input).
   vtkGetMacro(NumberOfSkippedProps, int);
@@ -161,6 +164,7 @@ protected:
   vtkIdType NumberOfRejectedTriangles = 0;
   vtkIdType NumberOfCulledTriangles = 0;
   vtkIdType NumberOfRasterizedTriangles = 0;
+  vtkIdType NumberOfHiddenTriangles = 0;
   int NumberOfSkippedProps = 0;
   double ConvertTime = 0;
   double TransformTime = 0;
