@@ -458,73 +458,18 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
       mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
     return true;
   }
-  // Sparse: both directions in row-band chunks, step k = encode own chunk k,
-  // exchange, decode the partner's chunk k (working sets stay in cache). The
-  // partner's chunk count is learnt from the headers (pixels received); when
-  // one side has more chunks the other only receives / only sends.
-  PixelRect scan, exact;
-  bool learn = false;
-  this->PlanChunks(sendBegin, sendEnd, this->ChunkBounds, &scan, &learn);
-  const bool single = this->ChunkBounds.size() == 2 && !learn;
+  // Sparse: one encoding each way. (Exchanging it in row-band chunks, step k
+  // = encode, exchange, decode chunk k, was tried: both ranks do the same
+  // work at the same time, so it only adds hand-offs, and with more ranks
+  // than cores each hand-off can cost a time slice: P = 4 got slower.)
+  const std::size_t bytes = this->Encode(sendBegin, sendEnd);
   const std::size_t capacity = SparseBound(nk);
   if (this->ReceiveBuffer.size() < capacity / 8)
   {
     this->ReceiveBuffer.resize(capacity / 8);
   }
-  bool ok = true;
-  std::size_t k = 0, pos = keepBegin;
-  bool receiving = true; // at least one message comes, even for a zero-pixel span
-  while (k + 1 < this->ChunkBounds.size() || receiving)
-  {
-    const bool sending = k + 1 < this->ChunkBounds.size();
-    std::size_t bytes = 0;
-    if (sending)
-    {
-      bytes = this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
-      ++k;
-    }
-    got1 = 0;
-    bool stepOk = true;
-    const std::size_t cap = SparseBound(keepEnd - pos);
-    if (sending && receiving)
-    {
-      stepOk = exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), cap, &got1);
-    }
-    else if (sending)
-    {
-      stepOk = this->SendBytes(this->SendBuffer.data(), bytes, partner, tag);
-    }
-    else
-    {
-      stepOk = this->ReceiveBytes(this->ReceiveBuffer.data(), cap, partner, tag, &got1);
-    }
-    if (!stepOk)
-    {
-      return false;
-    }
-    if (receiving)
-    {
-      SparseHeader h;
-      if (got1 < sizeof(SparseHeader))
-      {
-        return false;
-      }
-      std::memcpy(&h, this->ReceiveBuffer.data(), sizeof(h));
-      if (h.Pixels > keepEnd - pos || (h.Pixels == 0 && pos < keepEnd))
-      {
-        return false;
-      }
-      ok = this->Decode(this->ReceiveBuffer.data(), got1, pos, pos + h.Pixels, mode) && ok;
-      pos += h.Pixels;
-      receiving = pos < keepEnd;
-    }
-  }
-  if (learn)
-  {
-    this->RectKnown = true;
-    this->Rect = exact;
-  }
-  return ok;
+  return exchange(this->SendBuffer.data(), bytes, this->ReceiveBuffer.data(), capacity, &got1) &&
+    this->Decode(this->ReceiveBuffer.data(), got1, keepBegin, keepEnd, mode);
 }
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm)
