@@ -736,7 +736,8 @@ void TestThreadMergeOrder()
 // hidden), then the first layer once more with other colours: equal
 // depths, so under GL_LEQUAL the copy must win every pixel it covers (same
 // colour and depth as the copy drawn alone). Every SIMD level gives the
-// same bytes and statistics; with AVX-512 some triangles were hidden.
+// same bytes and statistics; with AVX-512 some triangles were hidden. Two
+// threads give the same bytes too.
 void TestHiZ()
 {
   std::mt19937 rng(11);
@@ -860,6 +861,16 @@ void TestHiZ()
       SL_CHECK(st.TrianglesHidden == 0);
     }
   }
+  // two threads (two triangle ranges, each with its own tiles; the second
+  // one's buffer starts at depth 2), merged: the same bytes
+  o.Simd = RasterSimd::Best;
+  o.NumberOfThreads = 2;
+  ImageRGBAZ im2;
+  RasterStats st2;
+  SL_CHECK(r.Render(s, o, im2, &st2));
+  std::printf("hiz: 2 threads: %zu hidden, %s\n", st2.TrianglesHidden,
+    im2.Color == ref.Color && im2.Depth == ref.Depth ? "same bytes" : "DIFFERENT bytes");
+  SL_CHECK(st2.Threads == 2 && im2.Color == ref.Color && im2.Depth == ref.Depth);
 }
 
 int main()
