@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 #include <vector>
@@ -134,6 +135,7 @@ struct vtkSortLastRenderPass::vtkInternals
   vtkNew<vtkSortLastRasterizer> Rasterizer;
   vtkNew<vtkSortLastCompositor> Compositor;
   sortlast::ImageRGBAZ Image;
+  sortlast::ImageRGBAZ SurfaceDepth; // point selection: this rank's own z-buffer
   vtkTextureObject* ColorTexture = nullptr;
   vtkTextureObject* DepthTexture = nullptr;
   vtkOpenGLQuadHelper* Quad = nullptr;
@@ -454,7 +456,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   this->FrameStatistics = js.str();
 }
 
-void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren)
+void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren, bool idDepth)
 {
   vtkMultiProcessController* controller = this->Controller;
   // Only inside this pass's selection render, where every rank arrives once
@@ -475,6 +477,41 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren)
     glReadPixels(x0, y0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, in.Image.Color.data());
     glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, in.Image.Depth.data());
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    if (!idDepth)
+    {
+      // No usable depth (VTK draws a point selection's ID passes without
+      // writing or clearing it). Points lie on this rank's surfaces, so give
+      // each ID pixel the depth of this rank's own rasterized surface there:
+      // the rank whose surface is nearest wins, as in a one-rank z-buffer.
+      // Where this rank's surface does not cover the pixel (a point drawn at
+      // a silhouette), just in front of the background. Both moved nearer by
+      // P - rank ulps, so that two ranks' equal depths do not tie (the colour
+      // tie rule would decide each ID pass on its own and mix ids and ranks).
+      if (!in.Rasterizer->Render(ren, width, height, in.SurfaceDepth))
+      {
+        in.SurfaceDepth.Resize(width, height);
+        const std::uint8_t none[4] = { 0, 0, 0, 0 };
+        in.SurfaceDepth.Clear(none);
+      }
+      const std::uint32_t bias = static_cast<std::uint32_t>(controller->GetNumberOfProcesses() - rank);
+      const unsigned char* c = in.Image.Color.data();
+      const float* z = in.SurfaceDepth.Depth.data();
+      float* d = in.Image.Depth.data();
+      for (size_t i = 0, n = in.Image.Depth.size(); i < n; ++i, c += 4)
+      {
+        if (!(c[0] | c[1] | c[2]))
+        {
+          d[i] = 1.0f;
+          continue;
+        }
+        // positive floats order like their bit patterns
+        const float zi = (z[i] > 0.0f && z[i] < 1.0f) ? z[i] : 1.0f;
+        std::uint32_t bits;
+        std::memcpy(&bits, &zi, sizeof bits);
+        bits = bits > bias ? bits - bias : 0;
+        std::memcpy(&d[i], &bits, sizeof bits);
+      }
+    }
   }
   in.Compositor->SetController(controller);
   this->SelectionComposited = true;
@@ -487,14 +524,6 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren)
     !in.PushComposite(ren, x0, y0, ActiveRect(in.Image)))
   {
     vtkErrorMacro("Could not build the shader that draws the composite.");
-  }
-  if (rank == 0 && !this->WarnedSelection)
-  {
-    // Measured against the stock view at 2 ranks: regions holding one rank's
-    // geometry select the same cells; regions mixing ranks lose some.
-    vtkWarningMacro("Selection over several ranks: where different ranks' geometry meets on "
-                    "screen some cells or points may be missed (the stock view selects them).");
-    this->WarnedSelection = true;
   }
 }
 

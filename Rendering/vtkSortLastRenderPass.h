@@ -135,8 +135,10 @@ public:
   /// z-composites them over the ranks and draws the result on rank 0.
   /// Collective; nothing to do on one rank or outside this pass's selection
   /// render. Call it from the selector's
-  /// SavePixelBuffer() (vtkSortLastHardwareSelector does).
-  void CompositeSelectionFramebuffer(vtkRenderer* ren);
+  /// SavePixelBuffer() (vtkSortLastHardwareSelector does). idDepth false:
+  /// the ID passes carry no depth (point selection); each rank's ID pixels
+  /// then take the depth of its own rasterized surface (one extra raster).
+  void CompositeSelectionFramebuffer(vtkRenderer* ren, bool idDepth = true);
 
   /// The rasterizer and compositor, for settings not forwarded here.
   vtkSortLastRasterizer* GetRasterizer();

@@ -7,7 +7,9 @@
  * SavePixelBuffer(). With IceT the stock view's framebuffer on rank 0 already
  * holds every rank's nearest IDs at that moment; here SavePixelBuffer() first
  * has the SortLast pass z-composite the ranks' ID images onto rank 0
- * (collective: every rank saves every pass), then reads them as usual.
+ * (collective: every rank saves every pass), then reads them as usual. The
+ * owning rank of a pixel is the composited process pass, not the data's
+ * vtkProcessId array (UseProcessIdFromData off: geometry never moves here).
  *
  * Not done here: anything but the compositing; selection logic is ParaView's.
  */
@@ -33,7 +35,7 @@ public:
   void SavePixelBuffer(int passNo) override;
 
 protected:
-  vtkSortLastHardwareSelector() = default;
+  vtkSortLastHardwareSelector();
   ~vtkSortLastHardwareSelector() override = default;
 
   vtkSortLastRenderPass* SortLastPass = nullptr;

@@ -13,8 +13,8 @@ foreach (np 2 3 4)
     NP ${np} LABELS slow TIMEOUT 400)
 endforeach ()
 
-# Hardware selection compared with the stock view's, on 1 and 2 ranks.
-foreach (np 1 2)
+# Hardware selection compared with the stock view's, on 1 to 4 ranks.
+foreach (np 1 2 3 4)
   sortlast_add_pvbatch_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py
     NP ${np} LABELS slow)
 endforeach ()

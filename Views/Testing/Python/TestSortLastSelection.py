@@ -1,20 +1,41 @@
 """Hardware selection (Select Cells/Points On) in SortLastRenderView selects
-what the stock RenderView (IceT) selects for the same scene, camera and
-rectangles (the reference), and nothing crashes or hangs.
+exactly what the stock RenderView (IceT) selects for the same scene, camera
+and rectangles (the reference): the same ids, attributed to the same ranks.
 
-One rank: every rectangle equal. Several ranks (the demo scene's atoms are
-x-slabs, one per rank): rectangles over one rank's atoms only are equal (they
-need the ID passes composited: rank 1's region selected nothing before); a
-rectangle over several ranks' atoms loses some cells (known, documented,
-warned at run time), so it is only checked to be a non-empty subset size."""
+Points on several ranks: VTK draws a point selection's ID passes without
+depth, and the stock view in ParaView 5.11 then keeps only one rank's points
+(measured at np 2: rank 1's, none in the left part). SortLast gives each
+rank's ID pixels the depth of its own rasterized surface, so the nearest
+rank wins as in one z-buffer (measured, whole / left / middle / right:
+np 1 5381 / 1784 / 1911 / 1802 points, np 2 5371 / 1785 / 1974 / 1730, one
+of them with no rank). There is no exact reference for that, so it is
+checked to select points on every rank with at least 200 cells selected in
+the rectangle, and at least as many points as the stock view.
+"""
 from paraview.simple import *
 import sortlast_testing as slt
 
 slt.load_plugin(globals())
 rank, ranks = slt.rank_info()
 src = MolecularSpheres(Input=SortLastDemoScene(NumberOfAtoms=300), Level=2)
-# whole view; left (rank 0 at np 2); right (the last rank at np 2)
-RECTS = ([0, 0, 299, 299], [0, 0, 119, 299], [181, 0, 299, 299])
+# whole view, left part, middle (where the slabs overlap at 2 ranks), right part
+RECTS = ([0, 0, 299, 299], [0, 0, 119, 299], [120, 0, 180, 299], [181, 0, 299, 299])
+
+
+def by_rank(view):
+    """{process id: sorted ids} of the view's last selection (rank 0 only)."""
+    sel = view.GetClientSideObject().GetLastSelection()
+    out = {}
+    if sel is None:
+        return out
+    for k in range(sel.GetNumberOfNodes()):
+        node = sel.GetNode(k)
+        props = node.GetProperties()
+        pid = props.Get(node.PROCESS_ID()) if props.Has(node.PROCESS_ID()) else -1
+        ids = node.GetSelectionList()
+        vals = [int(ids.GetTuple1(i)) for i in range(ids.GetNumberOfTuples())] if ids else []
+        out.setdefault(pid, set()).update(vals)
+    return {p: sorted(v) for p, v in out.items()}
 
 
 def selected(kind, select):
@@ -26,33 +47,44 @@ def selected(kind, select):
     Render(view)
     SetActiveView(view)
     SetActiveSource(src)
-    counts = []
+    result = []
     for rect in RECTS:
         select(Rectangle=rect, View=view)
+        ids = by_rank(view) if rank == 0 else None
         ex = ExtractSelection(Input=src)
         ex.UpdatePipeline()
         info = ex.GetDataInformation()
-        counts.append((info.GetNumberOfCells(), info.GetNumberOfPoints()))
+        result.append((ids, info.GetNumberOfCells(), info.GetNumberOfPoints()))
         Delete(ex)
         ClearSelection(src)
     Delete(view)
-    return counts
+    return result
 
 
-# Points only on one rank: at 2 ranks the stock view itself selects no points
-# in the left half (its reference is not usable there).
-kinds = [("cells", SelectSurfaceCells)] + ([("points", SelectSurfacePoints)] if ranks == 1 else [])
-for name, select in kinds:
+def summary(res):
+    return [({p: len(v) for p, v in (ids or {}).items()}, c, n) for ids, c, n in res]
+
+
+for name, select in (("cells", SelectSurfaceCells), ("points", SelectSurfacePoints)):
     stock = selected("RenderView", select)
     ours = selected("SortLastRenderView", select)
-    print(name, "stock", stock, "SortLast", ours)
-    slt.check(all(c[0] > 0 for c in stock), "stock view selected nothing: %s" % (stock,))
-    # rectangles that must match exactly: all on one rank, the one-rank
-    # halves on two (more ranks make slabs narrower than these rectangles)
-    exact = {1: [0, 1, 2], 2: [1, 2]}.get(ranks, [])
-    slt.check([ours[i] for i in exact] == [stock[i] for i in exact],
-              "%s: SortLast selection %s differs from the stock view's %s" % (name, ours, stock))
-    slt.check(all(0 < o[0] <= s_[0] for o, s_ in zip(ours, stock)),
-              "%s: SortLast selection %s empty or larger than the stock view's %s" %
-              (name, ours, stock))
+    print(name, "stock", summary(stock))
+    print(name, "SortLast", summary(ours))
+    slt.check(stock[0][1] > 0, "%s: the stock view selected nothing" % name)
+    if ranks > 1 and rank == 0 and name == "cells":
+        slt.check(len(stock[0][0]) == ranks, "cells: the reference is not spread over the "
+                  "ranks: %s" % (summary(stock),))
+    for i, (rect, s_, o) in enumerate(zip(RECTS, stock, ours)):
+        if name == "cells" or ranks == 1:
+            # ids per rank (rank 0 holds them) and the extracted counts (all ranks)
+            slt.check(s_ == o, "%s, rectangle %s: SortLast selection %s differs from the "
+                      "stock view's %s" % (name, rect, summary([o]), summary([s_])))
+        elif rank == 0:
+            cell_ranks = set(p for p, v in cells[i][0].items() if len(v) >= 200)
+            slt.check(cell_ranks <= set(o[0].keys()) and o[1] >= s_[1],
+                      "points, rectangle %s: SortLast %s should have points on ranks %s "
+                      "(those with >= 200 of its cells) and no fewer than the stock view's %s" %
+                      (rect, summary([o]), sorted(cell_ranks), summary([s_])))
+    if name == "cells":
+        cells = ours
 print("TestSortLastSelection OK")
