@@ -18,6 +18,8 @@ foreach (np 1 2 3 4)
   sortlast_add_pvbatch_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py
     NP ${np} LABELS slow)
 endforeach ()
+sortlast_add_client_server_test(NAME SortLastSelection SCRIPT ${py}/TestSortLastSelection.py
+  NP 2 LABELS slow)
 
 # IceT takes no part in the SortLast view's frames: its compositing entry
 # points are replaced by a tripwire that exits the process. The stock view

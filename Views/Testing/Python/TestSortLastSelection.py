@@ -12,11 +12,23 @@ of them with no rank). There is no exact reference for that, so it is
 checked to select points on every rank with at least 200 cells selected in
 the rectangle, and at least as many points as the stock view.
 """
+import os
+
 from paraview.simple import *
+from paraview import servermanager as sm
 import sortlast_testing as slt
 
+# Client-server (pvserver + this pvpython client): the selection lives on the
+# server, so only the extracted counts are compared (ids per rank: pvbatch);
+# there the stock view's point selection is usable as the reference.
+client_server = "SORTLAST_SERVER_PORT" in os.environ
+if client_server:
+    Connect("localhost", int(os.environ["SORTLAST_SERVER_PORT"]))
 slt.load_plugin(globals())
-rank, ranks = slt.rank_info()
+if client_server:
+    rank, ranks = None, sm.ActiveConnection.GetNumberOfDataPartitions()
+else:
+    rank, ranks = slt.rank_info()
 src = MolecularSpheres(Input=SortLastDemoScene(NumberOfAtoms=300), Level=2)
 # whole view, left part, middle (where the slabs overlap at 2 ranks), right part
 RECTS = ([0, 0, 299, 299], [0, 0, 119, 299], [120, 0, 180, 299], [181, 0, 299, 299])
@@ -50,7 +62,7 @@ def selected(kind, select):
     result = []
     for rect in RECTS:
         select(Rectangle=rect, View=view)
-        ids = by_rank(view) if rank == 0 else None
+        ids = by_rank(view) if rank == 0 else None  # None on the client
         ex = ExtractSelection(Input=src)
         ex.UpdatePipeline()
         info = ex.GetDataInformation()
@@ -71,11 +83,22 @@ for name, select in (("cells", SelectSurfaceCells), ("points", SelectSurfacePoin
     print(name, "stock", summary(stock))
     print(name, "SortLast", summary(ours))
     slt.check(stock[0][1] > 0, "%s: the stock view selected nothing" % name)
-    if ranks > 1 and rank == 0 and name == "cells":
+    if ranks > 1 and rank == 0 and name == "cells":  # pvbatch root
         slt.check(len(stock[0][0]) == ranks, "cells: the reference is not spread over the "
                   "ranks: %s" % (summary(stock),))
     for i, (rect, s_, o) in enumerate(zip(RECTS, stock, ours)):
-        if name == "cells" or ranks == 1:
+        if client_server:
+            if name == "cells":
+                slt.check(s_[1:] == o[1:], "cells, rectangle %s: SortLast extracts %s cells/points, "
+                          "the stock view %s" % (rect, o[1:], s_[1:]))
+            else:
+                # here the stock view keeps every rank's points (measured at
+                # np 2: within 0.4% of one rank's); SortLast within 5%
+                # (measured 0-4%, ids move between the middle and right parts)
+                slt.check(abs(o[1] - s_[1]) <= 0.05 * s_[1] and o[1] > 0,
+                          "points, rectangle %s: SortLast %s, stock %s (5%% allowed)" %
+                          (rect, o[1:], s_[1:]))
+        elif name == "cells" or ranks == 1:
             # ids per rank (rank 0 holds them) and the extracted counts (all ranks)
             slt.check(s_ == o, "%s, rectangle %s: SortLast selection %s differs from the "
                       "stock view's %s" % (name, rect, summary([o]), summary([s_])))
