@@ -64,10 +64,10 @@
 // of its hull triangles (its Voronoi cell's corners; exact, over the pairs and
 // triples of corners), which lowers the covering radius; the configuration
 // with the smallest covering radius seen is kept. Deterministic, built once
-// per process at first use (all N together, ~50 ms of CPU) and cached. The hull: an incremental convex hull (every
-// point on the sphere is a hull vertex), checked closed, 2-manifold, outward
-// and convex before use; an N that failed the check would be left out of the
-// family (none does: tested). Its error is computed exactly from the mesh like
+// per process at first use (all N together, ~50 ms of CPU) and cached. The
+// hull: an incremental convex hull (every point on the sphere is a hull
+// vertex), checked closed, 2-manifold, outward and convex before use; an N
+// that failed the check would be left out of the family (none does: tested). Its error is computed exactly from the mesh like
 // every other mesh's (max over the triangles of TriangleSphereGap), not from
 // the covering radius, though the two agree: 1 - cos(r) inscribed.
 //
@@ -144,9 +144,10 @@ const UnitSphere* GetHullSphere(int points);
 /// The convex hull of n points on the unit sphere (3 doubles each, unit
 /// length): 2n-4 outward (counter-clockwise from outside) triangles, every
 /// point a vertex. False (and no triangles) if the points are degenerate
-/// (fewer than 4, all on one plane, a point not strictly outside the hull of
-/// the ones before it, or duplicates) or the result fails the closed /
-/// manifold / outward / convex check.
+/// (fewer than 4, all on one plane, duplicates, a point inside the hull of
+/// the others, four or more points on one plane of a face: cospherical ties
+/// such as the cube's squares, within 1e-13) or the result fails the closed /
+/// manifold / outward / convex check. O(n^2) time, O(n^2) memory.
 bool SphereConvexHull(const double* points, int n, std::vector<std::uint32_t>& triangles);
 
 /// The mesh `index` of a family: a level (Icosphere), a frequency
