@@ -28,6 +28,21 @@ for scene in molecular zoomed; do
     done
   done
 done
+# Experiment, not the launcher's setting: Open MPI's CMA single-copy mechanism
+# (the launcher passes btl_vader_single_copy_mechanism none; CMA lets the
+# receiver copy straight from the sender's memory). Same binary and frames,
+# P = 2, 1024^2; the limit is measured under the same flags. Skip with
+# SORTLAST_BENCH_CMA=0.
+mkdir -p "$tmp/cma"
+if [ "${SORTLAST_BENCH_CMA:-1}" = 1 ]; then
+  for scene in molecular zoomed; do
+    echo "compositor_benchmark: CMA experiment, scene $scene, 1024^2, P=2" >&2
+    timeout 900 mpirun --allow-run-as-root --oversubscribe --bind-to none --mca btl self,vader \
+      --mca btl_vader_single_copy_mechanism cma -np 2 \
+      "$bench" --size 1024 --scene "$scene" --frames "$frames" --no-icet \
+      > "$tmp/cma/$scene-1024-2.jsonl" || echo "compositor_benchmark: CMA run failed" >&2
+  done
+fi
 python3 - "$tmp" "$out" "$(nproc)" "$frames" <<'PY'
 import glob, json, os, subprocess, sys
 tmp, out, cores, frames = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
@@ -173,7 +188,31 @@ sv = [s for s in summary["sparse_vs_full_bytes"] if s["scene"] == "molecular"]
 md.append("- Sparse >= 3x fewer bytes than full on the molecular scene (busiest rank): %d of %d; "
           "ratios: %s." % (sum(1 for s in sv if s["ratio_busiest"] >= 3), len(sv),
                            ", ".join("%d^2 P=%d %s %s" % (s["size"], s["P"], s["method"], fmt(s["ratio_busiest"])) for s in sv)))
-json.dump({"rows": rows, "summary": summary, "cores": cores, "frames": frames},
+cma = []
+for f in sorted(glob.glob(os.path.join(tmp, "cma", "*.jsonl"))):
+    for line in open(f):
+        line = line.strip()
+        if line.startswith("{"):
+            cma.append(json.loads(line))
+if cma:
+    md.append("\n## Experiment: Open MPI's CMA single copy (P = 2, 1024^2)\n")
+    md.append("Not the launcher's setting (Testing/Scripts/sortlast_run.py passes"
+              " btl_vader_single_copy_mechanism none): the same runs under mpirun with"
+              " `--mca btl_vader_single_copy_mechanism cma`, which works in this container. The limit is"
+              " measured under the same flags (a single copy makes it cheaper too). Beside it the"
+              " launcher's rows from above.\n")
+    md.append("| scene | method | mode | CMA ms | CMA min ms | CMA limit ms | CMA ms / limit | CMA best / best |"
+              " none ms | none limit ms | none ms / limit |")
+    md.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in cma:
+        mode = mode_of(r)
+        base = next((b for b in rows if (b["scene"], b["size"], b["P"], b["method"]) ==
+                     (r["scene"], r["size"], r["P"], r["method"]) and b["method"] != "icet" and mode_of(b) == mode), None)
+        md.append("| %s | %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %s | %s | %s |" % (
+            r["scene"], r["method"], mode, r["ms"], r["ms_min"], r["limit_ms"], r["ratio_vs_limit"],
+            r["best_ratio_vs_limit"], "%.2f" % base["ms"] if base else "", "%.2f" % base["limit_ms"] if base else "",
+            "%.2f" % base["ratio_vs_limit"] if base else ""))
+json.dump({"rows": rows, "cma_rows": cma, "summary": summary, "cores": cores, "frames": frames},
           open(os.path.join(out, "compositor.json"), "w"), indent=1)
 open(os.path.join(out, "compositor.md"), "w").write("\n".join(md) + "\n")
 print("\n".join(md))
