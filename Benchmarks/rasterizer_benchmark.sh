@@ -87,6 +87,17 @@ for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
              f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
 L.append("")
+L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thread: stage ms x threads / triangles); "
+         "hidden = triangles the early depth test (HiZ, 8x8 tiles) skipped whole, of the rasterized:")
+L.append("")
+L.append("| scene | threads | transform | shade | setup | raster | total | rasterized | hidden |")
+L.append("|---|---|---|---|---|---|---|---|---|")
+for r in rows:
+    k = 1e6 * r["threads"] / r["triangles"]
+    L.append(f"| {r['scene']} | {r['threads']} | {r['transform_ms'] * k:.1f} | {r['shade_ms'] * k:.1f} | "
+             f"{r['setup_ms'] * k:.1f} | {r['raster_ms'] * k:.1f} | {r['ours_ms'] * k:.1f} | {r['rasterized']} | "
+             f"{r.get('hidden', 0)} |")
+L.append("")
 L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and raster; the setup "
          "column is the median of extra frames that run the setup once more alone (MeasureSetup), "
          "raster = the fused pass minus it. LP_NUM_THREADS=1 still gives llvmpipe its "
