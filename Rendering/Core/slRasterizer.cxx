@@ -551,12 +551,14 @@ SL_AVX512_BMI2 std::uint32_t ClassifyAvx512(const std::uint32_t* tri, std::uint3
 struct alignas(64) Batch16
 {
   std::int32_t E[3][16], Sx[3][16], Sy[3][16], Bias[3][16];
-  std::int32_t X0[16], X1[16], Y0[16], Y1[16];
+  std::int32_t X0[16], X1[16], Y0[16], Y1[16]; // rows clipped to the thread's band
+  std::int32_t MinY[16];                        // the box's first row (the depth plane's origin)
   float ZOrigin[16], DzDx[16], DzDy[16], InvA[16], IW[3][16];
   float ZNear[16]; // at most the depth of any fragment (HiZ test), clamped to [0, 1]
   float C0[4][16], D1[4][16], D2[4][16];
   std::uint32_t Rgba0[16];
   std::uint32_t Fast;   // lanes set up here (the rest of the live ones take the general path)
+  std::uint32_t Draw;   // of those, to draw in this thread's band (not hidden)
   std::uint32_t Flat;   // one colour
   std::uint32_t Hidden; // skipped by the HiZ test (not in Fast nor in the live mask returned)
   std::uint32_t Linear; // screen-linear colours
@@ -608,7 +610,7 @@ struct BatchView
   int X1() const { return B.X1[J]; }
   int Y0() const { return B.Y0[J]; }
   int Y1() const { return B.Y1[J]; }
-  int MinY() const { return B.Y0[J]; }
+  int MinY() const { return B.MinY[J]; }
   bool PhongFrame() const { return false; }
   bool Linear() const { return (B.Linear >> J) & 1u; }
   std::int32_t E(int k) const { return B.E[k][J]; }
@@ -646,7 +648,7 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
       ++target.Counter[i];
     }
     const float z = std::min(1.0f,
-      std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * 0.0f + b.DzDx[j] * 0.0f));
+      std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * static_cast<float>(y - b.MinY[j]) + b.DzDx[j] * 0.0f));
     if (!(z <= target.Depth[i]))
     {
       return false;
@@ -743,7 +745,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
   std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
-  int tilesY)
+  int tilesY, int bandY0, int bandY1)
 {
   Classified c;
   std::uint32_t live =
@@ -753,6 +755,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxX, c.MinX), lim);
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxY, c.MinY), lim);
   b.Fast = fast;
+  b.Draw = 0;
   b.Hidden = 0;
   if (!fast)
   {
@@ -787,10 +790,15 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     rgba[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
     _mm512_store_ps(b.IW[k], iw[k]);
   }
+  // this thread's rows of the box (one thread: all)
+  const __m512i by0 = _mm512_max_epi32(c.Py0, _mm512_set1_epi32(bandY0));
+  const __m512i by1 = _mm512_min_epi32(c.Py1, _mm512_set1_epi32(bandY1));
+  const __mmask16 draw = fast & _mm512_cmple_epi32_mask(by0, by1);
   _mm512_store_si512(b.X0, c.Px0);
   _mm512_store_si512(b.X1, c.Px1);
-  _mm512_store_si512(b.Y0, c.Py0);
-  _mm512_store_si512(b.Y1, c.Py1);
+  _mm512_store_si512(b.Y0, by0);
+  _mm512_store_si512(b.Y1, by1);
+  _mm512_store_si512(b.MinY, c.Py0);
   // edges (RasterTriangle's small path, int32)
   const __m512i cx = _mm512_add_epi32(_mm512_slli_epi32(c.Px0, RasterSubpixelBits),
     _mm512_set1_epi32(RasterSubpixelScale / 2));
@@ -810,7 +818,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
                                          _mm512_mullo_epi32(dy, _mm512_sub_epi32(cx, X[ka]))),
       bias);
     _mm512_store_si512(b.Bias[k], bias);
-    _mm512_store_si512(b.E[k], e);
+    // (at the first row drawn: E + (Y0 - MinY) Sy, exact in int32 as every row's)
+    _mm512_store_si512(b.E[k], _mm512_add_epi32(e, _mm512_mullo_epi32(_mm512_sub_epi32(by0, c.Py0),
+                                                   _mm512_slli_epi32(dx, RasterSubpixelBits))));
     _mm512_store_si512(b.Sx[k], _mm512_sub_epi32(izero, _mm512_slli_epi32(dy, RasterSubpixelBits)));
     _mm512_store_si512(b.Sy[k], _mm512_slli_epi32(dx, RasterSubpixelBits));
   }
@@ -881,9 +891,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
       // higher), no fragment can pass the depth test (GL_LEQUAL): dropped
       // here, without a branch per triangle.
       const __m512i tx0 = _mm512_srai_epi32(c.Px0, 3), tx1 = _mm512_srai_epi32(c.Px1, 3);
-      const __m512i ty0 = _mm512_srai_epi32(c.Py0, 3), ty1 = _mm512_srai_epi32(c.Py1, 3);
+      const __m512i ty0 = _mm512_srai_epi32(by0, 3), ty1 = _mm512_srai_epi32(by1, 3);
       const __m512i one = _mm512_set1_epi32(1);
-      __mmask16 test = fast & _mm512_cmplt_epi32_mask(tx1, _mm512_set1_epi32(tilesX)) &
+      __mmask16 test = draw & _mm512_cmplt_epi32_mask(tx1, _mm512_set1_epi32(tilesX)) &
         _mm512_cmplt_epi32_mask(ty1, _mm512_set1_epi32(tilesY)) &
         _mm512_cmple_epi32_mask(_mm512_sub_epi32(tx1, tx0), one) &
         _mm512_cmple_epi32_mask(_mm512_sub_epi32(ty1, ty0), one);
@@ -898,11 +908,12 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), tileMax, 4));
         const __mmask16 hidden = _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
         b.Hidden = hidden;
-        b.Fast = fast & ~hidden;
-        live &= ~static_cast<std::uint32_t>(hidden);
+        b.Draw = draw & ~hidden;
+        return live;
       }
     }
   }
+  b.Draw = draw;
   return live;
 }
 #endif
@@ -971,7 +982,7 @@ struct Rasterizer::Internals
   std::vector<std::vector<float>> TileMax; // per target (BatchTarget::TileMax)
   std::vector<std::vector<std::uint8_t>> TileDirty;
   std::vector<std::vector<std::uint32_t>> TileDirtyList;
-  void ClearTarget(int t);
+  void ClearTarget(int t, int y0, int y1);
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
@@ -1316,7 +1327,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     std::size_t ti = b - mb;
     const std::size_t tEnd = e - mb;
 #if SL_RASTER_AVX2
-    if (this->UseAvx512 && nrt == 1 && np < (1u << 30))
+    if (this->UseAvx512 && np < (1u << 30))
     {
       // 16 triangles at a time: drop the culled, rejected and empty ones
       // (counted there, same classification and order as below) without a
@@ -1331,24 +1342,31 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
         this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount };
       alignas(64) Batch16 setup;
+      // With bands (RasterThreads > 1) every thread walks every triangle:
+      // the 16-triangle classification and set-up statistics are thread
+      // 0's; the rest (path below) are counted by one thread each (mine).
+      std::size_t sink[3] = { 0, 0, 0 };
+      const bool counts = nrt == 1 || t == 0;
+      std::size_t& culled = counts ? td.Culled : sink[0];
+      std::size_t& rejected = counts ? td.Rejected : sink[1];
+      std::size_t& emptied = counts ? td.Empty : sink[2];
+      const int bandY0 = nrt > 1 ? t * this->RasterBandHeight : 0;
+      const int bandY1 = nrt > 1 ? std::min(this->Height, (t + 1) * this->RasterBandHeight) - 1 : this->Height - 1;
       for (; ti + 16 <= tEnd; ti += 16)
       {
-        std::uint32_t live, fast = 0;
+        std::uint32_t live, fast = 0, draw = 0;
         if (batch)
         {
           int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
           live = SetupBatch512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
-            mesh.BackfaceCulling, mesh.FrontfaceCulling, td.Culled, td.Rejected, td.Empty, setup,
-            this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY);
+            mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
+            this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY, bandY0,
+            bandY1);
           fast = setup.Fast;
-          td.Count += static_cast<std::size_t>(__builtin_popcount(fast | setup.Hidden));
+          draw = this->NoDraw ? 0u : setup.Draw;
+          td.Count += counts ? static_cast<std::size_t>(__builtin_popcount(fast)) : 0;
           td.Hidden += static_cast<std::size_t>(__builtin_popcount(setup.Hidden));
-          if (this->NoDraw)
-          {
-            live &= ~fast;
-            fast = 0;
-          }
           td.BoxX0 = box[0];
           td.BoxY0 = box[1];
           td.BoxX1 = box[2];
@@ -1357,8 +1375,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         else
         {
           live = ClassifyAvx512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
-            this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, td.Culled, td.Rejected,
-            td.Empty);
+            this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied);
         }
         while (live)
         {
@@ -1366,6 +1383,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           live &= live - 1;
           if ((fast >> j) & 1u)
           {
+            if (!((draw >> j) & 1u))
+              continue;
             if (bt.Counter)
               DrawBatch512<true>(setup, bt, j);
             else
@@ -1707,24 +1726,28 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   }
 }
 
-void Rasterizer::Internals::ClearTarget(int t)
+void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
 {
+  // rows [y0, y1); a thread's own buffers (t > 0 without bands) are cleared
+  // to depth 2 (no fragment) and their coverage counts to 0
   const Target& g = this->Targets[t];
-  const std::size_t n = static_cast<std::size_t>(this->Width) * this->Height;
-  std::memset(g.Color, 0, 4 * n);
-  std::fill(g.Depth, g.Depth + n, t == 0 ? 1.0f : 2.0f);
+  const bool own = t > 0 && this->RasterThreads == 1;
+  const std::size_t a = static_cast<std::size_t>(this->Width) * y0;
+  const std::size_t n = static_cast<std::size_t>(this->Width) * (y1 - y0);
+  std::memset(g.Color + 4 * a, 0, 4 * n);
+  std::fill(g.Depth + a, g.Depth + a + n, own ? 2.0f : 1.0f);
   if (g.Visibility)
   {
-    std::fill(g.Visibility, g.Visibility + n, 0u);
+    std::fill(g.Visibility + a, g.Visibility + a + n, 0u);
   }
-  if (t > 0 && g.Counter)
+  if (own && g.Counter)
   {
-    std::fill(g.Counter, g.Counter + n, 0u);
+    std::fill(g.Counter + a, g.Counter + a + n, 0u);
   }
   if (this->UseAvx512)
   {
     const std::size_t tiles = static_cast<std::size_t>(this->Width / 8) * (this->Height / 8);
-    this->TileMax[t].assign(tiles, t == 0 ? 1.0f : 2.0f);
+    this->TileMax[t].assign(tiles, own ? 2.0f : 1.0f);
     this->TileDirty[t].assign(tiles, 0);
     this->TileDirtyList[t].resize(tiles);
   }
@@ -2022,16 +2045,22 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   const auto t2 = Clock::now();
   st.ShadeMs = Ms(t1, t2);
 
-  // ---- setup + raster, fused, each thread on a contiguous range of
-  // triangles into its own buffers, then merged (see Targets). The band
-  // ownership machinery (RasterThreads > 1: every thread walks every
-  // triangle and draws its bands) is kept but off: it duplicated the setup.
-  I.RasterThreads = 1;
-  I.RasterBandHeight = std::max(1, scene.Height);
+  // ---- setup + raster, fused. Several threads: with AVX-512 (the
+  // 16-triangle setup is cheap) each thread walks every triangle and draws
+  // the rows of its band (RasterThreads, one band of RasterBandHeight rows,
+  // a multiple of 8, per thread) into the image: the HiZ tiles see every
+  // triangle in order, no buffer to clear or merge. Else each thread takes
+  // a contiguous range of triangles into its own buffers, then merged (see
+  // Targets). Both give what one thread gives.
   const std::size_t npix = image.NumberOfPixels();
   // a few thousand triangles per thread at least: each costs a buffer clear
   const int splits = static_cast<int>(std::max<std::size_t>(1,
     std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
+  const bool bands = splits > 1 && I.UseAvx512 &&
+    (options.ThreadSplit == RasterOptions::Split::Bands ||
+      (options.ThreadSplit == RasterOptions::Split::Auto && 2 * ntri <= npix));
+  I.RasterThreads = bands ? splits : 1;
+  I.RasterBandHeight = bands ? 8 * ((scene.Height + 8 * splits - 1) / (8 * splits)) : std::max(1, scene.Height);
   I.Threads.resize(nt);
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
@@ -2058,7 +2087,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   for (int t = 0; t < splits; ++t)
   {
     Internals::Target& g = I.Targets[t];
-    if (t == 0)
+    if (t == 0 || bands)
     {
       g.Color = image.Color.data();
       g.Depth = image.Depth.data();
@@ -2089,7 +2118,9 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   {
     // the same setup once more, drawing nothing, to time it alone
     I.NoDraw = true;
-    RunThreads(splits, [&](int t) { I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits); });
+    RunThreads(splits, [&](int t) {
+      I.SetupRange(t, bands ? 0 : ntri * t / splits, bands ? ntri : ntri * (t + 1) / splits);
+    });
     I.NoDraw = false;
     resetThreads();
     const auto tEnd = Clock::now();
@@ -2097,10 +2128,19 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     tSetup = tEnd;
   }
   RunThreads(splits, [&](int t) {
-    I.ClearTarget(t);
-    I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
+    if (bands)
+    {
+      const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
+      I.ClearTarget(t, std::min(y0, y1), y1);
+      I.SetupRange(t, 0, ntri);
+    }
+    else
+    {
+      I.ClearTarget(t, 0, scene.Height);
+      I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
+    }
   });
-  if (splits > 1)
+  if (splits > 1 && !bands)
   {
     RunThreads(splits, [&](int t) {
       I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);

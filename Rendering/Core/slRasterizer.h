@@ -26,9 +26,11 @@
 //              touch (HiZ: a per-tile maximum, exact after each batch, else
 //              higher; a lower bound of the triangle's fragment depths with
 //              its rounding margin; never with a CoverageCounter)
-//              (parallel: thread t draws the t-th contiguous range of
-//              triangles into its own buffers; a per-pixel merge in thread
-//              order with GL_LEQUAL then equals one thread drawing all)
+//              (parallel, RasterOptions::ThreadSplit: thread t draws the
+//              t-th contiguous range of triangles into its own buffers, a
+//              per-pixel merge in thread order with GL_LEQUAL then equals
+//              one thread drawing all; or, with AVX-512, every thread walks
+//              every triangle and draws the rows of its band, 8-row aligned)
 //   shade      Phong only: a deferred pass lights each covered pixel from the
 //              visibility buffer (triangle id + barycentrics) (parallel over bands)
 // Threads are std::thread, NumberOfThreads (0 = all cores; at most one per
@@ -83,6 +85,19 @@ struct RasterOptions
   // alone (RasterStats::SetupMs; RasterMs is then the rest of the fused
   // setup + raster pass). Off: SetupMs is 0 and RasterMs holds both.
   bool MeasureSetup = false;
+  // How several threads share the setup + raster (the image is the same):
+  // Ranges, each thread a contiguous range of triangles into its own
+  // buffers, merged per pixel; Bands (AVX-512 only, else Ranges), each
+  // thread every triangle, drawing the rows of its band; Auto: Bands when
+  // there are at most half as many triangles as pixels (the duplicated
+  // setup then costs less than the buffer clear and merge), else Ranges.
+  enum class Split : int
+  {
+    Auto = 0,
+    Ranges = 1,
+    Bands = 2
+  };
+  Split ThreadSplit = Split::Auto;
 };
 
 struct RasterStats

@@ -684,12 +684,17 @@ void TestThreadMergeOrder()
   RasterScene s = ScreenScene(w, h, pts, tri);
   s.Meshes[0].Colors = col.data();
   ImageRGBAZ ref;
+  RasterStats refStats;
   std::vector<std::uint32_t> refCount;
-  for (int threads = 1; threads <= 3; ++threads)
+  // 1 thread, then 2 and 3 as triangle ranges (merged), then as bands
+  for (int run = 0; run < 5; ++run)
   {
+    const int threads = run == 0 ? 1 : (run % 2 ? 2 : 3);
+    const RasterOptions::Split split = run < 3 ? RasterOptions::Split::Ranges : RasterOptions::Split::Bands;
     std::vector<std::uint32_t> count(static_cast<std::size_t>(w) * h, 0);
     RasterOptions o;
     o.NumberOfThreads = threads;
+    o.ThreadSplit = split;
     o.Shading = RasterShading::Gouraud;
     o.CoverageCounter = count.data();
     Rasterizer r;
@@ -698,6 +703,7 @@ void TestThreadMergeOrder()
     SL_CHECK(r.Render(s, o, im, &st));
     if (threads == 1)
     {
+      refStats = st;
       ref = im;
       refCount = count;
       std::size_t far = 0;
@@ -725,8 +731,18 @@ void TestThreadMergeOrder()
         : 0;
     }
     SL_CHECK(BoundsHintHolds(im));
-    std::printf("merge order: %d threads: %zu pixels differ from 1 thread\n", threads, diff);
-    SL_CHECK(diff == 0 && count == refCount);
+    // the statistics count each triangle once in either split
+    SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized && st.TrianglesEmpty == refStats.TrianglesEmpty &&
+      st.TrianglesCulled == refStats.TrianglesCulled && st.TrianglesRejected == refStats.TrianglesRejected &&
+      st.TrianglesClipped == refStats.TrianglesClipped && st.Threads == threads);
+    // and without the coverage counter (the HiZ test on)
+    o.CoverageCounter = nullptr;
+    ImageRGBAZ im2;
+    SL_CHECK(r.Render(s, o, im2));
+    const bool same2 = im2.Color == ref.Color && im2.Depth == ref.Depth;
+    std::printf("merge order: %d threads as %s: %zu pixels differ from 1 thread (%s without counter)\n", threads,
+      split == RasterOptions::Split::Bands ? "bands" : "ranges", diff, same2 ? "none" : "SOME");
+    SL_CHECK(diff == 0 && count == refCount && same2);
   }
 }
 
@@ -865,12 +881,18 @@ void TestHiZ()
   // one's buffer starts at depth 2), merged: the same bytes
   o.Simd = RasterSimd::Best;
   o.NumberOfThreads = 2;
-  ImageRGBAZ im2;
-  RasterStats st2;
-  SL_CHECK(r.Render(s, o, im2, &st2));
-  std::printf("hiz: 2 threads: %zu hidden, %s\n", st2.TrianglesHidden,
-    im2.Color == ref.Color && im2.Depth == ref.Depth ? "same bytes" : "DIFFERENT bytes");
-  SL_CHECK(st2.Threads == 2 && im2.Color == ref.Color && im2.Depth == ref.Depth);
+  for (RasterOptions::Split split : { RasterOptions::Split::Ranges, RasterOptions::Split::Bands })
+  {
+    o.ThreadSplit = split;
+    ImageRGBAZ im2;
+    RasterStats st2;
+    SL_CHECK(r.Render(s, o, im2, &st2));
+    std::printf("hiz: 2 threads as %s: %zu hidden, %zu rasterized, %s\n",
+      split == RasterOptions::Split::Bands ? "bands" : "ranges", st2.TrianglesHidden, st2.TrianglesRasterized,
+      im2.Color == ref.Color && im2.Depth == ref.Depth ? "same bytes" : "DIFFERENT bytes");
+    SL_CHECK(st2.Threads == 2 && im2.Color == ref.Color && im2.Depth == ref.Depth &&
+      st2.TrianglesRasterized == refStats.TrianglesRasterized);
+  }
 }
 
 int main()
