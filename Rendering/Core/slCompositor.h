@@ -139,9 +139,11 @@ protected:
   /// Makes this rank's own image canonical now (inactive pixels ->
   /// background; only inside the image's bounds hint when the outside is
   /// known to be the background already), so that later sparse merges into
-  /// it need no final canonicalisation (MergeFinal degrades to Merge). For a
-  /// rank that would otherwise wait: rank 0 calls it before its first
-  /// receive. Idempotent within a frame.
+  /// it need no final canonicalisation (MergeFinal degrades to Merge). Only
+  /// for a rank that would otherwise wait (the dynamic-pairing root while
+  /// other pairs merge; P = 1): where the sender is ready at once, the pass
+  /// would delay it (a send blocks until the receive), so MergeFinal
+  /// canonicalises chunk by chunk instead. Idempotent within a frame.
   void CanonicalizeOwn();
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
