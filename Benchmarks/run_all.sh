@@ -2,7 +2,7 @@
 # Every benchmark, one command, and the report:
 #   Benchmarks/run_all.sh [build-dir] [--quick] [--skip-components]
 # build-dir (default: build/) is built first when it holds no plugin.
-# Full: ~25 minutes on the 2-core machine; --quick: ~5 minutes (fewer frames and
+# Full: ~15 minutes on the 2-core machine; --quick: ~5 minutes (fewer frames and
 # ranks, smaller tops, the component benchmarks not re-run: the report then
 # shows their last result files marked as NOT measured in this run).
 # --skip-components: the suite's own measurements only (same marking).
