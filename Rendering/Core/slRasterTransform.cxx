@@ -71,6 +71,30 @@ bool Invert3(const double m[9], double inv[9])
   inv[8] = (m[0] * m[4] - m[1] * m[3]) * id;
   return true;
 }
+
+// What both vertex-transform loops (AVX-512 and scalar) derive once per mesh
+// and frame: the actor colour packed as Rgba stores it, the guard band in
+// units of clip w, and whether the model-view has no projective row.
+struct TransformConstants
+{
+  std::uint32_t Constant;
+  double Gx, Gy;
+  bool AffineMV;
+};
+
+TransformConstants MakeTransformConstants(
+  const RasterMesh& mesh, const double* MV, int width, int height)
+{
+  TransformConstants k;
+  k.Constant = static_cast<std::uint32_t>(mesh.Color[0]) |
+    (static_cast<std::uint32_t>(mesh.Color[1]) << 8) |
+    (static_cast<std::uint32_t>(mesh.Color[2]) << 16) |
+    (static_cast<std::uint32_t>(mesh.Color[3]) << 24);
+  k.Gx = RasterGuardBandPixels / std::max(1, width);
+  k.Gy = RasterGuardBandPixels / std::max(1, height);
+  k.AffineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
+  return k;
+}
 } // namespace
 
 std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height)
@@ -275,13 +299,7 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
   const double* MV = frame.ModelView;
   const double* C = frame.ClipMatrix;
   const float* NM = frame.NormalMatrix;
-  const std::uint32_t constant = static_cast<std::uint32_t>(mesh.Color[0]) |
-    (static_cast<std::uint32_t>(mesh.Color[1]) << 8) |
-    (static_cast<std::uint32_t>(mesh.Color[2]) << 16) |
-    (static_cast<std::uint32_t>(mesh.Color[3]) << 24);
-  const double gx = RasterGuardBandPixels / std::max(1, width);
-  const double gy = RasterGuardBandPixels / std::max(1, height);
-  const bool affineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
+  const auto [constant, gx, gy, affineMV] = MakeTransformConstants(mesh, MV, width, height);
   __m512d mv[16], c[16];
   for (int k = 0; k < 16; ++k)
   {
@@ -442,13 +460,7 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
   const double* MV = frame.ModelView;
   const double* C = frame.ClipMatrix;
   const float* NM = frame.NormalMatrix;
-  const std::uint32_t constant = static_cast<std::uint32_t>(mesh.Color[0]) |
-    (static_cast<std::uint32_t>(mesh.Color[1]) << 8) |
-    (static_cast<std::uint32_t>(mesh.Color[2]) << 16) |
-    (static_cast<std::uint32_t>(mesh.Color[3]) << 24);
-  const double gx = RasterGuardBandPixels / std::max(1, width);
-  const double gy = RasterGuardBandPixels / std::max(1, height);
-  const bool affineMV = MV[12] == 0 && MV[13] == 0 && MV[14] == 0 && MV[15] == 1;
+  const auto [constant, gx, gy, affineMV] = MakeTransformConstants(mesh, MV, width, height);
   for (std::size_t i = begin; i < end; ++i)
   {
     const std::size_t o = frame.VertexBase + i;

@@ -188,6 +188,41 @@ double MeasuredPixelError(const Projector& pr, const double c[3], double r, int 
   }
   return worst;
 }
+
+// A random screen-tolerance case: a camera anywhere (parallel every fourth
+// trial) and an atom in front of it, also off axis and near the eye, with a
+// random radius and pixel tolerance; placement alternates per trial.
+struct ScreenCase
+{
+  sortlast::SphereCamera Cam;
+  double C[3];
+  double R, Tol;
+  sortlast::SpherePlacement Placement;
+};
+
+ScreenCase RandomScreenCase(std::mt19937& g, int trial)
+{
+  std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
+  ScreenCase sc;
+  sortlast::SphereCamera& cam = sc.Cam;
+  for (int k = 0; k < 3; ++k)
+  {
+    cam.Position[k] = 30 * u(g);
+    cam.FocalPoint[k] = 30 * u(g);
+  }
+  cam.ViewAngle = 20 + 40 * (u(g) + 1);
+  cam.ViewportHeight = 300 + 500 * (u(g) + 1);
+  cam.Parallel = trial % 4 == 3;
+  cam.ParallelScale = 5 + 20 * (u(g) + 1);
+  const Projector pr(cam);
+  const double depth = 3 + 60 * (u(g) + 1);
+  for (int k = 0; k < 3; ++k)
+    sc.C[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
+  sc.R = std::pow(10.0, lr(g));
+  sc.Tol = std::pow(10.0, lp(g));
+  sc.Placement = trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+  return sc;
+}
 }
 
 int main()
@@ -388,31 +423,16 @@ int main()
   // near the eye), perspective and parallel.
   {
     std::mt19937 g(9);
-    std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
     int checked = 0, levelsSeen[7] = {};
     double tightest = 0;
     for (int trial = 0; trial < 400; ++trial)
     {
-      sortlast::SphereCamera cam;
-      for (int k = 0; k < 3; ++k)
-      {
-        cam.Position[k] = 30 * u(g);
-        cam.FocalPoint[k] = 30 * u(g);
-      }
-      cam.ViewAngle = 20 + 40 * (u(g) + 1);
-      cam.ViewportHeight = 300 + 500 * (u(g) + 1);
-      cam.Parallel = trial % 4 == 3;
-      cam.ParallelScale = 5 + 20 * (u(g) + 1);
+      const ScreenCase sc = RandomScreenCase(g, trial);
+      const sortlast::SphereCamera& cam = sc.Cam;
       const Projector pr(cam);
-      // An atom inside the view frustum-ish: along the view direction, off axis.
-      const double depth = 3 + 60 * (u(g) + 1);
-      double c[3];
-      for (int k = 0; k < 3; ++k)
-        c[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
-      const double r = std::pow(10.0, lr(g));
-      const double tol = std::pow(10.0, lp(g));
-      const auto placement =
-        trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+      const double* c = sc.C;
+      const double r = sc.R, tol = sc.Tol;
+      const auto placement = sc.Placement;
       bool met = false;
       const int l = sortlast::LevelForPixelTolerance(cam, c, r, tol, 6, &met, placement);
       if (!met)
@@ -556,30 +576,16 @@ int main()
   {
     const int lo = sortlast::MinMeshIndex(geo);
     std::mt19937 g(19);
-    std::uniform_real_distribution<double> u(-1, 1), lr(-1, 0.5), lp(-1, 0.3);
     int checked = 0;
     double tightest = 0;
     for (int trial = 0; trial < 200; ++trial)
     {
-      sortlast::SphereCamera cam;
-      for (int k = 0; k < 3; ++k)
-      {
-        cam.Position[k] = 30 * u(g);
-        cam.FocalPoint[k] = 30 * u(g);
-      }
-      cam.ViewAngle = 20 + 40 * (u(g) + 1);
-      cam.ViewportHeight = 300 + 500 * (u(g) + 1);
-      cam.Parallel = trial % 4 == 3;
-      cam.ParallelScale = 5 + 20 * (u(g) + 1);
+      const ScreenCase sc = RandomScreenCase(g, trial);
+      const sortlast::SphereCamera& cam = sc.Cam;
       const Projector pr(cam);
-      const double depth = 3 + 60 * (u(g) + 1);
-      double c[3];
-      for (int k = 0; k < 3; ++k)
-        c[k] = cam.Position[k] + depth * pr.W[k] + 0.4 * depth * (u(g) * pr.R[k] + u(g) * pr.U[k]);
-      const double r = std::pow(10.0, lr(g));
-      const double tol = std::pow(10.0, lp(g));
-      const auto placement =
-        trial % 2 ? sortlast::SpherePlacement::Balanced : sortlast::SpherePlacement::Inscribed;
+      const double* c = sc.C;
+      const double r = sc.R, tol = sc.Tol;
+      const auto placement = sc.Placement;
       bool met = false;
       const int f = sortlast::LevelForPixelTolerance(cam, c, r, tol, 5, &met, placement, geo);
       if (!met)
