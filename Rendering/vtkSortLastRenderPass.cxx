@@ -487,7 +487,13 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren, bool
       // a silhouette), just in front of the background. Both moved nearer by
       // P - rank ulps, so that two ranks' equal depths do not tie (the colour
       // tie rule would decide each ID pass on its own and mix ids and ranks).
-      if (!in.Rasterizer->Render(ren, width, height, in.SurfaceDepth))
+      // Rasterized once per capture: at its first pass (the actor pass) or
+      // when the size changed; the later ID passes share camera and geometry.
+      vtkHardwareSelector* selector = ren->GetSelector();
+      const bool firstPass =
+        !selector || selector->GetCurrentPass() == vtkHardwareSelector::ACTOR_PASS;
+      if ((firstPass || in.SurfaceDepth.Width != width || in.SurfaceDepth.Height != height) &&
+        !in.Rasterizer->Render(ren, width, height, in.SurfaceDepth))
       {
         in.SurfaceDepth.Resize(width, height);
         const std::uint8_t none[4] = { 0, 0, 0, 0 };

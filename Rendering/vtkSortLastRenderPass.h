@@ -137,7 +137,8 @@ public:
   /// render. Call it from the selector's
   /// SavePixelBuffer() (vtkSortLastHardwareSelector does). idDepth false:
   /// the ID passes carry no depth (point selection); each rank's ID pixels
-  /// then take the depth of its own rasterized surface (one extra raster).
+  /// then take the depth of its own rasterized surface (one extra raster per
+  /// selection, at its actor pass).
   void CompositeSelectionFramebuffer(vtkRenderer* ren, bool idDepth = true);
 
   /// The rasterizer and compositor, for settings not forwarded here.

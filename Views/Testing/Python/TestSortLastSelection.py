@@ -7,10 +7,10 @@ depth, and the stock view in ParaView 5.11 then keeps only one rank's points
 (measured at np 2: rank 1's, none in the left part). SortLast gives each
 rank's ID pixels the depth of its own rasterized surface, so the nearest
 rank wins as in one z-buffer (measured, whole / left / middle / right:
-np 1 5381 / 1784 / 1911 / 1802 points, np 2 5371 / 1785 / 1974 / 1730, one
-of them with no rank). There is no exact reference for that, so it is
-checked to select points on every rank with at least 200 cells selected in
-the rectangle, and at least as many points as the stock view.
+np 1 5381 / 1784 / 1911 / 1802 points, np 2 5371 / 1784 / 1974 / 1730).
+There is no exact reference for that, so it is checked to select points on
+every rank with at least 200 cells selected in the rectangle, none without a
+rank, and at least as many points as the stock view.
 """
 import os
 
@@ -104,6 +104,8 @@ for name, select in (("cells", SelectSurfaceCells), ("points", SelectSurfacePoin
                       "stock view's %s" % (name, rect, summary([o]), summary([s_])))
         elif rank == 0:
             cell_ranks = set(p for p, v in cells[i][0].items() if len(v) >= 200)
+            slt.check(-1 not in o[0], "points, rectangle %s: SortLast %s has points with no "
+                      "rank" % (rect, summary([o])))
             slt.check(cell_ranks <= set(o[0].keys()) and o[1] >= s_[1],
                       "points, rectangle %s: SortLast %s should have points on ranks %s "
                       "(those with >= 200 of its cells) and no fewer than the stock view's %s" %
