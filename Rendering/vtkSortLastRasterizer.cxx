@@ -643,6 +643,7 @@ bool vtkSortLastRasterizer::RenderScene(
   this->NumberOfRejectedTriangles = this->NumberOfCulledTriangles = 0;
   this->NumberOfRasterizedTriangles = 0;
   this->NumberOfHiddenTriangles = 0;
+  this->DrawnInReverse = false;
   this->TransformTime = this->SetupTime = this->RasterTime = 0;
   this->ShadeTime = this->TotalTime = 0;
   if (scene.Width <= 0 || scene.Height <= 0)
@@ -667,6 +668,7 @@ bool vtkSortLastRasterizer::RenderScene(
   this->NumberOfCulledTriangles = static_cast<vtkIdType>(st.TrianglesCulled + st.TrianglesEmpty);
   this->NumberOfRasterizedTriangles = static_cast<vtkIdType>(st.TrianglesRasterized);
   this->NumberOfHiddenTriangles = static_cast<vtkIdType>(st.TrianglesHidden);
+  this->DrawnInReverse = st.Reversed;
   this->TransformTime = st.TransformMs;
   this->SetupTime = st.SetupMs;
   this->RasterTime = st.RasterMs;
@@ -685,6 +687,7 @@ void vtkSortLastRasterizer::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfTriangles: " << this->NumberOfTriangles << "\n";
   os << indent << "NumberOfRasterizedTriangles: " << this->NumberOfRasterizedTriangles << "\n";
   os << indent << "NumberOfHiddenTriangles: " << this->NumberOfHiddenTriangles << "\n";
+  os << indent << "DrawnInReverse: " << this->DrawnInReverse << "\n";
   os << indent << "NumberOfSkippedProps: " << this->NumberOfSkippedProps << "\n";
   os << indent << "Times (ms): convert " << this->ConvertTime << ", transform "
      << this->TransformTime << ", setup " << this->SetupTime << ", raster " << this->RasterTime

@@ -132,6 +132,10 @@ public:
   /// Of the rasterized: skipped whole by the early depth test (behind every
   /// 8 x 8 tile they touch; same image), see sortlast::RasterStats.
   vtkGetMacro(NumberOfHiddenTriangles, vtkIdType);
+  /// Whether the last Render drew the triangles last to first (with GL_LESS:
+  /// the same image; chosen when the sequence runs away from the camera, so
+  /// the early depth test hides more), see sortlast::RasterOptions::DrawOrder.
+  vtkGetMacro(DrawnInReverse, bool);
   /// Props of the last Render that were not drawn (translucent, 2D, volumes,
   /// non-surface representations, mappers without polygonal input).
   vtkGetMacro(NumberOfSkippedProps, int);
@@ -165,6 +169,7 @@ protected:
   vtkIdType NumberOfCulledTriangles = 0;
   vtkIdType NumberOfRasterizedTriangles = 0;
   vtkIdType NumberOfHiddenTriangles = 0;
+  bool DrawnInReverse = false;
   int NumberOfSkippedProps = 0;
   double ConvertTime = 0;
   double TransformTime = 0;

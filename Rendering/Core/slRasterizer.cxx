@@ -125,7 +125,8 @@ struct SmallArgs
   std::uint32_t Rgba0, Vis;
 };
 
-template <int Mode, bool Count>
+// Less: the depth test is GL_LESS (reverse drawing order), else GL_LEQUAL.
+template <int Mode, bool Count, bool Less>
 __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
 {
   // Everything in locals: the masked stores below would otherwise make the
@@ -188,7 +189,7 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
       __m256 z = _mm256_add_ps(zrow, _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(xi)));
       z = _mm256_min_ps(_mm256_max_ps(z, zero), one);
       const __m256 d = _mm256_maskload_ps(depth + i, cov);
-      const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, _CMP_LE_OQ)), cov);
+      const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ)), cov);
       _mm256_maskstore_ps(depth + i, pass, z);
       int* cp = reinterpret_cast<int*>(color + 4 * i);
       if (Mode != 2 && phongFrame)
@@ -285,7 +286,7 @@ SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
 
 // A reads the triangle: SmallView (one SmallArgs) or BatchView (lane j of a
 // 16-triangle setup batch, Batch16).
-template <int Mode, bool Count, int LW, class A>
+template <int Mode, bool Count, bool Less, int LW, class A>
 SL_AVX512 inline bool RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
@@ -355,7 +356,7 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(dzdx, _mm512_cvtepi32_ps(xi)));
       z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
       const __m512 d = LoadBlock<LW>(depth + i, W, cov);
-      const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, _CMP_LE_OQ);
+      const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
       StoreBlock<LW>(depth + i, W, pass, z);
       anyPass |= pass;
       if (!pass)
@@ -429,10 +430,10 @@ struct SmallView
   std::uint32_t Rgba0() const { return S.Rgba0; }
 };
 
-template <int Mode, bool Count, int LW>
+template <int Mode, bool Count, bool Less, int LW>
 SL_AVX512 void RasterSmall512(const SmallArgs& args)
 {
-  RasterSmall512Impl<Mode, Count, LW>(SmallView{ args });
+  RasterSmall512Impl<Mode, Count, Less, LW>(SmallView{ args });
 }
 
 // The first tests of SetupRange for 16 triangles: bad index or NaN vertex
@@ -629,7 +630,7 @@ struct BatchView
 };
 
 // Draws lane j of b; returns whether a fragment passed the depth test.
-template <bool Count>
+template <bool Count, bool Less>
 SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& target, int j)
 {
   const BatchView v{ b, target, j };
@@ -649,7 +650,7 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
     }
     const float z = std::min(1.0f,
       std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * static_cast<float>(y - b.MinY[j]) + b.DzDx[j] * 0.0f));
-    if (!(z <= target.Depth[i]))
+    if (Less ? !(z < target.Depth[i]) : !(z <= target.Depth[i]))
     {
       return false;
     }
@@ -684,29 +685,29 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
   if ((b.Flat >> j) & 1u)
   {
     if (w <= 4)
-      return RasterSmall512Impl<0, Count, 4>(v);
+      return RasterSmall512Impl<0, Count, Less, 4>(v);
     else if (w <= 8)
-      return RasterSmall512Impl<0, Count, 8>(v);
+      return RasterSmall512Impl<0, Count, Less, 8>(v);
     else
-      return RasterSmall512Impl<0, Count, 16>(v);
+      return RasterSmall512Impl<0, Count, Less, 16>(v);
   }
   else
   {
     if (w <= 4)
-      return RasterSmall512Impl<1, Count, 4>(v);
+      return RasterSmall512Impl<1, Count, Less, 4>(v);
     else if (w <= 8)
-      return RasterSmall512Impl<1, Count, 8>(v);
+      return RasterSmall512Impl<1, Count, Less, 8>(v);
     else
-      return RasterSmall512Impl<1, Count, 16>(v);
+      return RasterSmall512Impl<1, Count, Less, 16>(v);
   }
 }
 
-template <bool Count>
+template <bool Count, bool Less>
 SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
 {
   const int tx0 = b.X0[j] >> 3, tx1 = b.X1[j] >> 3, ty0 = b.Y0[j] >> 3, ty1 = b.Y1[j] >> 3;
   const bool hiz = !Count && target.TileMax && tx1 < target.TilesX && ty1 < target.TilesY;
-  if (DrawBatchPixels<Count>(b, target, j) && hiz)
+  if (DrawBatchPixels<Count, Less>(b, target, j) && hiz)
   {
     // recomputed once per batch (FlushTiles): neighbours share tiles
     for (int ty = ty0; ty <= ty1; ++ty)
@@ -745,7 +746,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
   std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
-  int tilesY, int bandY0, int bandY1)
+  int tilesY, int bandY0, int bandY1, bool less)
 {
   Classified c;
   std::uint32_t live =
@@ -889,7 +890,8 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
       // HiZ, for boxes within 2 x 2 whole tiles: behind the farthest depth
       // of each tile (as it was before this batch: stale maxima are only
       // higher), no fragment can pass the depth test (GL_LEQUAL): dropped
-      // here, without a branch per triangle.
+      // here, without a branch per triangle. With GL_LESS (reverse order)
+      // also when the bound equals the tile's farthest depth.
       const __m512i tx0 = _mm512_srai_epi32(c.Px0, 3), tx1 = _mm512_srai_epi32(c.Px1, 3);
       const __m512i ty0 = _mm512_srai_epi32(by0, 3), ty1 = _mm512_srai_epi32(by1, 3);
       const __m512i one = _mm512_set1_epi32(1);
@@ -906,7 +908,8 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx1), tileMax, 4));
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx0), tileMax, 4));
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), tileMax, 4));
-        const __mmask16 hidden = _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
+        const __mmask16 hidden = less ? _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GE_OQ)
+                                      : _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
         b.Hidden = hidden;
         b.Draw = draw & ~hidden;
         return live;
@@ -956,6 +959,10 @@ struct Rasterizer::Internals
   // triangle, and the stores stalled on forwarding).
   int RasterThreads = 1, RasterBandHeight = 32;
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
+  // Draw the triangles last to first with GL_LESS (RasterOptions::DrawOrder):
+  // every target's depth is then cleared to 2 (a fragment at depth 1 must
+  // pass), set back to 1 after drawing (FinishReverse).
+  bool Reverse = false;
   // Where thread t draws. Thread 0 draws into the output image; with more
   // threads, thread t takes the t-th contiguous range of triangles (in
   // submission order) and draws it into its own buffers (Extras), cleared to
@@ -983,6 +990,8 @@ struct Rasterizer::Internals
   std::vector<std::vector<std::uint8_t>> TileDirty;
   std::vector<std::vector<std::uint32_t>> TileDirtyList;
   void ClearTarget(int t, int y0, int y1);
+  void FinishReverse(int y0, int y1);
+  bool ChooseReverse(std::size_t ntri) const;
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
@@ -1123,8 +1132,14 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
   // every RasterThreads-th one (mine), so the sums are the frame's.
   const int nrt = this->RasterThreads;
   int rr = static_cast<int>(gbegin % static_cast<std::size_t>(nrt));
-  for (std::size_t mi = 0; mi < scene.Meshes.size(); ++mi)
+  // Reverse: the triangles of [gbegin, gend) last to first (meshes too),
+  // drawn with GL_LESS (see Render). The statistics' round robin (mine)
+  // only needs every thread to walk the same sequence.
+  const bool reverse = this->Reverse;
+  const std::size_t nmesh = scene.Meshes.size();
+  for (std::size_t mk = 0; mk < nmesh; ++mk)
   {
+    const std::size_t mi = reverse ? nmesh - 1 - mk : mk;
     const RasterMesh& mesh = scene.Meshes[mi];
     const RasterMeshFrame& fr = this->Frames[mi];
     const std::size_t mb = fr.TriangleBase;
@@ -1301,8 +1316,9 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         pu[i] = cu ? static_cast<float>(cv.B[0] * cu[ix[0]] + cv.B[1] * cu[ix[1]] + cv.B[2] * cu[ix[2]])
                    : 0.0f;
       }
-      for (int i = 1; i + 1 < cn; ++i)
+      for (int q = 1; q + 1 < cn; ++q)
       {
+        const int i = reverse ? cn - 1 - q : q;
         const int s[3] = { 0, i, i + 1 };
         std::int32_t fx[3], fy[3];
         float z[3], iw[3], uu[3];
@@ -1325,7 +1341,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       }
     };
     std::size_t ti = b - mb;
-    const std::size_t tEnd = e - mb;
+    std::size_t tEnd = e - mb;
 #if SL_RASTER_AVX2
     if (this->UseAvx512 && np < (1u << 30))
     {
@@ -1352,17 +1368,25 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       std::size_t& emptied = counts ? td.Empty : sink[2];
       const int bandY0 = nrt > 1 ? t * this->RasterBandHeight : 0;
       const int bandY1 = nrt > 1 ? std::min(this->Height, (t + 1) * this->RasterBandHeight) - 1 : this->Height - 1;
-      for (; ti + 16 <= tEnd; ti += 16)
+      const bool less = reverse;
+      // forward: [ti, ti + 16) from ti up; reverse: [tEnd - 16, tEnd) from
+      // tEnd down, lanes last to first
+      while (ti + 16 <= tEnd)
       {
+        const std::size_t tb = reverse ? tEnd - 16 : ti;
+        if (reverse)
+          tEnd -= 16;
+        else
+          ti += 16;
         std::uint32_t live, fast = 0, draw = 0;
         if (batch)
         {
           int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
-          live = SetupBatch512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
+          live = SetupBatch512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
             this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY, bandY0,
-            bandY1);
+            bandY1, less);
           fast = setup.Fast;
           draw = this->NoDraw ? 0u : setup.Draw;
           td.Count += counts ? static_cast<std::size_t>(__builtin_popcount(fast)) : 0;
@@ -1374,25 +1398,25 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         }
         else
         {
-          live = ClassifyAvx512(mesh.Triangles + 3 * ti, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
+          live = ClassifyAvx512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied);
         }
         while (live)
         {
-          const int j = __builtin_ctz(live);
-          live &= live - 1;
+          const int j = reverse ? 31 - __builtin_clz(live) : __builtin_ctz(live);
+          live &= ~(1u << j);
           if ((fast >> j) & 1u)
           {
             if (!((draw >> j) & 1u))
               continue;
             if (bt.Counter)
-              DrawBatch512<true>(setup, bt, j);
+              less ? DrawBatch512<true, true>(setup, bt, j) : DrawBatch512<true, false>(setup, bt, j);
             else
-              DrawBatch512<false>(setup, bt, j);
+              less ? DrawBatch512<false, true>(setup, bt, j) : DrawBatch512<false, false>(setup, bt, j);
           }
           else
           {
-            one(ti + j);
+            one(tb + j);
           }
         }
         if (dirtyCount)
@@ -1402,9 +1426,19 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       }
     }
 #endif
-    for (; ti < tEnd; ++ti)
+    if (reverse)
     {
-      one(ti);
+      while (tEnd > ti)
+      {
+        one(--tEnd);
+      }
+    }
+    else
+    {
+      for (; ti < tEnd; ++ti)
+      {
+        one(ti);
+      }
     }
   }
 }
@@ -1490,14 +1524,14 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       {
         const int w = tri.MaxX - tri.MinX + 1;
         if (w <= 4)
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 4>(a);
+          (this->Reverse ? RasterSmall512<Mode == 2 ? 1 : Mode, Count, true, 4> : RasterSmall512<Mode == 2 ? 1 : Mode, Count, false, 4>)(a);
         else if (w <= 8)
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 8>(a);
+          (this->Reverse ? RasterSmall512<Mode == 2 ? 1 : Mode, Count, true, 8> : RasterSmall512<Mode == 2 ? 1 : Mode, Count, false, 8>)(a);
         else
-          RasterSmall512<Mode == 2 ? 1 : Mode, Count, 16>(a);
+          (this->Reverse ? RasterSmall512<Mode == 2 ? 1 : Mode, Count, true, 16> : RasterSmall512<Mode == 2 ? 1 : Mode, Count, false, 16>)(a);
         return;
       }
-      RasterSmallAvx2<Mode, Count>(a);
+      (this->Reverse ? RasterSmallAvx2<Mode, Count, true> : RasterSmallAvx2<Mode, Count, false>)(a);
       return;
     }
   }
@@ -1558,6 +1592,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
   // (small or screen-parallel triangles): no per-pixel division.
   const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
   const bool linear = wmax <= wmin * 1.005f;
+  const bool less = this->Reverse;
   // One covered fragment at (x, y) with edge values f1, f2 (biased).
   auto fragment = [&](int x, int y, std::int64_t f1, std::int64_t f2) {
     const std::size_t i = static_cast<std::size_t>(y) * W + x;
@@ -1568,7 +1603,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     const float z = std::min(1.0f,
       std::max(0.0f,
         tri.ZOrigin + tri.DzDy * static_cast<float>(y - tri.MinY) + dzdx * static_cast<float>(x - x0)));
-    if (!(z <= depth[i]))
+    if (less ? !(z < depth[i]) : !(z <= depth[i]))
     {
       return;
     }
@@ -1731,7 +1766,7 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
   // rows [y0, y1); a thread's own buffers (t > 0 without bands) are cleared
   // to depth 2 (no fragment) and their coverage counts to 0
   const Target& g = this->Targets[t];
-  const bool own = t > 0 && this->RasterThreads == 1;
+  const bool own = (t > 0 && this->RasterThreads == 1) || this->Reverse;
   const std::size_t a = static_cast<std::size_t>(this->Width) * y0;
   const std::size_t n = static_cast<std::size_t>(this->Width) * (y1 - y0);
   std::memset(g.Color + 4 * a, 0, 4 * n);
@@ -1740,7 +1775,7 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
   {
     std::fill(g.Visibility + a, g.Visibility + a + n, 0u);
   }
-  if (own && g.Counter)
+  if (t > 0 && this->RasterThreads == 1 && g.Counter)
   {
     std::fill(g.Counter + a, g.Counter + a + n, 0u);
   }
@@ -1751,6 +1786,68 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
     this->TileDirty[t].assign(tiles, 0);
     this->TileDirtyList[t].resize(tiles);
   }
+}
+
+void Rasterizer::Internals::FinishReverse(int y0, int y1)
+{
+  // rows [y0, y1) of the image: depth 2 (no fragment) back to the clear value 1
+  float* d = this->Targets[0].Depth;
+  const std::size_t a = static_cast<std::size_t>(this->Width) * y0;
+  const std::size_t b = static_cast<std::size_t>(this->Width) * y1;
+  for (std::size_t i = a; i < b; ++i)
+  {
+    d[i] = d[i] > 1.0f ? 1.0f : d[i];
+  }
+}
+
+bool Rasterizer::Internals::ChooseReverse(std::size_t ntri) const
+{
+  // Is the end of the triangle sequence nearer the camera than its start?
+  // (Then drawing it last to first is closer to front to back, and the HiZ
+  // test hides more.) The mean window depth of the inside vertices of 256
+  // evenly spaced triangles, first half against second half.
+  constexpr std::size_t S = 256;
+  if (ntri < 2 * S)
+  {
+    return false;
+  }
+  const RasterScene& scene = *this->Scene;
+  double sum[2] = { 0, 0 };
+  std::size_t cnt[2] = { 0, 0 };
+  std::size_t mi = 0;
+  for (std::size_t s = 0; s < S; ++s)
+  {
+    const std::size_t g = ntri * (2 * s + 1) / (2 * S);
+    while (mi + 1 < scene.Meshes.size() && g >= this->Frames[mi].TriangleBase + scene.Meshes[mi].NumberOfTriangles)
+    {
+      ++mi;
+    }
+    const RasterMesh& mesh = scene.Meshes[mi];
+    const RasterMeshFrame& fr = this->Frames[mi];
+    if (fr.Rejected || g < fr.TriangleBase || g >= fr.TriangleBase + mesh.NumberOfTriangles)
+    {
+      continue;
+    }
+    const std::uint32_t* ix = mesh.Triangles + 3 * (g - fr.TriangleBase);
+    for (int k = 0; k < 3; ++k)
+    {
+      if (ix[k] >= mesh.NumberOfPoints)
+      {
+        continue;
+      }
+      const std::size_t v = fr.VertexBase + ix[k];
+      if ((this->V.Outcode[v] & (OutNaN | OutRejectMask | OutClipMask)) == 0)
+      {
+        sum[2 * s / S] += this->V.WindowZ[v];
+        ++cnt[2 * s / S];
+      }
+    }
+  }
+  if (cnt[0] < S / 4 || cnt[1] < S / 4)
+  {
+    return false;
+  }
+  return sum[1] / static_cast<double>(cnt[1]) < sum[0] / static_cast<double>(cnt[0]);
 }
 
 #if SL_RASTER_AVX2
@@ -2045,6 +2142,15 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   const auto t2 = Clock::now();
   st.ShadeMs = Ms(t1, t2);
 
+  // ---- drawing order. Triangles last to first with a strict depth test
+  // (GL_LESS) leave exactly what first to last with GL_LEQUAL leaves: in
+  // both, a pixel keeps the last triangle (in submission order) of those of
+  // its smallest fragment depth, with that depth. So the order nearer front
+  // to back may be chosen (more of the HiZ test's hiding; same bytes).
+  I.Reverse = options.DrawOrder == RasterOptions::Order::Reverse ||
+    (options.DrawOrder == RasterOptions::Order::Auto && I.ChooseReverse(ntri));
+  st.Reversed = I.Reverse;
+
   // ---- setup + raster, fused. Several threads: with AVX-512 (the
   // 16-triangle setup is cheap) each thread walks every triangle and draws
   // the rows of its band (RasterThreads, one band of RasterBandHeight rows,
@@ -2133,17 +2239,31 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
       I.ClearTarget(t, std::min(y0, y1), y1);
       I.SetupRange(t, 0, ntri);
+      if (I.Reverse)
+      {
+        I.FinishReverse(std::min(y0, y1), y1);
+      }
     }
     else
     {
       I.ClearTarget(t, 0, scene.Height);
       I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
+      if (I.Reverse && splits == 1)
+      {
+        I.FinishReverse(0, scene.Height);
+      }
     }
   });
   if (splits > 1 && !bands)
   {
+    // (each range drawn in reverse with GL_LESS equals it drawn forward, so
+    // the merge is the same either way)
     RunThreads(splits, [&](int t) {
       I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+      if (I.Reverse)
+      {
+        I.FinishReverse(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+      }
     });
   }
   const auto t4 = Clock::now();

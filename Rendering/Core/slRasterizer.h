@@ -26,6 +26,8 @@
 //              touch (HiZ: a per-tile maximum, exact after each batch, else
 //              higher; a lower bound of the triangle's fragment depths with
 //              its rounding margin; never with a CoverageCounter)
+//              Triangles are drawn first to last, or last to first with
+//              GL_LESS (same image; RasterOptions::DrawOrder)
 //              (parallel, RasterOptions::ThreadSplit: thread t draws the
 //              t-th contiguous range of triangles into its own buffers, a
 //              per-pixel merge in thread order with GL_LEQUAL then equals
@@ -98,6 +100,20 @@ struct RasterOptions
     Bands = 2
   };
   Split ThreadSplit = Split::Auto;
+  // The order the triangles are drawn in (the image is the same): Forward,
+  // first to last with GL_LEQUAL; Reverse, last to first (meshes too) with
+  // GL_LESS, which leaves the same winner and depth in every pixel (the
+  // last triangle of the smallest depth); Auto: Reverse when the second
+  // half of the sequence lies nearer the camera than the first (a sample of
+  // 256 triangles' vertex depths), so the HiZ test hides more (isosurfaces
+  // swept away from the camera).
+  enum class Order : int
+  {
+    Auto = 0,
+    Forward = 1,
+    Reverse = 2
+  };
+  Order DrawOrder = Order::Auto;
 };
 
 struct RasterStats
@@ -114,6 +130,7 @@ struct RasterStats
   // the image is the same with or without it
   std::size_t TrianglesHidden = 0;
   int Threads = 0;
+  bool Reversed = false; // drawn last to first (RasterOptions::DrawOrder)
 };
 
 class Rasterizer

@@ -39,21 +39,41 @@ Counted RenderCounted(const RasterScene& scene, int threads = 2,
   o.Shading = shading;
   o.BandHeight = 8;
   o.CoverageCounter = c.Count.data();
+  o.DrawOrder = RasterOptions::Order::Forward;
   Rasterizer r;
   std::string err;
   const bool ok = r.Render(scene, o, c.Image, &c.Stats, &err);
   SL_CHECK(ok);
   // The widest vector loops the CPU has drew it; the narrower ones and the
-  // portable scalar loops must give the same counts and bytes.
-  for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2 })
+  // portable scalar loops must give the same counts and bytes, and so must
+  // every level drawing the triangles in reverse order (GL_LESS), with and
+  // without the counter (the HiZ test on).
+  for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::Best })
   {
-    std::vector<std::uint32_t> count(c.Count.size(), 0);
-    RasterOptions lo = o;
-    lo.Simd = level;
-    lo.CoverageCounter = count.data();
-    ImageRGBAZ im;
-    SL_CHECK(r.Render(scene, lo, im));
-    SL_CHECK(count == c.Count && im.Color == c.Image.Color && im.Depth == c.Image.Depth);
+    for (RasterOptions::Order order : { RasterOptions::Order::Forward, RasterOptions::Order::Reverse })
+    {
+      if (level == RasterSimd::Best && order == RasterOptions::Order::Forward)
+      {
+        continue;
+      }
+      std::vector<std::uint32_t> count(c.Count.size(), 0);
+      RasterOptions lo = o;
+      lo.Simd = level;
+      lo.CoverageCounter = count.data();
+      lo.DrawOrder = order;
+      ImageRGBAZ im;
+      RasterStats st;
+      SL_CHECK(r.Render(scene, lo, im, &st));
+      SL_CHECK(count == c.Count && im.Color == c.Image.Color && im.Depth == c.Image.Depth);
+      SL_CHECK(st.Reversed == (order == RasterOptions::Order::Reverse));
+      SL_CHECK(st.TrianglesRasterized == c.Stats.TrianglesRasterized && st.TrianglesEmpty == c.Stats.TrianglesEmpty &&
+        st.TrianglesCulled == c.Stats.TrianglesCulled && st.TrianglesRejected == c.Stats.TrianglesRejected &&
+        st.TrianglesClipped == c.Stats.TrianglesClipped);
+      lo.CoverageCounter = nullptr;
+      ImageRGBAZ im2;
+      SL_CHECK(r.Render(scene, lo, im2));
+      SL_CHECK(im2.Color == c.Image.Color && im2.Depth == c.Image.Depth);
+    }
   }
   return c;
 }
@@ -540,18 +560,21 @@ void TestSimdLevels()
         ImageRGBAZ ref;
         RasterStats refStats;
         std::size_t mismatches = 0;
-        for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
+        for (int run = 0; run < 6; ++run)
         {
+          // each level first to last, then last to first (GL_LESS)
+          const RasterSimd level = run % 3 == 0 ? RasterSimd::Scalar : (run % 3 == 1 ? RasterSimd::AVX2 : RasterSimd::AVX512);
           RasterOptions o;
           o.NumberOfThreads = threads;
           o.Shading = sh;
           o.BandHeight = 13;
           o.Simd = level;
+          o.DrawOrder = run < 3 ? RasterOptions::Order::Forward : RasterOptions::Order::Reverse;
           Rasterizer r;
           ImageRGBAZ im;
           RasterStats st;
           SL_CHECK(r.Render(s, o, im, &st));
-          if (level == RasterSimd::Scalar)
+          if (run == 0)
           {
             refStats = st;
             ref = im;
@@ -572,7 +595,7 @@ void TestSimdLevels()
               : 0;
           }
         }
-        std::printf("simd levels: perspective %d shading %d threads %d: %zu pixels differ from scalar\n",
+        std::printf("simd levels: perspective %d shading %d threads %d: %zu pixels differ from scalar (both orders)\n",
           persp, int(sh), threads, mismatches);
         SL_CHECK(mismatches == 0);
       }
@@ -686,22 +709,28 @@ void TestThreadMergeOrder()
   ImageRGBAZ ref;
   RasterStats refStats;
   std::vector<std::uint32_t> refCount;
-  // 1 thread, then 2 and 3 as triangle ranges (merged), then as bands
-  for (int run = 0; run < 5; ++run)
+  // 1 thread, then 2 and 3 as triangle ranges (merged), then as bands;
+  // first to last, then all of it again last to first (GL_LESS; the
+  // triangles at 3 depths tie everywhere)
+  for (int run = 0; run < 10; ++run)
   {
-    const int threads = run == 0 ? 1 : (run % 2 ? 2 : 3);
-    const RasterOptions::Split split = run < 3 ? RasterOptions::Split::Ranges : RasterOptions::Split::Bands;
+    const int k = run % 5;
+    const int threads = k == 0 ? 1 : (k % 2 ? 2 : 3);
+    const RasterOptions::Split split = k < 3 ? RasterOptions::Split::Ranges : RasterOptions::Split::Bands;
+    const RasterOptions::Order order = run < 5 ? RasterOptions::Order::Forward : RasterOptions::Order::Reverse;
     std::vector<std::uint32_t> count(static_cast<std::size_t>(w) * h, 0);
     RasterOptions o;
     o.NumberOfThreads = threads;
     o.ThreadSplit = split;
     o.Shading = RasterShading::Gouraud;
     o.CoverageCounter = count.data();
+    o.DrawOrder = order;
     Rasterizer r;
     ImageRGBAZ im;
     RasterStats st;
     SL_CHECK(r.Render(s, o, im, &st));
-    if (threads == 1)
+    SL_CHECK(st.Reversed == (order == RasterOptions::Order::Reverse));
+    if (run == 0)
     {
       refStats = st;
       ref = im;
@@ -740,7 +769,8 @@ void TestThreadMergeOrder()
     ImageRGBAZ im2;
     SL_CHECK(r.Render(s, o, im2));
     const bool same2 = im2.Color == ref.Color && im2.Depth == ref.Depth;
-    std::printf("merge order: %d threads as %s: %zu pixels differ from 1 thread (%s without counter)\n", threads,
+    std::printf("merge order: %s, %d threads as %s: %zu pixels differ from 1 thread forward (%s without counter)\n",
+      order == RasterOptions::Order::Reverse ? "reverse" : "forward", threads,
       split == RasterOptions::Split::Bands ? "bands" : "ranges", diff, same2 ? "none" : "SOME");
     SL_CHECK(diff == 0 && count == refCount && same2);
   }
@@ -881,17 +911,278 @@ void TestHiZ()
   // one's buffer starts at depth 2), merged: the same bytes
   o.Simd = RasterSimd::Best;
   o.NumberOfThreads = 2;
-  for (RasterOptions::Split split : { RasterOptions::Split::Ranges, RasterOptions::Split::Bands })
+  // (and 1 or 2 threads drawing last to first: the copy first, GL_LESS)
+  for (int run = 0; run < 4; ++run)
   {
+    const RasterOptions::Split split = run % 2 ? RasterOptions::Split::Bands : RasterOptions::Split::Ranges;
     o.ThreadSplit = split;
+    o.NumberOfThreads = run == 2 ? 1 : 2;
+    o.DrawOrder = run < 2 ? RasterOptions::Order::Forward : RasterOptions::Order::Reverse;
     ImageRGBAZ im2;
     RasterStats st2;
     SL_CHECK(r.Render(s, o, im2, &st2));
-    std::printf("hiz: 2 threads as %s: %zu hidden, %zu rasterized, %s\n",
-      split == RasterOptions::Split::Bands ? "bands" : "ranges", st2.TrianglesHidden, st2.TrianglesRasterized,
-      im2.Color == ref.Color && im2.Depth == ref.Depth ? "same bytes" : "DIFFERENT bytes");
-    SL_CHECK(st2.Threads == 2 && im2.Color == ref.Color && im2.Depth == ref.Depth &&
+    std::printf("hiz: %s, %d threads as %s: %zu hidden, %zu rasterized, %s\n", run < 2 ? "forward" : "reverse",
+      o.NumberOfThreads, split == RasterOptions::Split::Bands ? "bands" : "ranges", st2.TrianglesHidden,
+      st2.TrianglesRasterized, im2.Color == ref.Color && im2.Depth == ref.Depth ? "same bytes" : "DIFFERENT bytes");
+    SL_CHECK(st2.Threads == o.NumberOfThreads && im2.Color == ref.Color && im2.Depth == ref.Depth &&
       st2.TrianglesRasterized == refStats.TrianglesRasterized);
+  }
+}
+
+// Drawing order (RasterOptions::DrawOrder): last to first with GL_LESS must
+// leave the bytes first to last with GL_LEQUAL leaves, on a scene made of
+// exact ties. Four meshes share one jittered grid of ~2-pixel triangles on a
+// sloped plane (shared edges, identical vertices: equal depths), each with
+// its own colours: mesh 2 holds two interleaved coplanar copies, mesh 3 a
+// flat-coloured copy without normals plus large (> 64 px) triangles, ones
+// crossing the near and far planes (clipped) and ones on the far plane
+// (depth exactly 1); mesh 4, below the grid, two interleaved copies of
+// one-pixel triangles (half of them on the far plane). Every shading mode,
+// SIMD level and thread split.
+// Ties decide the image: drawing the sequence reversed (forward, GL_LEQUAL),
+// i.e. what reverse with GL_LEQUAL would give, must differ. Then Auto: a
+// sequence drawn back to front is reversed (and, with AVX-512, more is
+// hidden), one drawn front to back is not; both give the forward bytes.
+void TestDrawOrder()
+{
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> J(-0.45, 0.45);
+  const int w = 122, h = 92, gx = 61, gy = 31;
+  std::vector<double> pts;
+  for (int j = 0; j < gy; ++j)
+  {
+    for (int i = 0; i < gx; ++i)
+    {
+      const double x = 1 + 2 * i + (i > 0 && i + 1 < gx ? J(rng) : 0.0);
+      const double y = 1 + 2 * j + (j > 0 && j + 1 < gy ? J(rng) : 0.0);
+      pts.insert(pts.end(), { x, y, 0.2 + 0.004 * x - 0.003 * y });
+    }
+  }
+  const std::uint32_t ng = static_cast<std::uint32_t>(pts.size() / 3);
+  std::vector<std::uint32_t> grid;
+  for (int j = 0; j + 1 < gy; ++j)
+  {
+    for (int i = 0; i + 1 < gx; ++i)
+    {
+      const std::uint32_t a = j * gx + i, b = a + 1, c = a + gx, d = c + 1;
+      grid.insert(grid.end(), { a, b, d, a, d, c });
+    }
+  }
+  // mesh 2's points: the grid twice (identical coordinates)
+  std::vector<double> pts2(pts);
+  pts2.insert(pts2.end(), pts.begin(), pts.end());
+  std::vector<std::uint32_t> tri2;
+  for (std::size_t t = 0; t < grid.size() / 3; ++t)
+  {
+    for (std::uint32_t copy : { 0u, 1u })
+    {
+      // the copies interleaved (ties inside 16-triangle batches)
+      for (int k = 0; k < 3; ++k)
+      {
+        tri2.push_back(grid[3 * t + k] + copy * ng);
+      }
+    }
+  }
+  // mesh 3: the grid, then large, clipped and far-plane triangles
+  std::vector<double> pts3(pts);
+  std::vector<std::uint32_t> tri3(grid);
+  auto add3 = [&](double x0, double y0, double z0, double x1, double y1, double z1, double x2, double y2, double z2) {
+    const std::uint32_t b = static_cast<std::uint32_t>(pts3.size() / 3);
+    pts3.insert(pts3.end(), { x0, y0, z0, x1, y1, z1, x2, y2, z2 });
+    tri3.insert(tri3.end(), { b, b + 1, b + 2 });
+  };
+  add3(5, 5, 0.1, 110, 10, 0.5, 40, 85, 0.3);     // large
+  add3(3, 80, 1.6, 118, 60, -0.2, 60, 2, 0.4);    // crosses the near plane
+  add3(10, 20, -1.5, 100, 30, 0.9, 30, 90, 0.35); // crosses the far plane
+  add3(0, 0, -1, 122, 0, -1, 0, 92, -1);          // on the far plane
+  add3(0, 0, -1, 122, 0, -1, 0, 92, -1);          // twice
+  add3(122, 92, -1, 0, 92, -1, 122, 0, -1);
+  // mesh 4: one-pixel triangles, each twice (own points, same coordinates)
+  std::vector<double> pts4;
+  std::vector<std::uint32_t> tri4;
+  for (int y = 64; y < 90; ++y)
+  {
+    for (int x = 2; x < 120; ++x)
+    {
+      for (int copy = 0; copy < 2; ++copy)
+      {
+        const double z = x < 60 ? -1.0 : 0.1 + 0.002 * x;
+        const std::uint32_t b = static_cast<std::uint32_t>(pts4.size() / 3);
+        pts4.insert(pts4.end(), { x + 0.1, y + 0.1, z, x + 0.9, y + 0.3, z, x + 0.4, y + 0.9, z });
+        tri4.insert(tri4.end(), { b, b + 1, b + 2 });
+      }
+    }
+  }
+  auto colours = [&](std::size_t n) {
+    std::vector<std::uint8_t> c;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      c.insert(c.end(), { std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), 255 });
+    }
+    return c;
+  };
+  const std::vector<std::uint8_t> c0 = colours(ng), c1 = colours(ng), c2 = colours(2 * ng);
+  const std::vector<std::uint8_t> c4 = colours(pts4.size() / 3);
+  const std::size_t nn = std::max<std::size_t>(2 * ng, pts4.size() / 3);
+  std::vector<float> n0(3 * nn);
+  for (std::size_t i = 0; i < nn; ++i)
+  {
+    const double a = 6.28 * (rng() % 1000) / 1000.0;
+    n0[3 * i] = float(0.3 * std::cos(a));
+    n0[3 * i + 1] = float(0.3 * std::sin(a));
+    n0[3 * i + 2] = 0.9f;
+  }
+  RasterScene s;
+  rtest::PixelCamera(s, w, h);
+  auto mesh = [](const std::vector<double>& p, const std::vector<std::uint32_t>& t, const std::uint8_t* c,
+                const float* n) {
+    RasterMesh m;
+    m.PointsDouble = p.data();
+    m.NumberOfPoints = p.size() / 3;
+    m.Triangles = t.data();
+    m.NumberOfTriangles = t.size() / 3;
+    m.Colors = c;
+    m.Normals = n;
+    m.Material.Specular = 0.3;
+    m.Material.SpecularPower = 8;
+    return m;
+  };
+  s.Meshes.push_back(mesh(pts, grid, c0.data(), n0.data()));
+  s.Meshes.push_back(mesh(pts, grid, c1.data(), n0.data()));
+  s.Meshes.push_back(mesh(pts2, tri2, c2.data(), n0.data()));
+  s.Meshes.push_back(mesh(pts3, tri3, nullptr, nullptr));
+  s.Meshes.push_back(mesh(pts4, tri4, c4.data(), n0.data()));
+  s.Meshes[3].Color[0] = 40;
+  s.Meshes[3].Color[1] = 220;
+  s.Lights.push_back(RasterLight());
+  // the whole sequence reversed, as one would draw it with GL_LEQUAL
+  std::vector<std::vector<std::uint32_t>> rev;
+  RasterScene sr = s;
+  sr.Meshes.clear();
+  const int nm = static_cast<int>(s.Meshes.size());
+  for (int m = nm - 1; m >= 0; --m)
+  {
+    const RasterMesh& src = s.Meshes[m];
+    std::vector<std::uint32_t> t(src.Triangles, src.Triangles + 3 * src.NumberOfTriangles);
+    std::vector<std::uint32_t> r(t.size());
+    for (std::size_t i = 0; i < src.NumberOfTriangles; ++i)
+    {
+      std::copy(t.begin() + 3 * i, t.begin() + 3 * i + 3, r.end() - 3 * (i + 1));
+    }
+    rev.push_back(std::move(r));
+  }
+  for (int m = nm - 1; m >= 0; --m)
+  {
+    RasterMesh rm = s.Meshes[m];
+    rm.Triangles = rev[nm - 1 - m].data();
+    sr.Meshes.push_back(rm);
+  }
+  auto differing = [](const ImageRGBAZ& a, const ImageRGBAZ& b) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < a.NumberOfPixels(); ++i)
+    {
+      n += (a.Depth[i] != b.Depth[i] ||
+             !std::equal(a.Color.begin() + 4 * i, a.Color.begin() + 4 * i + 4, b.Color.begin() + 4 * i))
+        ? 1
+        : 0;
+    }
+    return n;
+  };
+  for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+  {
+    RasterOptions o;
+    o.Shading = sh;
+    o.NumberOfThreads = 1;
+    o.Simd = RasterSimd::Scalar;
+    o.DrawOrder = RasterOptions::Order::Forward;
+    Rasterizer r;
+    ImageRGBAZ ref, flipped;
+    RasterStats refStats;
+    SL_CHECK(r.Render(s, o, ref, &refStats));
+    SL_CHECK(r.Render(sr, o, flipped));
+    const std::size_t flippedDiff = differing(ref, flipped);
+    std::size_t far = 0;
+    for (float d : ref.Depth)
+    {
+      far += d == 1.0f ? 1 : 0;
+    }
+    std::size_t worst = 0;
+    int runs = 0;
+    for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::AVX512 })
+    {
+      for (int split = 0; split < 4; ++split)
+      {
+        for (RasterOptions::Order order : { RasterOptions::Order::Forward, RasterOptions::Order::Reverse })
+        {
+          RasterOptions lo = o;
+          lo.Simd = level;
+          lo.NumberOfThreads = split == 0 ? 1 : (split == 3 ? 3 : 2);
+          lo.ThreadSplit = split == 1 ? RasterOptions::Split::Ranges : RasterOptions::Split::Bands;
+          lo.DrawOrder = order;
+          lo.BandHeight = 11;
+          ImageRGBAZ im;
+          RasterStats st;
+          SL_CHECK(r.Render(s, lo, im, &st));
+          const std::size_t d = differing(ref, im);
+          worst = std::max(worst, d);
+          ++runs;
+          SL_CHECK(d == 0 && BoundsHintHolds(im) && st.Reversed == (order == RasterOptions::Order::Reverse));
+          SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized &&
+            st.TrianglesClipped == refStats.TrianglesClipped && st.TrianglesEmpty == refStats.TrianglesEmpty &&
+            st.TrianglesCulled == refStats.TrianglesCulled && st.TrianglesRejected == refStats.TrianglesRejected);
+        }
+      }
+    }
+    std::printf("draw order: shading %d: %zu triangles (%zu clipped), %zu px at depth 1; %d runs both orders: at most "
+                "%zu px differ; the sequence reversed under GL_LEQUAL: %zu px differ\n",
+      int(sh), refStats.TrianglesRasterized, refStats.TrianglesClipped, far, runs, worst, flippedDiff);
+    SL_CHECK(refStats.TrianglesClipped >= 2 && far > 0 && flippedDiff > static_cast<std::size_t>(w * h / 2));
+  }
+  // Auto: five layers of the grid, back to front (reversed) or front to back
+  for (int dir = 0; dir < 2; ++dir)
+  {
+    std::vector<double> lp;
+    std::vector<std::uint32_t> lt;
+    for (int l = 0; l < 5; ++l)
+    {
+      const double dz = dir == 0 ? -0.3 + 0.15 * l : 0.3 - 0.15 * l;
+      const std::uint32_t b = static_cast<std::uint32_t>(lp.size() / 3);
+      for (std::uint32_t i = 0; i < ng; ++i)
+      {
+        lp.insert(lp.end(), { pts[3 * i], pts[3 * i + 1], pts[3 * i + 2] + dz });
+      }
+      for (std::uint32_t v : grid)
+      {
+        lt.push_back(v + b);
+      }
+    }
+    std::vector<std::uint8_t> lc = colours(lp.size() / 3);
+    const std::vector<float> ln(lp.size(), 0.5f);
+    RasterScene ls = ScreenScene(w, h, lp, lt);
+    ls.Meshes[0].Colors = lc.data();
+    ls.Meshes[0].Normals = ln.data();
+    ls.Lights.push_back(RasterLight());
+    RasterOptions o;
+    o.Shading = RasterShading::Gouraud;
+    o.NumberOfThreads = 1;
+    o.DrawOrder = RasterOptions::Order::Forward;
+    Rasterizer r;
+    ImageRGBAZ fwd, au;
+    RasterStats sf, sa;
+    SL_CHECK(r.Render(ls, o, fwd, &sf));
+    o.DrawOrder = RasterOptions::Order::Auto;
+    SL_CHECK(r.Render(ls, o, au, &sa));
+    std::printf("draw order: auto, layers %s: reversed %d, hidden %zu (forward %zu) of %zu, %zu px differ\n",
+      dir == 0 ? "back to front" : "front to back", int(sa.Reversed), sa.TrianglesHidden, sf.TrianglesHidden,
+      sa.TrianglesRasterized, differing(fwd, au));
+    SL_CHECK(sa.Reversed == (dir == 0) && differing(fwd, au) == 0);
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (dir == 0 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi2"))
+    {
+      SL_CHECK(sa.TrianglesHidden > sa.TrianglesRasterized / 2 && sf.TrianglesHidden < sa.TrianglesHidden / 4);
+    }
+#endif
   }
 }
 
@@ -907,5 +1198,6 @@ int main()
   TestShadeVertices();
   TestThreadMergeOrder();
   TestHiZ();
+  TestDrawOrder();
   return sortlast::test::Result();
 }
