@@ -21,7 +21,7 @@
 // view (most pixels background); "zoomed": it fills the whole view.
 //
 // Output: one JSON object per line on stdout from rank 0.
-//   compositor_bench --size N --scene molecular|zoomed --frames F [--only METHOD[:full|:sparse|:sparse+hint]] [--no-icet]
+//   compositor_bench --size N --scene molecular|zoomed --frames F [--only METHOD[:full|:sparse|:sparse+hint|:sparse+canon]] [--no-icet]
 //   (--only / --no-icet are for profiling; the benchmark script runs everything)
 #include "vtkMPICommunicator.h"
 #include "vtkMPIController.h"
@@ -315,7 +315,7 @@ int main(int argc, char* argv[])
 
   int size = 1024, frames = 5;
   std::string scene = "molecular";
-  std::string only;  // --only NAME[:full|:sparse|:sparse+hint]: one variant (for profiling)
+  std::string only;  // --only NAME[:full|:sparse|:sparse+hint|:sparse+canon]: one variant (for profiling)
   bool skipIceT = false;
   for (int i = 1; i < argc; ++i)
   {
@@ -350,6 +350,19 @@ int main(int argc, char* argv[])
   hinted.Bounds.Y0 = std::min(bounds.Y0, bounds.Y1);
   hinted.Bounds.X1 = bounds.X1;
   hinted.Bounds.Y1 = bounds.Y1;
+  // The strong hint (ImageBounds::InsideCanonical): the inactive pixels
+  // inside the rectangle are the clear value too. True of these images
+  // (cleared, then only depths < 1 drawn): checked, not assumed.
+  sortlast::ImageRGBAZ canonical = hinted;
+  {
+    sortlast::ImageRGBAZ check = mine;
+    check.ComputeBounds(hinted.Bounds.ClearColor);
+    canonical.Bounds.InsideCanonical = check.Bounds.Known;
+    if (!check.Bounds.Known)
+    {
+      std::fprintf(stderr, "rank %d: image not canonical, sparse+canon runs with the weak hint\n", rank);
+    }
+  }
 
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
@@ -360,11 +373,13 @@ int main(int argc, char* argv[])
 
   for (int algorithm = 0; algorithm < 4; ++algorithm)
   {
-    for (int mode = 0; mode < 3; ++mode) // full, sparse, sparse + bounds hint
+    // full, sparse, sparse + bounds hint, sparse + strong (canonical) hint
+    for (int mode = 0; mode < 4; ++mode)
     {
       const int sparse = mode > 0 ? 1 : 0;
-      const bool hint = mode == 2;
-      const char* modeName = mode == 0 ? "full" : mode == 1 ? "sparse" : "sparse+hint";
+      const bool hint = mode >= 2;
+      const char* modeName =
+        mode == 0 ? "full" : mode == 1 ? "sparse" : mode == 2 ? "sparse+hint" : "sparse+canon";
       if (!only.empty())
       {
         const std::string full = std::string(names[algorithm]) + ":" + modeName;
@@ -373,7 +388,7 @@ int main(int argc, char* argv[])
           continue;
         }
       }
-      const sortlast::ImageRGBAZ& source = hint ? hinted : mine;
+      const sortlast::ImageRGBAZ& source = mode == 3 ? canonical : hint ? hinted : mine;
       comp->SetAlgorithm(algorithm);
       comp->SetSparse(sparse != 0);
       // Warm-up frame: also gives the bytes the limit moves.
@@ -470,7 +485,7 @@ int main(int argc, char* argv[])
       const double limit = Median(xms) + Median(zms);
       if (rank == 0)
       {
-        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, "
+        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, \"inside_canonical\": %s, "
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
                     "\"limit_exchange_ms\": %.3f, \"limit_oneway_exchange_ms\": %.3f, \"ratio_vs_oneway_limit\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
@@ -478,7 +493,8 @@ int main(int argc, char* argv[])
                     "\"best_ratio_vs_limit\": %.3f, \"best_ratio_vs_limit_with_scan\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
-          scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false", Median(ms),
+          scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false",
+          mode == 3 && source.Bounds.InsideCanonical ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
           ownMax[0], B, Median(xms), Median(x1ms), Median(ratio1), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),

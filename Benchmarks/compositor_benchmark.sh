@@ -82,7 +82,10 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           "- modes: full (whole colour + depth spans), sparse (active pixels + runs; the encoder"
           " scans the whole image), sparse+hint (the same with the image's bounds hint"
           " (slImage.h ImageBounds) set to the rectangle the rank drew into, the rectangle IceT"
-          " gets as its bounds; a renderer may fill it, nothing requires it). Same output bytes.\n"
+          " gets as its bounds; a renderer may fill it, nothing requires it), sparse+canon (that hint"
+          " plus ImageBounds::InsideCanonical: the inactive pixels inside the rectangle are the"
+          " background too, so no rank canonicalises anything; true of these images, checked by"
+          " ComputeBounds). Same output bytes.\n"
           "- IceT: libIceTCore/IceTMPI of Debian's ParaView 5.11 (-O0), icetCompositeImage on the"
           " same buffers, strategy SEQUENTIAL + single-image AUTOMATIC, RGBA_UBYTE + FLOAT depth,"
           " COMPOSITE_ONE_BUFFER off, FLOATING_VIEWPORT on, per-rank bounds = the rank's active"
@@ -90,8 +93,12 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           "- 'same bytes' = every variant of ours gave the identical composite (hash); 'IceT diff' ="
           " pixels where IceT's composite differs from ours.\n")
 def mode_of(r):
-    return "full" if not r["sparse"] else ("sparse+hint" if r.get("bounds_hint") else "sparse")
-MODES = ("full", "sparse", "sparse+hint")
+    if not r["sparse"]:
+        return "full"
+    if r.get("inside_canonical"):
+        return "sparse+canon"
+    return "sparse+hint" if r.get("bounds_hint") else "sparse"
+MODES = ("full", "sparse", "sparse+hint", "sparse+canon")
 for (scene, size, P) in configs:
     rs = [r for r in rows if (r["scene"], r["size"], r["P"]) == (scene, size, P)]
     icet = next((r for r in rs if r["method"] == "icet"), None)

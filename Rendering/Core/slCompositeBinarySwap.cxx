@@ -74,13 +74,39 @@ bool CompositeBinarySwap::Run()
   {
     return this->SendSpan(0, TagGather, lo, hi) && ok;
   }
+  const SparseDecode gather = this->GatherMode();
   for (int r = 1; r < p2; ++r)
   {
     std::size_t b, e;
     FinalSpan(r, p2, this->N, &b, &e);
-    ok = this->ReceiveSpan(r, TagGather, b, e, SparseDecode::Copy) && ok;
+    ok = this->ReceiveSpan(r, TagGather, b, e, gather) && ok;
   }
   return ok;
+}
+
+SparseDecode CompositeBinarySwap::LastMergeMode(int rank) const
+{
+  // Full spans travel as raw bytes: they must be canonical. A sparse span
+  // carries active pixels only, and rank 0 writes the background under its
+  // inactive runs itself: other ranks need not canonicalise what they send.
+  return (rank == 0 || !this->Options->Sparse) ? SparseDecode::MergeFinal : SparseDecode::Merge;
+}
+
+SparseDecode CompositeBinarySwap::GatherMode() const
+{
+  if (!this->Options->Sparse || !(this->OwnCanonical || this->OutsideCanonical))
+  {
+    return SparseDecode::Copy;
+  }
+  // Rank 0's pixel in another rank's final span is a z-merge of a set of
+  // ranks' pixels that includes its own, the composite there the z-merge over
+  // all ranks: the composite key is <= rank 0's, so Merge leaves exactly the
+  // composite where it is active, and where it is inactive so is rank 0's
+  // pixel, which MergeFinal canonicalises only where it may not be canonical
+  // (nowhere with the strong hint, else inside the hint rectangle: sparse
+  // merges never wrote an inactive pixel). That skips Copy's write of the
+  // background over every inactive run.
+  return SparseDecode::MergeFinal;
 }
 
 bool CompositeBinarySwap::Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi)
@@ -91,7 +117,7 @@ bool CompositeBinarySwap::Exchange(int rank, int p2, std::size_t* lo, std::size_
     const int partner = rank ^ bit;
     const std::size_t mid = *lo + (*hi - *lo) / 2;
     // The last round also writes the canonical background of the final span.
-    const SparseDecode mode = bit == 1 ? SparseDecode::MergeFinal : SparseDecode::Merge;
+    const SparseDecode mode = bit == 1 ? this->LastMergeMode(rank) : SparseDecode::Merge;
     if (rank & bit)
     {
       ok = this->ExchangeSpan(partner, TagSwap, *lo, mid, mid, *hi, mode) && ok;

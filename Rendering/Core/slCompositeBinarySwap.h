@@ -8,7 +8,8 @@
 // without bit b keeps the lower half), send each other the half the other
 // keeps and merge what arrives. After log2 P2 rounds each rank owns about
 // N/P2 pixels of the final image. Gather: ranks 1..P2-1 send their span to
-// rank 0, which places it (no merge needed).
+// rank 0, which places it (GatherMode: overwrite, or in sparse mode with a
+// bounds hint a merge, which gives the same bytes and writes less).
 //
 // Spans are contiguous pixel ranges of the row-major image, not rectangles,
 // so any W x H (1 x 1, 997 x 1, W*H not divisible by P) works; spans may be
@@ -46,6 +47,16 @@ protected:
   /// is this rank's FinalSpan, merged over the P2 ranks (the last merge with
   /// SparseDecode::MergeFinal). Binary swap: log2 P2 halving rounds.
   virtual bool Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi);
+  /// The decode mode of this rank's last merge in Exchange: MergeFinal, but
+  /// plain Merge on ranks other than 0 in sparse mode (their span travels as
+  /// active pixels only; rank 0 writes the background under inactive runs).
+  SparseDecode LastMergeMode(int rank) const;
+  /// How rank 0 takes in the gathered spans: Copy (overwrite, background
+  /// under inactive runs), or in sparse mode when its own inactive pixels are
+  /// known canonical at least outside the hint rectangle, MergeFinal (the
+  /// composite never loses to rank 0's pixel; only inactive pixels that may
+  /// not be canonical are rewritten).
+  SparseDecode GatherMode() const;
 
 private:
   std::vector<std::int32_t> Interlace;

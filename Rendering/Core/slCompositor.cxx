@@ -63,6 +63,11 @@ bool Compositor::Composite(
       this->HintRect = r.Empty() ? PixelRect() : r;
       this->HintKnown = true;
       this->OutsideCanonical = std::memcmp(b.ClearColor, options.Background, 4) == 0;
+      // The strong hint: every inactive pixel is the background already, and
+      // sparse merges write only active pixels, full ones never replace a
+      // pixel by an inactive one (all inactive keys are equal): the image
+      // stays canonical, no pass needed (MergeFinal degrades to Merge).
+      this->OwnCanonical = this->OutsideCanonical && b.InsideCanonical;
     }
     image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
 
@@ -455,7 +460,7 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
     MergeImageSpan(this->Color + 4 * keepBegin, this->Depth + keepBegin,
       reinterpret_cast<const std::uint8_t*>(this->ReceiveColor.data()),
       reinterpret_cast<const float*>(this->ReceiveDepth.data()), nk,
-      mode == SparseDecode::MergeFinal ? this->Options->Background : nullptr);
+      mode == SparseDecode::MergeFinal && !this->OwnCanonical ? this->Options->Background : nullptr);
     return true;
   }
   // Sparse: one encoding each way. (Exchanging it in row-band chunks, step k

@@ -71,6 +71,7 @@ void ImageRGBAZ::ComputeBounds(const std::uint8_t clear[4])
     b.X0 = b.Y0 = b.X1 = b.Y1 = 0;
   }
   b.Known = true;
+  b.InsideCanonical = true;
   this->Bounds = b;
 }
 

@@ -32,6 +32,15 @@ struct ImageBounds
   /// The value of every pixel outside the rectangle: this colour and depth
   /// exactly 1.0f (what the renderer cleared to).
   std::uint8_t ClearColor[4] = { 0, 0, 0, 0 };
+  /// Stronger, optional (default false): every INACTIVE pixel inside the
+  /// rectangle is exactly (ClearColor, 1.0f) too, i.e. no pixel of the image
+  /// has depth >= 1 with another colour or depth. A renderer may set it when
+  /// it only writes fragments of depth < 1 over its clear (a fragment landing
+  /// at exactly 1.0 under GL_LEQUAL breaks it). With ClearColor equal to the
+  /// compositor's background the compositor then canonicalises nothing of
+  /// this image. Wrongly set: inactive pixels keep their wrong colour or
+  /// depth in the composite.
+  bool InsideCanonical = false;
 };
 
 struct ImageRGBAZ
@@ -62,7 +71,8 @@ struct ImageRGBAZ
   void Clear(const std::uint8_t rgba[4], float depth = 1.0f);
 
   /// Sets Bounds to the exact bounding rectangle of the active pixels when
-  /// every other pixel is (clear, 1.0f); otherwise leaves Bounds not known.
+  /// every other pixel is (clear, 1.0f), with InsideCanonical true (it
+  /// checked every pixel); otherwise leaves Bounds not known.
   /// Reads the whole image (for tests and tools; a renderer knows its bounds).
   void ComputeBounds(const std::uint8_t clear[4]);
 

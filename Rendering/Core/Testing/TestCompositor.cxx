@@ -17,6 +17,7 @@
 //   TestCompositor          the quick set
 //   TestCompositor large    adds 8192 x 8192 at P = 2
 #include "slCheck.h"
+#include "slCompositeBinarySwap.h"
 #include "slCompositeDynamicPairing.h"
 #include "slCompositor.h"
 #include "TestCompositorScene.h"
@@ -106,9 +107,11 @@ int failuresReported = 0;
 // random margin; clipped) every pixel is set to (clear, 1.0f); inside, the
 // inactive pixels keep their garbage. `clear` is the background (the outside
 // needs no canonicalisation) or, with otherClear, another colour (it does).
+// With strong, the inactive pixels inside become (clear, 1.0f) too and the
+// hint says so (InsideCanonical).
 // The reference does not change: inactive pixels come out as background.
-std::vector<ImageRGBAZ> Hinted(
-  const std::vector<ImageRGBAZ>& in, const std::uint8_t bg[4], bool otherClear, unsigned seed)
+std::vector<ImageRGBAZ> Hinted(const std::vector<ImageRGBAZ>& in, const std::uint8_t bg[4],
+  bool otherClear, unsigned seed, bool strong = false)
 {
   std::mt19937 g(seed);
   std::vector<ImageRGBAZ> out = in;
@@ -133,11 +136,12 @@ std::vector<ImageRGBAZ> Hinted(
     {
       for (int x = 0; x < im.Width; ++x)
       {
-        if (x >= r.X0 && x < r.X1 && y >= r.Y0 && y < r.Y1)
+        const std::size_t i = static_cast<std::size_t>(y) * im.Width + x;
+        if (x >= r.X0 && x < r.X1 && y >= r.Y0 && y < r.Y1 &&
+          (!strong || DepthIsActive(im.Depth[i])))
         {
           continue;
         }
-        const std::size_t i = static_cast<std::size_t>(y) * im.Width + x;
         im.Depth[i] = 1.0f;
         std::memcpy(&im.Color[4 * i], clear, 4);
       }
@@ -148,6 +152,7 @@ std::vector<ImageRGBAZ> Hinted(
     im.Bounds.X1 = r.X1;
     im.Bounds.Y1 = r.Y1;
     std::memcpy(im.Bounds.ClearColor, clear, 4);
+    im.Bounds.InsideCanonical = strong;
     if (g() % 4 == 0 && !r.Empty()) // out-of-range rectangles are clipped
     {
       im.Bounds.X0 -= 5;
@@ -160,15 +165,18 @@ std::vector<ImageRGBAZ> Hinted(
 void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
 {
   const int P = static_cast<int>(c.Inputs.size());
-  const std::vector<ImageRGBAZ> hinted[2] = { Hinted(c.Inputs, bg, false, 7u * P + 1),
-    Hinted(c.Inputs, bg, true, 7u * P + 2) };
+  const std::vector<ImageRGBAZ> hinted[4] = { Hinted(c.Inputs, bg, false, 7u * P + 1),
+    Hinted(c.Inputs, bg, true, 7u * P + 2), Hinted(c.Inputs, bg, false, 7u * P + 3, true),
+    Hinted(c.Inputs, bg, true, 7u * P + 4, true) };
   for (CompositeAlgorithm a : Algorithms)
   {
     auto comps = MakeCompositors(a, P);
-    for (int variant = 0; variant < 6; ++variant)
+    for (int variant = 0; variant < 10; ++variant)
     {
       const int sparse = variant % 2;
-      const int hint = variant / 2; // 0 none, 1 hint with clear = background, 2 other clear
+      // 0 none, 1 hint with clear = background, 2 other clear, 3 and 4 the
+      // same with the strong hint (inactive pixels inside canonical too)
+      const int hint = variant / 2;
       CompositeOptions o;
       o.Sparse = sparse != 0;
       std::memcpy(o.Background, bg, 4);
@@ -894,6 +902,7 @@ void TestHintUsed()
   {
     im.ComputeBounds(bg);
     SL_CHECK(im.Bounds.Known);
+    SL_CHECK(im.Bounds.InsideCanonical); // it checked every pixel
     const PixelRect exact = ActiveRect(im.Depth.data(), im.Width, im.Height);
     SL_CHECK(im.Bounds.X0 == exact.X0 && im.Bounds.Y0 == exact.Y0 && im.Bounds.X1 == exact.X1 &&
       im.Bounds.Y1 == exact.Y1);
@@ -948,6 +957,145 @@ void TestHintUsed()
   SL_CHECK(!g.Bounds.Known); // Clear resets the hint
 }
 
+void TestStrongHintUsed()
+{
+  // The strong hint (ImageBounds::InsideCanonical) is trusted: with the flag,
+  // an inactive pixel that is NOT canonical (a wrong hint: colour and depth
+  // planted on every rank, where no rank draws, inside every rectangle) keeps
+  // its planted value in the composite, for every algorithm, full and
+  // sparse, P = 1..4: nothing canonicalised it. The same images with the
+  // weak hint (flag off) give the reference bit for bit.
+  const std::uint8_t bg[4] = { 7, 8, 9, 255 };
+  const std::uint8_t junk[4] = { 200, 1, 2, 3 };
+  for (int P = 1; P <= 4; ++P)
+  {
+    test::SceneParams p;
+    p.Width = 123;
+    p.Height = 77;
+    p.Ranks = P;
+    p.Seed = 40u + static_cast<unsigned>(P);
+    Case c = MakeCase(p, bg);
+    std::vector<ImageRGBAZ> weak = Hinted(c.Inputs, bg, false, 100u + P, true);
+    const std::size_t n = c.Reference.NumberOfPixels();
+    std::vector<std::size_t> planted;
+    for (std::size_t q : { std::size_t(0), n / 3, n / 2, (2 * n) / 3 + 5, n - 1 })
+    {
+      while (q < n && DepthIsActive(c.Reference.Depth[q]))
+      {
+        ++q;
+      }
+      if (q < n)
+      {
+        planted.push_back(q);
+      }
+    }
+    SL_CHECK(planted.size() >= 3);
+    for (ImageRGBAZ& im : weak)
+    {
+      im.Bounds.X0 = im.Bounds.Y0 = 0; // conservative: the whole image
+      im.Bounds.X1 = im.Width;
+      im.Bounds.Y1 = im.Height;
+      im.Bounds.InsideCanonical = false;
+      for (std::size_t k = 0; k < planted.size(); ++k)
+      {
+        im.Depth[planted[k]] = k % 2 ? 1.0f : 1.5f;
+        std::memcpy(&im.Color[4 * planted[k]], junk, 4);
+      }
+    }
+    std::vector<ImageRGBAZ> strong = weak;
+    for (ImageRGBAZ& im : strong)
+    {
+      im.Bounds.InsideCanonical = true;
+    }
+    for (CompositeAlgorithm a : Algorithms)
+    {
+      auto comps = MakeCompositors(a, P);
+      for (int sparse = 0; sparse < 2; ++sparse)
+      {
+        CompositeOptions o;
+        o.Sparse = sparse != 0;
+        std::memcpy(o.Background, bg, 4);
+        Frame f = RunFrame(weak, comps, o);
+        SL_CHECK(test::SameBytes(f.Result, c.Reference));
+        f = RunFrame(strong, comps, o);
+        int kept = 0;
+        for (std::size_t k = 0; k < planted.size(); ++k)
+        {
+          const std::size_t q = planted[k];
+          kept += f.Result.Depth[q] == (k % 2 ? 1.0f : 1.5f) &&
+            std::memcmp(&f.Result.Color[4 * q], junk, 4) == 0;
+        }
+        SL_CHECK(kept == static_cast<int>(planted.size()));
+        // everything else is the reference
+        for (std::size_t q : planted)
+        {
+          f.Result.Depth[q] = c.Reference.Depth[q];
+          std::memcpy(&f.Result.Color[4 * q], &c.Reference.Color[4 * q], 4);
+        }
+        SL_CHECK(test::SameBytes(f.Result, c.Reference));
+        if (kept != static_cast<int>(planted.size()) && failuresReported++ < 20)
+        {
+          std::printf("  strong hint P=%d %s %s: %d of %zu planted pixels kept\n", P,
+            CompositeAlgorithmName(a), sparse ? "sparse" : "full", kept, planted.size());
+        }
+      }
+    }
+  }
+}
+
+void TestGatherMerges()
+{
+  // Binary swap and direct send, sparse, with the (weak) bounds hint: rank 0
+  // merges the gathered spans (GatherMode MergeFinal) instead of overwriting
+  // them, canonicalising only inside its rectangle. Shown by a wrong hint: a
+  // non-canonical inactive pixel planted in rank 0's image outside its
+  // rectangle, inside rank 1's final span, survives; without rank 0's hint
+  // (Copy) the result is the reference.
+  const std::uint8_t bg[4] = { 0, 0, 0, 0 };
+  test::SceneParams p;
+  p.Width = 160;
+  p.Height = 120;
+  p.Ranks = 2;
+  p.RadiusFraction = 0.05;
+  p.Spheres = 12;
+  Case c = MakeCase(p, bg);
+  std::vector<ImageRGBAZ> in = Hinted(c.Inputs, bg, false, 5u);
+  const ImageBounds& b0 = in[0].Bounds;
+  const std::size_t n = c.Reference.NumberOfPixels();
+  const std::size_t w = static_cast<std::size_t>(p.Width);
+  const std::vector<std::int32_t> map = InterlacedRowMap(p.Height, 2);
+  std::size_t sb = 0, se = 0;
+  CompositeBinarySwap::FinalSpan(1, 2, n, &sb, &se);
+  std::size_t q = n;
+  for (std::size_t v = sb; v < se && q == n; ++v)
+  {
+    const int x = static_cast<int>(v % w), y = map[v / w];
+    const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+    const bool inside = x >= b0.X0 && x < b0.X1 && y >= b0.Y0 && y < b0.Y1;
+    if (!inside && !DepthIsActive(c.Reference.Depth[i]))
+    {
+      q = i;
+    }
+  }
+  SL_CHECK(q < n);
+  q = q < n ? q : 0;
+  const std::uint8_t junk[4] = { 9, 99, 199, 255 };
+  in[0].Depth[q] = 1.5f;
+  std::memcpy(&in[0].Color[4 * q], junk, 4);
+  for (CompositeAlgorithm a : { CompositeAlgorithm::BinarySwap, CompositeAlgorithm::DirectSend })
+  {
+    auto comps = MakeCompositors(a, 2);
+    CompositeOptions o;
+    o.Sparse = true;
+    Frame f = RunFrame(in, comps, o);
+    SL_CHECK(f.Result.Depth[q] == 1.5f && std::memcmp(&f.Result.Color[4 * q], junk, 4) == 0);
+    std::vector<ImageRGBAZ> noHint = in;
+    noHint[0].Bounds = ImageBounds();
+    f = RunFrame(noHint, comps, o);
+    SL_CHECK(test::SameBytes(f.Result, c.Reference));
+  }
+}
+
 void TestLarge()
 {
   // 8192 x 8192 at P = 2: pairwise tree full, binary swap sparse.
@@ -995,6 +1143,8 @@ int main(int argc, char* argv[])
   TestArrivalOrder();
   TestStats();
   TestHintUsed();
+  TestStrongHintUsed();
+  TestGatherMerges();
   if (argc > 1 && std::string(argv[1]) == "large")
   {
     TestLarge();
