@@ -762,6 +762,18 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   {
     return live;
   }
+  if (bandY0 > 0 || bandY1 < height - 1)
+  {
+    // bands: nothing of this batch in this thread's rows (neighbouring
+    // triangles mostly are in the same band): no setup (nor box: a
+    // thread of their rows adds it)
+    const __mmask16 inBand = fast & _mm512_cmple_epi32_mask(c.Py0, _mm512_set1_epi32(bandY1)) &
+      _mm512_cmpge_epi32_mask(c.Py1, _mm512_set1_epi32(bandY0));
+    if (!inBand)
+    {
+      return live;
+    }
+  }
   if (box)
   {
     // the union of the drawn boxes (ImageBounds), as DrawTriangle keeps it
