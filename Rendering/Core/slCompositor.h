@@ -30,8 +30,11 @@
 // Bounds hint (slImage.h ImageRGBAZ::Bounds, optional): when a rank's image
 // says where its active pixels are, the sparse encoder scans only that
 // rectangle, and when its clear colour is Options.Background the outside is
-// not canonicalised either. Without it the whole image is scanned. On return
-// every rank's image has Bounds reset to not known.
+// not canonicalised either; with the strong form (ImageBounds::InsideCanonical)
+// nothing of that image is (every MergeFinal is a plain Merge). Binary swap
+// and direct send then also merge the gathered spans on rank 0 instead of
+// overwriting them (no background fill). Without it the whole image is
+// scanned. On return every rank's image has Bounds reset to not known.
 //
 // Statistics (this rank, last frame): bytes and messages sent / received
 // (every message counts, including the small control messages of the size
