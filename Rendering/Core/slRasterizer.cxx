@@ -731,8 +731,13 @@ SL_AVX512 void FlushTiles(const BatchTarget& target)
   for (std::size_t n = 0; n < *target.DirtyCount; ++n)
   {
     const std::uint32_t k = target.DirtyList[n];
-    target.TileMax[k] = TileDepthMax(target.Depth, target.Width, static_cast<int>(k % target.TilesX),
+    // (relaxed atomic: with triangle ranges another thread's HiZ test reads
+    // these tiles too, see SetupBatch512)
+    const float v = TileDepthMax(target.Depth, target.Width, static_cast<int>(k % target.TilesX),
       static_cast<int>(k / target.TilesX));
+    std::uint32_t bits;
+    std::memcpy(&bits, &v, 4);
+    __atomic_store_n(reinterpret_cast<std::uint32_t*>(target.TileMax + k), bits, __ATOMIC_RELAXED);
     target.Dirty[k] = 0;
   }
   *target.DirtyCount = 0;
@@ -746,7 +751,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
   std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
-  int tilesY, int bandY0, int bandY1, bool less)
+  int tilesY, int bandY0, int bandY1, bool less, const float* otherMax, bool otherLater)
 {
   Classified c;
   std::uint32_t live =
@@ -794,49 +799,20 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     _mm512_mask_blend_epi32(back, c.Fx[2], c.Fx[1]) };
   const __m512i Y[3] = { c.Fy[0], _mm512_mask_blend_epi32(back, c.Fy[1], c.Fy[2]),
     _mm512_mask_blend_epi32(back, c.Fy[2], c.Fy[1]) };
-  __m512 z[3], iw[3];
-  __m512i rgba[3];
+  __m512 z[3];
   for (int k = 0; k < 3; ++k)
   {
     z[k] = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fast, ox[k], windowZ, 4);
-    iw[k] = _mm512_mask_i32gather_ps(_mm512_set1_ps(1.0f), fast, ox[k], invW, 4);
-    rgba[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
-    _mm512_store_ps(b.IW[k], iw[k]);
   }
   // this thread's rows of the box (one thread: all)
   const __m512i by0 = _mm512_max_epi32(c.Py0, _mm512_set1_epi32(bandY0));
   const __m512i by1 = _mm512_min_epi32(c.Py1, _mm512_set1_epi32(bandY1));
-  const __mmask16 draw = fast & _mm512_cmple_epi32_mask(by0, by1);
+  __mmask16 draw = fast & _mm512_cmple_epi32_mask(by0, by1);
   _mm512_store_si512(b.X0, c.Px0);
   _mm512_store_si512(b.X1, c.Px1);
   _mm512_store_si512(b.Y0, by0);
   _mm512_store_si512(b.Y1, by1);
   _mm512_store_si512(b.MinY, c.Py0);
-  // edges (RasterTriangle's small path, int32)
-  const __m512i cx = _mm512_add_epi32(_mm512_slli_epi32(c.Px0, RasterSubpixelBits),
-    _mm512_set1_epi32(RasterSubpixelScale / 2));
-  const __m512i cy = _mm512_add_epi32(_mm512_slli_epi32(c.Py0, RasterSubpixelBits),
-    _mm512_set1_epi32(RasterSubpixelScale / 2));
-  const __m512i izero = _mm512_setzero_si512();
-  for (int k = 0; k < 3; ++k)
-  {
-    const int ka = k == 2 ? 0 : k + 1;
-    const int kb = k == 0 ? 2 : k - 1;
-    const __m512i dx = _mm512_sub_epi32(X[kb], X[ka]);
-    const __m512i dy = _mm512_sub_epi32(Y[kb], Y[ka]);
-    const __mmask16 notTopLeft = _mm512_cmpgt_epi32_mask(dy, izero) |
-      (_mm512_cmpeq_epi32_mask(dy, izero) & _mm512_cmpgt_epi32_mask(dx, izero));
-    const __m512i bias = _mm512_mask_blend_epi32(notTopLeft, izero, _mm512_set1_epi32(-1));
-    const __m512i e = _mm512_add_epi32(_mm512_sub_epi32(_mm512_mullo_epi32(dx, _mm512_sub_epi32(cy, Y[ka])),
-                                         _mm512_mullo_epi32(dy, _mm512_sub_epi32(cx, X[ka]))),
-      bias);
-    _mm512_store_si512(b.Bias[k], bias);
-    // (at the first row drawn: E + (Y0 - MinY) Sy, exact in int32 as every row's)
-    _mm512_store_si512(b.E[k], _mm512_add_epi32(e, _mm512_mullo_epi32(_mm512_sub_epi32(by0, c.Py0),
-                                                   _mm512_slli_epi32(dx, RasterSubpixelBits))));
-    _mm512_store_si512(b.Sx[k], _mm512_sub_epi32(izero, _mm512_slli_epi32(dy, RasterSubpixelBits)));
-    _mm512_store_si512(b.Sy[k], _mm512_slli_epi32(dx, RasterSubpixelBits));
-  }
   // depth plane (SetupDepthPlane) in double, 8 lanes at a time
   for (int h = 0; h < 2; ++h)
   {
@@ -865,22 +841,6 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     _mm256_store_ps(b.DzDy + 8 * h, _mm512_cvtpd_ps(_mm512_mul_pd(dzdy, scale)));
     _mm256_store_ps(b.InvA + 8 * h, _mm512_cvtpd_ps(ia));
   }
-  // colours: base + 0.5 and differences, per channel
-  const __m512i m8 = _mm512_set1_epi32(0xff);
-  for (int ch = 0; ch < 4; ++ch)
-  {
-    const __m512 u0 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[0], 8 * ch), m8));
-    const __m512 u1 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[1], 8 * ch), m8));
-    const __m512 u2 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[2], 8 * ch), m8));
-    _mm512_store_ps(b.C0[ch], _mm512_add_ps(u0, _mm512_set1_ps(0.5f)));
-    _mm512_store_ps(b.D1[ch], _mm512_sub_ps(u1, u0));
-    _mm512_store_ps(b.D2[ch], _mm512_sub_ps(u2, u0));
-  }
-  _mm512_store_si512(b.Rgba0, rgba[0]);
-  b.Flat = _mm512_cmpeq_epi32_mask(rgba[0], rgba[1]) & _mm512_cmpeq_epi32_mask(rgba[1], rgba[2]);
-  const __m512 wmin = _mm512_min_ps(iw[0], _mm512_min_ps(iw[1], iw[2]));
-  const __m512 wmax = _mm512_max_ps(iw[0], _mm512_max_ps(iw[1], iw[2]));
-  b.Linear = _mm512_cmp_ps_mask(wmax, _mm512_mul_ps(wmin, _mm512_set1_ps(1.005f)), _CMP_LE_OQ);
   {
     // ZNear, a lower bound of every fragment's depth: the plane at a covered
     // pixel centre is a convex combination of the vertex depths; the float
@@ -920,15 +880,83 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx1), tileMax, 4));
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx0), tileMax, 4));
         tm = _mm512_max_ps(tm, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), tileMax, 4));
-        const __mmask16 hidden = less ? _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GE_OQ)
-                                      : _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
+        __mmask16 hidden = less ? _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GE_OQ)
+                                : _mm512_mask_cmp_ps_mask(test, znc, tm, _CMP_GT_OQ);
+        if (otherMax)
+        {
+          // Triangle ranges: the tiles of the neighbouring thread's buffer
+          // too (it draws concurrently; its maxima only decrease, a stale
+          // one is higher). The per-pixel merge keeps the later thread's
+          // fragment at equal depth, so a triangle whose every fragment is
+          // >= (the other thread is later) or > (it is earlier) the other
+          // buffer's final depth cannot change the merged pixel.
+          __m512 to = _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx0), otherMax, 4);
+          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx1), otherMax, 4));
+          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx0), otherMax, 4));
+          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), otherMax, 4));
+          hidden |= otherLater ? _mm512_mask_cmp_ps_mask(test, znc, to, _CMP_GE_OQ)
+                               : _mm512_mask_cmp_ps_mask(test, znc, to, _CMP_GT_OQ);
+        }
         b.Hidden = hidden;
-        b.Draw = draw & ~hidden;
-        return live;
+        draw &= ~hidden;
       }
     }
   }
   b.Draw = draw;
+  if (!draw)
+  {
+    // all hidden or in other bands: no edges, colours
+    return live;
+  }
+  __m512 iw[3];
+  __m512i rgba[3];
+  for (int k = 0; k < 3; ++k)
+  {
+    iw[k] = _mm512_mask_i32gather_ps(_mm512_set1_ps(1.0f), fast, ox[k], invW, 4);
+    rgba[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
+    _mm512_store_ps(b.IW[k], iw[k]);
+  }
+  // edges (RasterTriangle's small path, int32)
+  const __m512i cx = _mm512_add_epi32(_mm512_slli_epi32(c.Px0, RasterSubpixelBits),
+    _mm512_set1_epi32(RasterSubpixelScale / 2));
+  const __m512i cy = _mm512_add_epi32(_mm512_slli_epi32(c.Py0, RasterSubpixelBits),
+    _mm512_set1_epi32(RasterSubpixelScale / 2));
+  const __m512i izero = _mm512_setzero_si512();
+  for (int k = 0; k < 3; ++k)
+  {
+    const int ka = k == 2 ? 0 : k + 1;
+    const int kb = k == 0 ? 2 : k - 1;
+    const __m512i dx = _mm512_sub_epi32(X[kb], X[ka]);
+    const __m512i dy = _mm512_sub_epi32(Y[kb], Y[ka]);
+    const __mmask16 notTopLeft = _mm512_cmpgt_epi32_mask(dy, izero) |
+      (_mm512_cmpeq_epi32_mask(dy, izero) & _mm512_cmpgt_epi32_mask(dx, izero));
+    const __m512i bias = _mm512_mask_blend_epi32(notTopLeft, izero, _mm512_set1_epi32(-1));
+    const __m512i e = _mm512_add_epi32(_mm512_sub_epi32(_mm512_mullo_epi32(dx, _mm512_sub_epi32(cy, Y[ka])),
+                                         _mm512_mullo_epi32(dy, _mm512_sub_epi32(cx, X[ka]))),
+      bias);
+    _mm512_store_si512(b.Bias[k], bias);
+    // (at the first row drawn: E + (Y0 - MinY) Sy, exact in int32 as every row's)
+    _mm512_store_si512(b.E[k], _mm512_add_epi32(e, _mm512_mullo_epi32(_mm512_sub_epi32(by0, c.Py0),
+                                                   _mm512_slli_epi32(dx, RasterSubpixelBits))));
+    _mm512_store_si512(b.Sx[k], _mm512_sub_epi32(izero, _mm512_slli_epi32(dy, RasterSubpixelBits)));
+    _mm512_store_si512(b.Sy[k], _mm512_slli_epi32(dx, RasterSubpixelBits));
+  }
+  // colours: base + 0.5 and differences, per channel
+  const __m512i m8 = _mm512_set1_epi32(0xff);
+  for (int ch = 0; ch < 4; ++ch)
+  {
+    const __m512 u0 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[0], 8 * ch), m8));
+    const __m512 u1 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[1], 8 * ch), m8));
+    const __m512 u2 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(rgba[2], 8 * ch), m8));
+    _mm512_store_ps(b.C0[ch], _mm512_add_ps(u0, _mm512_set1_ps(0.5f)));
+    _mm512_store_ps(b.D1[ch], _mm512_sub_ps(u1, u0));
+    _mm512_store_ps(b.D2[ch], _mm512_sub_ps(u2, u0));
+  }
+  _mm512_store_si512(b.Rgba0, rgba[0]);
+  b.Flat = _mm512_cmpeq_epi32_mask(rgba[0], rgba[1]) & _mm512_cmpeq_epi32_mask(rgba[1], rgba[2]);
+  const __m512 wmin = _mm512_min_ps(iw[0], _mm512_min_ps(iw[1], iw[2]));
+  const __m512 wmax = _mm512_max_ps(iw[0], _mm512_max_ps(iw[1], iw[2]));
+  b.Linear = _mm512_cmp_ps_mask(wmax, _mm512_mul_ps(wmin, _mm512_set1_ps(1.005f)), _CMP_LE_OQ);
   return live;
 }
 #endif
@@ -1370,6 +1398,15 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
         this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount };
       alignas(64) Batch16 setup;
+      // triangle ranges: the HiZ test also reads a neighbour's tiles
+      const float* otherMax = nullptr;
+      bool otherLater = false;
+      if (bt.TileMax && nrt == 1 && this->Targets.size() > 1 && !this->NoDraw)
+      {
+        const std::size_t u = static_cast<std::size_t>(t) + 1 < this->Targets.size() ? t + 1 : t - 1;
+        otherMax = this->TileMax[u].data();
+        otherLater = u > static_cast<std::size_t>(t);
+      }
       // With bands (RasterThreads > 1) every thread walks every triangle:
       // the 16-triangle classification and set-up statistics are thread
       // 0's; the rest (path below) are counted by one thread each (mine).
@@ -1398,7 +1435,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
             this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY, bandY0,
-            bandY1, less);
+            bandY1, less, otherMax, otherLater);
           fast = setup.Fast;
           draw = this->NoDraw ? 0u : setup.Draw;
           td.Count += counts ? static_cast<std::size_t>(__builtin_popcount(fast)) : 0;
@@ -1794,7 +1831,7 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
   if (this->UseAvx512)
   {
     const std::size_t tiles = static_cast<std::size_t>(this->Width / 8) * (this->Height / 8);
-    this->TileMax[t].assign(tiles, own ? 2.0f : 1.0f);
+    // (TileMax: set by Render before the threads start)
     this->TileDirty[t].assign(tiles, 0);
     this->TileDirtyList[t].resize(tiles);
   }
@@ -2244,6 +2281,16 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     const auto tEnd = Clock::now();
     st.SetupMs = Ms(t2, tEnd);
     tSetup = tEnd;
+  }
+  if (I.UseAvx512)
+  {
+    // every HiZ tile array before any thread draws (with triangle ranges a
+    // thread reads its neighbour's): depth 2 where the buffer starts at 2
+    const std::size_t tiles = static_cast<std::size_t>(scene.Width / 8) * (scene.Height / 8);
+    for (int t = 0; t < splits; ++t)
+    {
+      I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.Reverse ? 2.0f : 1.0f);
+    }
   }
   RunThreads(splits, [&](int t) {
     if (bands)
