@@ -37,17 +37,18 @@ with open(os.path.join(out, "view.md"), "w") as f:
             " %.1f (above 2 = other jobs shared the 2 cores; trust the ratios more than the"
             " times).\n\n" % (cpu, os.cpu_count(), os.getloadavg()[0]))
     f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target |"
-            " SortLast pass ms | raster ms | composite ms | push ms | outside the pass ms |"
+            " SortLast pass ms | raster ms | composite ms | push ms (method) | outside the pass ms |"
             " empty frame: stock ms | empty frame: SortLast ms | floor/stock |\n")
     f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
-        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.1f | %.1f | %.1f | %.2f"
+        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.1f | %.1f | %.1f | %.2f (%s)"
                 " | %.1f | %.1f | %.1f | %.3f |\n" % (
             r["scene"], r["ranks"], r["triangles"], r["size"], r["stock_ms_median"],
             r["sortlast_ms_median"], r["ratio_sortlast_over_stock"],
             "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met",
             r["pass_ms_median"], r["raster_ms_median"], r["composite_ms_median"],
-            r["push_ms_median"], r["sortlast_ms_median"] - r["pass_ms_median"],
+            r["push_ms_median"], r["last_frame_statistics"].get("push_method", "?"),
+            r["sortlast_ms_median"] - r["pass_ms_median"],
             r["stock_empty_ms_median"], r["sortlast_empty_ms_median"],
             r["sortlast_empty_ms_median"] / r["stock_ms_median"]))
     f.write("\nColumns: pass/raster/composite/push are medians over the frames of the view's"

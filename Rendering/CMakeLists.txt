@@ -1,5 +1,6 @@
 # VTK adapters around the plain C++ cores in Core/.
 set(classes
+  vtkSortLastCompositeDrawer
   vtkSortLastCompositor
   vtkSortLastRasterizer
   vtkSortLastRenderPass

@@ -5,19 +5,16 @@
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
-#include "vtkOpenGLQuadHelper.h"
 #include "vtkOpenGLRenderWindow.h"
-#include "vtkOpenGLShaderCache.h"
 #include "vtkOpenGLState.h"
 #include "vtkPNGWriter.h"
 #include "vtkPointData.h"
 #include "vtkRenderState.h"
 #include "vtkRenderer.h"
-#include "vtkShaderProgram.h"
+#include "vtkSortLastCompositeDrawer.h"
 #include "vtkSortLastCompositor.h"
 #include "vtkSortLastControllerCommunicator.h"
 #include "vtkSortLastRasterizer.h"
-#include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtk_glew.h"
 
@@ -35,64 +32,11 @@
 
 namespace
 {
-// Draws the composite where something was rasterized (depth < 1) and leaves
-// the background the camera pass cleared everywhere else; depth goes to the
-// depth buffer so later depth-tested drawing agrees with the composite. The
-// quad covers only the active rectangle; texelFetch maps window pixels to
-// image pixels exactly (slOrigin: the image's lower-left corner in the window).
-const char* PushFS = R"GLSL(//VTK::System::Dec
-in vec2 texCoord;
-uniform sampler2D slColor;
-uniform sampler2D slDepth;
-uniform ivec2 slOrigin;
-//VTK::Output::Dec
-void main()
-{
-  ivec2 p = ivec2(gl_FragCoord.xy) - slOrigin;
-  float z = texelFetch(slDepth, p, 0).r;
-  // texCoord (always >= 0) is read so the quad's attribute stays bound.
-  if (z >= 1.0 || texCoord.x < -1.0)
-  {
-    discard;
-  }
-  gl_FragData[0] = texelFetch(slColor, p, 0);
-  gl_FragDepth = z;
-}
-)GLSL";
-
 // The part of the composite to draw: the bounding rectangle of its pixels
 // with depth < 1 (the compositor core's scan); empty if none.
 sortlast::PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
 {
   return sortlast::ActiveRect(image.Depth.data(), image.Width, image.Height);
-}
-
-// (Re)allocates a texture only when the image size changes; the frames then
-// upload just their active rectangle into it.
-void EnsureTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, int h, int comps, int type)
-{
-  t->SetContext(win);
-  if (!t->GetHandle() || static_cast<int>(t->GetWidth()) != w ||
-    static_cast<int>(t->GetHeight()) != h)
-  {
-    t->Allocate2D(w, h, comps, type);
-  }
-}
-
-void UploadRect(vtkTextureObject* t, const sortlast::PixelRect& r, int rowLength,
-  unsigned int format, unsigned int type, const void* pixels)
-{
-  t->Bind();
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glPixelStorei(GL_UNPACK_ROW_LENGTH, rowLength);
-  glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.X0);
-  glPixelStorei(GL_UNPACK_SKIP_ROWS, r.Y0);
-  glTexSubImage2D(
-    GL_TEXTURE_2D, 0, r.X0, r.Y0, r.X1 - r.X0, r.Y1 - r.Y0, format, type, pixels);
-  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-  glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
-  glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
 }
 
 const char* AlgorithmName(int a)
@@ -136,86 +80,7 @@ struct vtkSortLastRenderPass::vtkInternals
   vtkNew<vtkSortLastCompositor> Compositor;
   sortlast::ImageRGBAZ Image;
   sortlast::ImageRGBAZ SurfaceDepth; // point selection: this rank's own z-buffer
-  vtkTextureObject* ColorTexture = nullptr;
-  vtkTextureObject* DepthTexture = nullptr;
-  vtkOpenGLQuadHelper* Quad = nullptr;
-
-  void Release(vtkWindow* w)
-  {
-    if (this->ColorTexture)
-    {
-      this->ColorTexture->ReleaseGraphicsResources(w);
-      this->ColorTexture->Delete();
-      this->ColorTexture = nullptr;
-    }
-    if (this->DepthTexture)
-    {
-      this->DepthTexture->ReleaseGraphicsResources(w);
-      this->DepthTexture->Delete();
-      this->DepthTexture = nullptr;
-    }
-    delete this->Quad;
-    this->Quad = nullptr;
-  }
-
-  // Draws rank 0's composite (its `active` part) into the framebuffer currently
-  // bound, colour and depth; false if the shader could not be built.
-  bool PushComposite(vtkRenderer* ren, int x0, int y0, const sortlast::PixelRect& active)
-  {
-    auto* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
-    if (!win || active.Empty())
-    {
-      return true;
-    }
-    const int width = this->Image.Width, height = this->Image.Height;
-    if (!this->Quad)
-    {
-      this->Quad = new vtkOpenGLQuadHelper(win, nullptr, PushFS, "");
-    }
-    else
-    {
-      win->GetShaderCache()->ReadyShaderProgram(this->Quad->Program);
-    }
-    if (!this->Quad->Program || !this->Quad->Program->GetCompiled())
-    {
-      return false;
-    }
-    if (!this->ColorTexture)
-    {
-      this->ColorTexture = vtkTextureObject::New();
-      this->DepthTexture = vtkTextureObject::New();
-    }
-    EnsureTexture(this->ColorTexture, win, width, height, 4, VTK_UNSIGNED_CHAR);
-    EnsureTexture(this->DepthTexture, win, width, height, 1, VTK_FLOAT);
-    UploadRect(
-      this->ColorTexture, active, width, GL_RGBA, GL_UNSIGNED_BYTE, this->Image.Color.data());
-    UploadRect(this->DepthTexture, active, width, GL_RED, GL_FLOAT, this->Image.Depth.data());
-    this->ColorTexture->Activate();
-    this->DepthTexture->Activate();
-    this->Quad->Program->SetUniformi("slColor", this->ColorTexture->GetTextureUnit());
-    this->Quad->Program->SetUniformi("slDepth", this->DepthTexture->GetTextureUnit());
-    const int origin[2] = { x0, y0 };
-    this->Quad->Program->SetUniform2i("slOrigin", origin);
-
-    vtkOpenGLState* ostate = win->GetState();
-    vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
-    vtkOpenGLState::ScopedglEnableDisable blend(ostate, GL_BLEND);
-    vtkOpenGLState::ScopedglDepthFunc depthFunc(ostate);
-    vtkOpenGLState::ScopedglDepthMask depthMask(ostate);
-    vtkOpenGLState::ScopedglViewport viewport(ostate);
-    vtkOpenGLState::ScopedglScissor scissor(ostate);
-    ostate->vtkglEnable(GL_DEPTH_TEST);
-    ostate->vtkglDepthFunc(GL_ALWAYS);
-    ostate->vtkglDepthMask(GL_TRUE);
-    ostate->vtkglDisable(GL_BLEND);
-    const int w = active.X1 - active.X0, h = active.Y1 - active.Y0;
-    ostate->vtkglViewport(x0 + active.X0, y0 + active.Y0, w, h);
-    ostate->vtkglScissor(x0 + active.X0, y0 + active.Y0, w, h);
-    this->Quad->Render();
-    this->ColorTexture->Deactivate();
-    this->DepthTexture->Deactivate();
-    return true;
-  }
+  vtkNew<vtkSortLastCompositeDrawer> Drawer;
 };
 
 vtkStandardNewMacro(vtkSortLastRenderPass);
@@ -230,7 +95,6 @@ vtkSortLastRenderPass::vtkSortLastRenderPass()
 
 vtkSortLastRenderPass::~vtkSortLastRenderPass()
 {
-  this->Internals->Release(nullptr);
   this->SetController(nullptr);
 }
 
@@ -242,6 +106,11 @@ vtkSortLastRasterizer* vtkSortLastRenderPass::GetRasterizer()
 vtkSortLastCompositor* vtkSortLastRenderPass::GetCompositor()
 {
   return this->Internals->Compositor;
+}
+
+vtkSortLastCompositeDrawer* vtkSortLastRenderPass::GetCompositeDrawer()
+{
+  return this->Internals->Drawer;
 }
 
 // Forwarded settings: one place that knows which object owns which knob.
@@ -412,6 +281,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   //    background), so an empty or small composite costs little.
   const auto tp = std::chrono::steady_clock::now();
   sortlast::PixelRect active;
+  int pushMethod = vtkSortLastCompositeDrawer::NONE;
   if (rank == 0 && composited && width > 0 && height > 0)
   {
     if (!this->RankImageDirectory.empty())
@@ -419,10 +289,11 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
       WritePNG(in.Image, this->RankImageDirectory + "/composite.png");
     }
     active = ActiveRect(in.Image);
-    if (!in.PushComposite(ren, x0, y0, active))
+    if (!in.Drawer->Draw(ren, x0, y0, in.Image, active))
     {
       vtkErrorMacro("Could not build the shader that draws the composite.");
     }
+    pushMethod = in.Drawer->GetLastMethod();
   }
   const double pushMs = MillisecondsSince(tp);
 
@@ -440,6 +311,9 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
      << ", \"shading\": " << in.Rasterizer->GetShadingMode() << ", \"width\": " << width
      << ", \"height\": " << height << ", \"composited\": " << (composited ? "true" : "false")
      << ", \"total_ms\": " << MillisecondsSince(frameStart) << ", \"push_ms\": " << pushMs
+     << ", \"push_method\": \""
+     << vtkSortLastCompositeDrawer::GetMethodName(pushMethod)
+     << "\""
      << ", \"active_rect\": [" << active.X0 << ", " << active.Y0 << ", "
      << active.X1 - active.X0 << ", " << active.Y1 - active.Y0 << "]";
   js << ", \"load_balancing\": " << (this->LoadBalancing ? "true" : "false");
@@ -526,8 +400,10 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren, bool
     vtkErrorMacro("Compositing the selection buffers failed; the selection sees rank 0 only.");
     return;
   }
+  // The selector's own ID pixels stay where the composite is uncovered,
+  // depth included: keepDepthOutside.
   if (rank == 0 && width > 0 && height > 0 &&
-    !in.PushComposite(ren, x0, y0, ActiveRect(in.Image)))
+    !in.Drawer->Draw(ren, x0, y0, in.Image, ActiveRect(in.Image), true))
   {
     vtkErrorMacro("Could not build the shader that draws the composite.");
   }
@@ -535,7 +411,7 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren, bool
 
 void vtkSortLastRenderPass::ReleaseGraphicsResources(vtkWindow* w)
 {
-  this->Internals->Release(w);
+  this->Internals->Drawer->ReleaseGraphicsResources(w);
 }
 
 void vtkSortLastRenderPass::PrintSelf(ostream& os, vtkIndent indent)

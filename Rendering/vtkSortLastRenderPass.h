@@ -34,9 +34,10 @@
  * messages, skipped_props: props not drawn, e.g. translucent ones;
  * start_offset_ms: when the rank began the frame, after rank 0, by the wall
  * clocks; a rank's composite_ms includes waiting for later starters); push_ms
- * (rank 0 handing the composite to OpenGL: texture upload and draw call; a
- * deferred OpenGL such as llvmpipe executes the draw later, at the window's
- * flush) and active_rect [x, y, w, h] (the part of the composite drawn: the
+ * (rank 0 handing the composite to OpenGL, vtkSortLastCompositeDrawer:
+ * read-back of the background, upload, copy or draw call; a deferred OpenGL
+ * such as llvmpipe may execute part of it later, at the window's flush),
+ * push_method ("blit", "shader" or "none") and active_rect [x, y, w, h] (the part of the composite drawn: the
  * bounding box of its pixels with depth < 1; only that part is uploaded).
  */
 #ifndef vtkSortLastRenderPass_h
@@ -49,6 +50,7 @@
 #include <string>
 
 class vtkMultiProcessController;
+class vtkSortLastCompositeDrawer;
 class vtkSortLastCompositor;
 class vtkSortLastRasterizer;
 
@@ -141,9 +143,11 @@ public:
   /// selection, at its actor pass).
   void CompositeSelectionFramebuffer(vtkRenderer* ren, bool idDepth = true);
 
-  /// The rasterizer and compositor, for settings not forwarded here.
+  /// The rasterizer, compositor and the drawer that hands the composite to
+  /// OpenGL, for settings not forwarded here.
   vtkSortLastRasterizer* GetRasterizer();
   vtkSortLastCompositor* GetCompositor();
+  vtkSortLastCompositeDrawer* GetCompositeDrawer();
 
 protected:
 

@@ -13,6 +13,9 @@ foreach (np 1 2 3 4 7)
 endforeach ()
 sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 4 SUFFIX emptyroot
   ARGS --empty-root --algorithm 1 --sparse 0 LABELS mpi)
+# The composite into OpenGL: UPLOAD against SHADER, gradient background.
+sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 2 SUFFIX drawmethods
+  ARGS --draw-methods LABELS mpi)
 
 # vtkSortLastCompositor over MPI against the serial reference (no display needed).
 foreach (np 1 2 3 4 7)
