@@ -100,6 +100,36 @@ inline void FaceNormal(const float* p0, const float* p1, const float* p2, float 
   n[2] *= il;
 }
 
+// Flat shading's inputs for a triangle (eye positions p, base colours rgba in
+// the mesh's vertex order): the face normal turned towards the viewer, the
+// centroid and the mean colour. (EmitTriangle lights them with ShadePoint;
+// the batched flat path with ShadeVertices, parallel = true: the same flip.)
+inline std::uint32_t FlatInputs(const float* const p[3], const std::uint32_t rgba[3], float fn[3], float c[3])
+{
+  FaceNormal(p[0], p[1], p[2], fn);
+  if (fn[2] < 0) // towards the viewer, as VTK's derivative normals
+  {
+    fn[0] = -fn[0];
+    fn[1] = -fn[1];
+    fn[2] = -fn[2];
+  }
+  c[0] = (p[0][0] + p[1][0] + p[2][0]) / 3;
+  c[1] = (p[0][1] + p[1][1] + p[2][1]) / 3;
+  c[2] = (p[0][2] + p[1][2] + p[2][2]) / 3;
+  float a[4] = { 0, 0, 0, 0 };
+  for (int k = 0; k < 3; ++k)
+  {
+    float u[4];
+    Unpack(rgba[k], u);
+    for (int j = 0; j < 4; ++j)
+    {
+      a[j] += u[j];
+    }
+  }
+  return static_cast<std::uint32_t>(a[0] / 3 + 0.5f) | (static_cast<std::uint32_t>(a[1] / 3 + 0.5f) << 8) |
+    (static_cast<std::uint32_t>(a[2] / 3 + 0.5f) << 16) | (static_cast<std::uint32_t>(a[3] / 3 + 0.5f) << 24);
+}
+
 #if SL_RASTER_AVX2
 // The pixel loop of a small triangle (vertices within 64 pixels of each
 // other, so every edge value over the box and 8 pixels past it fits 30 bits),
@@ -751,7 +781,8 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
   std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
-  int tilesY, int bandY0, int bandY1, bool less, const float* otherMax, bool otherLater)
+  int tilesY, int bandY0, int bandY1, bool less, const float* otherMax, bool otherLater,
+  const std::uint32_t* triLit)
 {
   Classified c;
   std::uint32_t live =
@@ -913,7 +944,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   for (int k = 0; k < 3; ++k)
   {
     iw[k] = _mm512_mask_i32gather_ps(_mm512_set1_ps(1.0f), fast, ox[k], invW, 4);
-    rgba[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
+    // (flat meshes: one colour per triangle, lit beforehand)
+    rgba[k] = triLit ? _mm512_maskz_loadu_epi32(fast, triLit)
+                     : _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), fast, ox[k], lit, 4);
     _mm512_store_ps(b.IW[k], iw[k]);
   }
   // edges (RasterTriangle's small path, int32)
@@ -968,6 +1001,10 @@ struct Rasterizer::Internals
   std::vector<RasterMeshFrame> Frames;
   std::vector<RasterShadeMaterial> Materials;
   std::vector<char> UseFlat; // per mesh: lit per triangle
+  // With AVX-512, not Phong: the flat meshes' triangles lit beforehand (by
+  // global triangle index; FlatInputs + ShadeVertices), for the batched setup
+  std::vector<std::uint32_t> FlatLit;
+  bool HaveFlatLit = false;
   RasterLighting Lighting;
   RasterLighting Unlit; // Complexity 0, for meshes with Lighting off
   const RasterLighting& LightingOf(std::size_t mesh) const
@@ -1100,30 +1137,8 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
   const bool flat = this->UseFlat[mesh] != 0;
   if (flat)
   {
-    float fn[3];
-    FaceNormal(p[0], p[1], p[2], fn);
-    if (fn[2] < 0) // towards the viewer, as VTK's derivative normals
-    {
-      fn[0] = -fn[0];
-      fn[1] = -fn[1];
-      fn[2] = -fn[2];
-    }
-    const float c[3] = { (p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3,
-      (p[0][2] + p[1][2] + p[2][2]) / 3 };
-    float a[4] = { 0, 0, 0, 0 };
-    for (int k = 0; k < 3; ++k)
-    {
-      float u[4];
-      Unpack(rgba[k], u);
-      for (int j = 0; j < 4; ++j)
-      {
-        a[j] += u[j];
-      }
-    }
-    const std::uint32_t base = static_cast<std::uint32_t>(a[0] / 3 + 0.5f) |
-      (static_cast<std::uint32_t>(a[1] / 3 + 0.5f) << 8) |
-      (static_cast<std::uint32_t>(a[2] / 3 + 0.5f) << 16) |
-      (static_cast<std::uint32_t>(a[3] / 3 + 0.5f) << 24);
+    float fn[3], c[3];
+    const std::uint32_t base = FlatInputs(p, rgba, fn, c);
     const std::uint32_t lit = ShadePoint(this->LightingOf(mesh), this->Materials[mesh], fn, c, base);
     tri.Rgba[0] = tri.Rgba[1] = tri.Rgba[2] = lit;
     tri.Extra = 0;
@@ -1391,7 +1406,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // Gouraud frames: the ones needing no clipping and within 64 pixels
       // are also set up there, 16 at a time, and
       // drawn straight away (same bytes as the path below).
-      const bool batch = useLit && this->Shading == RasterShading::Gouraud;
+      const bool flatBatch = flat && this->HaveFlatLit;
+      const bool batch = (useLit && this->Shading == RasterShading::Gouraud) || flatBatch;
       const Target& target = this->Targets[t];
       std::size_t dirtyCount = 0;
       const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width,
@@ -1435,7 +1451,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
             this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY, bandY0,
-            bandY1, less, otherMax, otherLater);
+            bandY1, less, otherMax, otherLater, flatBatch ? this->FlatLit.data() + mb + tb : nullptr);
           fast = setup.Fast;
           draw = this->NoDraw ? 0u : setup.Draw;
           td.Count += counts ? static_cast<std::size_t>(__builtin_popcount(fast)) : 0;
@@ -2187,6 +2203,60 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
           &I.V.Rgba[base], &I.V.Lit[base], k.End - k.Begin, I.UseAvx512);
       }
     });
+  }
+  // ---- flat meshes (AVX-512, not Phong): one lit colour per triangle, so
+  // the batched setup draws them (same colours as EmitTriangle's)
+  I.HaveFlatLit = false;
+  if (I.UseAvx512 && options.Shading != RasterShading::Phong)
+  {
+    std::vector<VertexChunk> tchunks;
+    for (std::size_t m = 0; m < nm; ++m)
+    {
+      if (I.UseFlat[m] && !I.Frames[m].Rejected)
+      {
+        for (std::size_t b = 0; b < scene.Meshes[m].NumberOfTriangles; b += chunk)
+        {
+          tchunks.push_back({ m, b, std::min(scene.Meshes[m].NumberOfTriangles, b + chunk) });
+        }
+      }
+    }
+    if (!tchunks.empty())
+    {
+      I.FlatLit.resize(ntri);
+      std::atomic<std::size_t> next(0);
+      RunThreads(std::min<int>(nt, static_cast<int>(tchunks.size())), [&](int) {
+        std::vector<float> fn, fc;
+        std::vector<std::uint32_t> fb;
+        for (std::size_t c; (c = next.fetch_add(1)) < tchunks.size();)
+        {
+          const VertexChunk& k = tchunks[c];
+          const RasterMesh& mesh = scene.Meshes[k.Mesh];
+          const std::size_t vb = I.Frames[k.Mesh].VertexBase, n = k.End - k.Begin;
+          fn.assign(3 * n, 0.0f);
+          fc.assign(3 * n, 0.0f);
+          fb.assign(n, 0u);
+          for (std::size_t i = 0; i < n; ++i)
+          {
+            const std::uint32_t* ix = mesh.Triangles + 3 * (k.Begin + i);
+            if (ix[0] >= mesh.NumberOfPoints || ix[1] >= mesh.NumberOfPoints || ix[2] >= mesh.NumberOfPoints)
+            {
+              continue; // culled, never drawn
+            }
+            const float* p[3];
+            std::uint32_t rgba[3];
+            for (int j = 0; j < 3; ++j)
+            {
+              p[j] = &I.V.EyePosition[3 * (vb + ix[j])];
+              rgba[j] = I.V.Rgba[vb + ix[j]];
+            }
+            fb[i] = FlatInputs(p, rgba, &fn[3 * i], &fc[3 * i]);
+          }
+          ShadeVertices(I.LightingOf(k.Mesh), I.Materials[k.Mesh], true, fc.data(), fn.data(), fb.data(),
+            &I.FlatLit[I.Frames[k.Mesh].TriangleBase + k.Begin], n, true);
+        }
+      });
+      I.HaveFlatLit = true;
+    }
   }
   const auto t2 = Clock::now();
   st.ShadeMs = Ms(t1, t2);
