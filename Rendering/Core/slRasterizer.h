@@ -42,7 +42,9 @@
 //
 // Flat shading lights each triangle once at its centroid with its face
 // normal; a mesh without normals is drawn that way in every mode (VTK's
-// OpenGL mapper likewise uses face normals when it has none).
+// OpenGL mapper likewise uses face normals when it has none). With AVX-512
+// (not in Phong frames) every triangle of such meshes is lit before the
+// setup, 16 at a time, so they take the 16-triangle setup too (same bits).
 //
 // Phong keeps one attribute record per triangle and thread, at most 2^26 per
 // thread (67M); triangles beyond that keep their unlit base colour.
