@@ -1,6 +1,8 @@
 #include "vtkSortLastRenderView.h"
 
 #include "vtkObjectFactory.h"
+#include "vtkProcessModule.h"
+#include "vtkRenderWindow.h"
 #include "vtkRenderViewBase.h"
 #include "vtkRenderer.h"
 #include "vtkSortLastHardwareSelector.h"
@@ -37,6 +39,18 @@ vtkSortLastRenderView::vtkSortLastRenderView()
 
   this->RemoteRenderingThreshold = 0.0;
   this->UseFXAA = false;
+
+  // Nobody looks at a satellite's window: the composite ends on rank 0 (and
+  // goes to the client from there), and selection reads the back buffer. Its
+  // swap only makes llvmpipe copy (and first clear) a frame no one sees:
+  // ~7 ms of CPU per 1024^2 frame here, on cores rank 0 shares. Tile and
+  // CAVE displays show the satellites' windows, so they keep the swap.
+  vtkProcessModule* pm = vtkProcessModule::GetProcessModule();
+  if (pm && pm->GetPartitionId() > 0 && !this->InTileDisplayMode() &&
+    !this->InCaveDisplayMode() && this->GetRenderWindow())
+  {
+    this->GetRenderWindow()->SwapBuffersOff();
+  }
 }
 
 vtkSortLastRenderView::~vtkSortLastRenderView()
