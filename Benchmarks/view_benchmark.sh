@@ -32,7 +32,9 @@ cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"]
 with open(os.path.join(out, "view.md"), "w") as f:
     f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
     f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 12 frames,"
-            " camera orbiting, both views in the same pvbatch run; threads per rank = cores/np"
+            " camera orbiting, both views in the same pvbatch run, each frame timed from Render() until"
+            " its image is readable (a one-pixel read-back after Render(): the SortLast view does"
+            " not present offscreen windows, the stock view does); threads per rank = cores/np"
             " for both (LP_NUM_THREADS and RasterizerThreads). 1-minute load average at the end:"
             " %.1f (above 2 = other jobs shared the 2 cores; trust the ratios more than the"
             " times).\n\n" % (cpu, os.cpu_count(), os.getloadavg()[0]))

@@ -53,6 +53,7 @@ def frame_times(view, frames, statistics=None, visible=True):
         cam.Azimuth(360.0 / frames)
         t0 = time.perf_counter()
         Render(view)
+        slt.finish_frame(view)  # both views timed until the image is readable
         times.append(1000.0 * (time.perf_counter() - t0))
         if statistics is not None:
             view.UpdatePropertyInformation()

@@ -192,6 +192,15 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     return;
   }
 
+  // 0. Rank 0 draws the composite later: start a deferred OpenGL (llvmpipe)
+  //    on the camera pass's clear now, so that it runs beside the rasterizer
+  //    instead of when the composite is handed over. The other ranks' windows
+  //    are never read in a normal frame (the view does not present them).
+  if (rank == 0)
+  {
+    glFlush();
+  }
+
   // 1. Rasterize this rank's geometry. A failure still leaves an empty image
   //    of the right size: the compositing below is collective.
   auto t0 = std::chrono::steady_clock::now();

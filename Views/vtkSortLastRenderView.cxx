@@ -39,23 +39,43 @@ vtkSortLastRenderView::vtkSortLastRenderView()
 
   this->RemoteRenderingThreshold = 0.0;
   this->UseFXAA = false;
-
-  // Nobody looks at a satellite's window: the composite ends on rank 0 (and
-  // goes to the client from there), and selection reads the back buffer. Its
-  // swap only makes llvmpipe copy (and first clear) a frame no one sees:
-  // ~7 ms of CPU per 1024^2 frame here, on cores rank 0 shares. Tile and
-  // CAVE displays show the satellites' windows, so they keep the swap.
-  vtkProcessModule* pm = vtkProcessModule::GetProcessModule();
-  if (pm && pm->GetPartitionId() > 0 && !this->InTileDisplayMode() &&
-    !this->InCaveDisplayMode() && this->GetRenderWindow())
-  {
-    this->GetRenderWindow()->SwapBuffersOff();
-  }
 }
 
 vtkSortLastRenderView::~vtkSortLastRenderView()
 {
   this->SortLastPass->Delete();
+}
+
+bool vtkSortLastRenderView::NeedsSwap()
+{
+  vtkRenderWindow* win = this->GetRenderWindow();
+  if (!win || this->InTileDisplayMode() || this->InCaveDisplayMode())
+  {
+    return true; // those show every rank's window
+  }
+  vtkProcessModule* pm = vtkProcessModule::GetProcessModule();
+  if (vtkProcessModule::GetProcessType() == vtkProcessModule::PROCESS_CLIENT)
+  {
+    return true; // the GUI's or pvpython's own window
+  }
+  if (pm && pm->GetPartitionId() > 0)
+  {
+    return false; // a satellite: the composite is on rank 0
+  }
+  // The pvbatch / pvserver root: captured from the back buffer (screenshots,
+  // the image sent to the client); only a window on screen is presented.
+  return !win->GetOffScreenRendering() && win->GetShowWindow();
+}
+
+void vtkSortLastRenderView::Render(bool interactive, bool skip_rendering)
+{
+  // Presenting a frame nobody sees made llvmpipe clear and copy it each
+  // time: ~7 ms CPU per 1024^2 frame here, on cores the ranks share.
+  if (vtkRenderWindow* win = this->GetRenderWindow())
+  {
+    win->SetSwapBuffers(this->NeedsSwap() ? 1 : 0);
+  }
+  this->Superclass::Render(interactive, skip_rendering);
 }
 
 void vtkSortLastRenderView::SetRemoteRenderingThreshold(double)

@@ -14,6 +14,11 @@
  *
  * No FXAA (held off, see SetUseFXAA): images do not depend on the rank count.
  *
+ * Windows nobody sees are not presented (no swap): satellites' windows, and
+ * an offscreen pvbatch / pvserver root's, whose images are read from the
+ * back buffer (screenshots, the image sent to the client). Clients, windows
+ * on screen and tile / CAVE displays swap as usual.
+ *
  * Translucent geometry is not drawn (counted in the rasterizer); volumes are
  * not drawn. 2D overlays (text, orientation axes, scalar bars) are drawn by
  * ParaView's own overlay renderers over the composite.
@@ -67,6 +72,14 @@ public:
 protected:
   vtkSortLastRenderView();
   ~vtkSortLastRenderView() override;
+
+  /// Sets the window's SwapBuffers from NeedsSwap() before each frame.
+  void Render(bool interactive, bool skip_rendering) override;
+
+  /// Whether this process's window is ever shown: false on satellites and on
+  /// an offscreen pvbatch / pvserver root (their images are read from the
+  /// back buffer); true on clients and in tile / CAVE display mode.
+  bool NeedsSwap();
 
   vtkSortLastRenderPass* SortLastPass;
 

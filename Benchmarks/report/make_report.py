@@ -495,7 +495,7 @@ if rows3 and "speedup_wall" in rows3[0]:
             f1(r["proj_ms"]), f1(r["speedup_proj"], 2)))
     W("")
     W("How each column was obtained:")
-    W("- **wall**: `time.perf_counter()` around `Render(view)` on rank 0 (pvbatch runs the script on "
+    W("- **wall**: `time.perf_counter()` around `Render(view)` and a one-pixel read-back (sortlast_testing.finish_frame: the frame is timed until its image is readable, for every view alike) on rank 0 (pvbatch runs the script on "
       "rank 0; the frame is collective), so it includes ParaView's per-frame work outside the render pass.")
     W("- **critical path**: per frame, max over ranks of `raster_ms + composite_ms` from the view's "
       "FrameStatistics (composite_ms of a rank includes waiting for its partners); **raster max** = max "

@@ -156,6 +156,7 @@ def timed_frames(view, frames, pids=None):
         c0 = cpu_seconds(pids) if pids else None
         t0 = time.perf_counter()
         Render(view)
+        slt.finish_frame(view)  # both views timed until the image is readable
         walls.append(1000.0 * (time.perf_counter() - t0))
         if pids:
             c1 = cpu_seconds(pids)

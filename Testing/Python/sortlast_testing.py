@@ -27,6 +27,15 @@ def rank_info():
     return pm.GetPartitionId(), pm.GetNumberOfLocalPartitions()
 
 
+def finish_frame(view):
+    """Wait until the view's last frame is in its framebuffer: reads one
+    depth pixel back, which waits for any deferred OpenGL work (llvmpipe draws at
+    the next flush). Benchmarks time Render() + this for every view, so a view
+    that presents its window and one that does not are timed to the same
+    point: the image readable."""
+    return view.GetRenderWindow().GetZbufferDataAtPoint(0, 0)
+
+
 def data_path(name):
     return os.path.join(os.environ["SORTLAST_DATA_DIR"], name)
 
