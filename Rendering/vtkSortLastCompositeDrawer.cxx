@@ -83,6 +83,35 @@ enum class DepthKind
   D32F
 };
 
+// UPLOAD's merge of one row for a 24-bit depth + 8-bit stencil buffer (VTK's
+// render framebuffer): the covered pixels' colour over the read-back one,
+// depth 1 elsewhere, as GL_UNSIGNED_INT_24_8 (round(z (2^24 - 1)), stencil 0).
+// Branch-free, so that it vectorizes (AVX2 where the CPU has it).
+__attribute__((target_clones("avx2", "default"))) void MergeRowD24S8(
+  const float* z, const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w)
+{
+  for (int x = 0; x < w; ++x)
+  {
+    // Integer selects only: a float compare would stop GCC vectorizing.
+    std::int32_t bits;
+    std::memcpy(&bits, z + x, 4);
+    const std::uint32_t keep = bits < 0x3f800000 ? 0u : ~0u; // inactive (DepthIsActive)
+    std::uint32_t c, o;
+    std::memcpy(&c, color + 4 * x, 4);
+    std::memcpy(&o, out + 4 * x, 4);
+    o = (o & keep) | (c & ~keep);
+    std::memcpy(out + 4 * x, &o, 4);
+    const std::int32_t clamped = bits < 0 ? 0 : bits; // negative depth: 0
+    const std::int32_t ziBits = static_cast<std::int32_t>(
+      (static_cast<std::uint32_t>(clamped) & ~keep) | (0x3f800000u & keep));
+    float zi;
+    std::memcpy(&zi, &ziBits, 4);
+    depth[x] = static_cast<std::uint32_t>(
+                 static_cast<std::int32_t>(static_cast<double>(zi) * 16777215.0 + 0.5))
+      << 8;
+  }
+}
+
 GLint AttachmentParameter(GLenum attachment, GLenum name)
 {
   GLint v = 0;
@@ -243,6 +272,11 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
     const float* z = image.Depth.data() + src;
     const unsigned char* c = image.Color.data() + 4 * src;
     unsigned char* oc = this->Color.data() + 4 * dst;
+    if (kind == DepthKind::D24S8)
+    {
+      MergeRowD24S8(z, c, oc, this->Packed.data() + dst, w);
+      continue;
+    }
     for (int x = 0; x < w; ++x)
     {
       const bool active = sortlast::DepthIsActive(z[x]);
