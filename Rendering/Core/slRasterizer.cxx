@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -604,13 +605,28 @@ struct BatchTarget
   // HiZ: per 8 x 8 tile of the depth buffer an upper bound of its depths
   // (exact max after the batch path draws into it; stale, i.e. higher, after
   // other paths draw: depths only decrease); only whole tiles are kept.
-  float* TileMax;
+  // Atomic: with triangle ranges the neighbouring thread reads them too
+  // (relaxed loads, SetupBatch512); this thread stores them relaxed and
+  // reads its own through a plain float view (same thread: no race).
+  std::atomic<float>* TileMax;
   int TilesX, TilesY; // whole tiles
   // tiles drawn into since the last FlushTiles (each listed once)
   std::uint8_t* Dirty;
   std::uint32_t* DirtyList;
   std::size_t* DirtyCount;
 };
+
+static_assert(sizeof(std::atomic<float>) == sizeof(float) && alignof(std::atomic<float>) == alignof(float),
+  "HiZ tiles: std::atomic<float> must have float's layout");
+static_assert(std::atomic<float>::is_always_lock_free, "HiZ tiles: std::atomic<float> must be lock-free");
+
+// The thread's own HiZ tiles as floats, for its gathers: only this thread
+// stores them, so its plain reads do not race (the neighbour's reads of them
+// are atomic loads).
+inline const float* OwnTiles(const std::atomic<float>* tiles)
+{
+  return reinterpret_cast<const float*>(tiles);
+}
 
 // Depth of every pixel in whole tile (tx, ty), maximum.
 SL_AVX512 inline float TileDepthMax(const float* depth, int W, int tx, int ty)
@@ -765,9 +781,7 @@ SL_AVX512 void FlushTiles(const BatchTarget& target)
     // these tiles too, see SetupBatch512)
     const float v = TileDepthMax(target.Depth, target.Width, static_cast<int>(k % target.TilesX),
       static_cast<int>(k / target.TilesX));
-    std::uint32_t bits;
-    std::memcpy(&bits, &v, 4);
-    __atomic_store_n(reinterpret_cast<std::uint32_t*>(target.TileMax + k), bits, __ATOMIC_RELAXED);
+    target.TileMax[k].store(v, std::memory_order_relaxed);
     target.Dirty[k] = 0;
   }
   *target.DirtyCount = 0;
@@ -781,7 +795,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   const std::uint16_t* outcode, const std::int32_t* fixed, const float* windowZ, const float* invW,
   const std::uint32_t* lit, int width, int height, bool cullBack, bool cullFront, std::size_t& culled,
   std::size_t& rejected, std::size_t& empty, Batch16& b, int box[4], const float* tileMax, int tilesX,
-  int tilesY, int bandY0, int bandY1, bool less, const float* otherMax, bool otherLater,
+  int tilesY, int bandY0, int bandY1, bool less, const std::atomic<float>* otherMax, bool otherLater,
   const std::uint32_t* triLit)
 {
   Classified c;
@@ -921,12 +935,32 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
           // fragment at equal depth, so a triangle whose every fragment is
           // >= (the other thread is later) or > (it is earlier) the other
           // buffer's final depth cannot change the merged pixel.
-          __m512 to = _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx0), otherMax, 4);
-          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r0, tx1), otherMax, 4));
-          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx0), otherMax, 4));
-          to = _mm512_max_ps(to, _mm512_mask_i32gather_ps(big, test, _mm512_add_epi32(r1, tx1), otherMax, 4));
-          hidden |= otherLater ? _mm512_mask_cmp_ps_mask(test, znc, to, _CMP_GE_OQ)
-                               : _mm512_mask_cmp_ps_mask(test, znc, to, _CMP_GT_OQ);
+          // Read with relaxed atomic loads, one lane at a time (the other
+          // thread stores them concurrently: a gather would be a data race),
+          // only for the lanes this thread's own tiles left visible.
+          const __mmask16 rest = test & ~hidden;
+          if (rest)
+          {
+            alignas(64) std::int32_t k00[16], k01[16], k10[16], k11[16];
+            alignas(64) float to[16];
+            _mm512_store_si512(k00, _mm512_add_epi32(r0, tx0));
+            _mm512_store_si512(k01, _mm512_add_epi32(r0, tx1));
+            _mm512_store_si512(k10, _mm512_add_epi32(r1, tx0));
+            _mm512_store_si512(k11, _mm512_add_epi32(r1, tx1));
+            _mm512_store_ps(to, big);
+            const auto mx = [](float a, float b) { return a > b ? a : b; }; // = _mm512_max_ps
+            for (std::uint32_t m = rest; m; m &= m - 1)
+            {
+              const int i = __builtin_ctz(m);
+              float v = otherMax[k00[i]].load(std::memory_order_relaxed);
+              v = mx(v, otherMax[k01[i]].load(std::memory_order_relaxed));
+              v = mx(v, otherMax[k10[i]].load(std::memory_order_relaxed));
+              to[i] = mx(v, otherMax[k11[i]].load(std::memory_order_relaxed));
+            }
+            const __m512 tov = _mm512_load_ps(to);
+            hidden |= otherLater ? _mm512_mask_cmp_ps_mask(rest, znc, tov, _CMP_GE_OQ)
+                                 : _mm512_mask_cmp_ps_mask(rest, znc, tov, _CMP_GT_OQ);
+          }
         }
         b.Hidden = hidden;
         draw &= ~hidden;
@@ -1063,7 +1097,27 @@ struct Rasterizer::Internals
   };
   std::vector<Target> Targets;
   std::vector<ExtraBuffers> Extras;
-  std::vector<std::vector<float>> TileMax; // per target (BatchTarget::TileMax)
+  // per target (BatchTarget::TileMax)
+  struct TileArray
+  {
+    std::unique_ptr<std::atomic<float>[]> V;
+    std::size_t N = 0;
+    bool empty() const { return this->N == 0; }
+    std::atomic<float>* data() const { return this->V.get(); }
+    void assign(std::size_t n, float value)
+    {
+      if (n != this->N)
+      {
+        this->V.reset(new std::atomic<float>[n]);
+        this->N = n;
+      }
+      for (std::size_t k = 0; k < n; ++k)
+      {
+        this->V[k].store(value, std::memory_order_relaxed);
+      }
+    }
+  };
+  std::vector<TileArray> TileMax;
   std::vector<std::vector<std::uint8_t>> TileDirty;
   std::vector<std::vector<std::uint32_t>> TileDirtyList;
   void ClearTarget(int t, int y0, int y1);
@@ -1415,7 +1469,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount };
       alignas(64) Batch16 setup;
       // triangle ranges: the HiZ test also reads a neighbour's tiles
-      const float* otherMax = nullptr;
+      const std::atomic<float>* otherMax = nullptr;
       bool otherLater = false;
       if (bt.TileMax && nrt == 1 && this->Targets.size() > 1 && !this->NoDraw)
       {
@@ -1450,7 +1504,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           live = SetupBatch512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
-            this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : bt.TileMax, bt.TilesX, bt.TilesY, bandY0,
+            this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : OwnTiles(bt.TileMax), bt.TilesX, bt.TilesY, bandY0,
             bandY1, less, otherMax, otherLater, flatBatch ? this->FlatLit.data() + mb + tb : nullptr);
           fast = setup.Fast;
           draw = this->NoDraw ? 0u : setup.Draw;
