@@ -33,10 +33,25 @@
 namespace
 {
 // The part of the composite to draw: the bounding rectangle of its pixels
-// with depth < 1 (the compositor core's scan); empty if none.
+// with depth < 1 (the compositor core's scan); empty if none. Only the rows
+// of the image's bounds hint are scanned when it has one (one rank: the
+// rasterizer's own image, nothing active outside its drawn boxes).
 sortlast::PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
 {
-  return sortlast::ActiveRect(image.Depth.data(), image.Width, image.Height);
+  if (!image.Bounds.Known)
+  {
+    return sortlast::ActiveRect(image.Depth.data(), image.Width, image.Height);
+  }
+  const int y0 = std::max(image.Bounds.Y0, 0), y1 = std::min(image.Bounds.Y1, image.Height);
+  if (y0 >= y1 || image.Bounds.X0 >= image.Bounds.X1)
+  {
+    return sortlast::PixelRect();
+  }
+  sortlast::PixelRect r = sortlast::ActiveRect(
+    image.Depth.data() + static_cast<std::size_t>(y0) * image.Width, image.Width, y1 - y0);
+  r.Y0 += y0;
+  r.Y1 += y0;
+  return r;
 }
 
 const char* AlgorithmName(int a)
