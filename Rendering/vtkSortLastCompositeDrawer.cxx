@@ -218,14 +218,15 @@ struct vtkSortLastCompositeDrawer::vtkInternals
   }
 
   bool Upload(vtkOpenGLRenderWindow* win, int x0, int y0, const sortlast::ImageRGBAZ& image,
-    const sortlast::PixelRect& r, DepthKind kind, GLint drawFbo, GLenum drawBuffer);
+    const sortlast::PixelRect& r, DepthKind kind, GLint drawFbo, GLenum drawBuffer,
+    bool solidBackground);
   bool Shade(vtkOpenGLRenderWindow* win, int x0, int y0, const sortlast::ImageRGBAZ& image,
     const sortlast::PixelRect& r);
 };
 
 bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win, int x0,
   int y0, const sortlast::ImageRGBAZ& image, const sortlast::PixelRect& r, DepthKind kind,
-  GLint drawFbo, GLenum drawBuffer)
+  GLint drawFbo, GLenum drawBuffer, bool solidBackground)
 {
   vtkOpenGLState* ostate = win->GetState();
   const int w = r.X1 - r.X0, h = r.Y1 - r.Y0;
@@ -252,12 +253,26 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
   glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 
-  // 1. What the target holds in the rectangle (the background), as colour.
+  // 1. What the target holds in the rectangle (the background), as colour:
+  //    over a solid clear one pixel of it tells all (read before anything is
+  //    written), else the whole rectangle is read back.
   ostate->PushReadFramebufferBinding();
   ostate->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, drawFbo);
   ostate->vtkglReadBuffer(drawBuffer);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(x0 + r.X0, y0 + r.Y0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, this->Color.data());
+  if (solidBackground)
+  {
+    std::uint32_t background = 0;
+    glReadPixels(x0 + r.X0, y0 + r.Y0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, &background);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      std::memcpy(this->Color.data() + 4 * i, &background, 4);
+    }
+  }
+  else
+  {
+    glReadPixels(x0 + r.X0, y0 + r.Y0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, this->Color.data());
+  }
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   ostate->PopReadFramebufferBinding();
 
@@ -437,7 +452,12 @@ bool vtkSortLastCompositeDrawer::Draw(vtkRenderer* ren, int x0, int y0,
     const DepthKind kind = UploadTarget(static_cast<GLint>(drawFbo), drawBuffer);
     if (kind != DepthKind::Unsupported)
     {
-      if (in.Upload(win, x0, y0, image, r, kind, static_cast<GLint>(drawFbo), drawBuffer))
+      // What the camera pass's clear left: one colour unless the renderer
+      // draws a gradient or texture, or does not clear.
+      const bool solid = win->GetErase() && ren->GetErase() && !ren->Transparent() &&
+        !ren->GetGradientBackground() && !ren->GetTexturedBackground();
+      if (in.Upload(
+            win, x0, y0, image, r, kind, static_cast<GLint>(drawFbo), drawBuffer, solid))
       {
         this->LastMethod = UPLOAD;
         return true;

@@ -8,8 +8,9 @@
  * gradient or texture), only inside the `active` rectangle.
  *
  * Two methods, the same pixels:
- * - UPLOAD: read back the target's colour inside the rectangle, put the
- *   image's covered pixels over it on the CPU and write colour and depth
+ * - UPLOAD: read back the target's colour inside the rectangle (one pixel
+ *   of it when the renderer cleared to a solid colour), put the image's
+ *   covered pixels over it on the CPU and write colour and depth
  *   straight into the target framebuffer's own textures (glTexSubImage2D).
  *   Depth outside the covered pixels becomes 1 and stencil 0 (the cleared
  *   values). Needs a bound framebuffer object whose attachments are

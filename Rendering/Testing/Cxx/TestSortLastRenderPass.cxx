@@ -150,14 +150,22 @@ int main(int argc, char* argv[])
       z.resize(static_cast<size_t>(size[0]) * size[1]);
       window->GetZbufferData(0, 0, size[0] - 1, size[1] - 1, z.data());
     };
-    std::vector<unsigned char> upload, shader;
-    std::vector<float> zUpload, zShader;
-    capture(upload, zUpload);
-    const std::string statistics = pass->GetFrameStatistics();
-    pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::SHADER);
-    capture(shader, zShader);
-    if (rank == 0)
+    // Gradient first (UPLOAD reads the rectangle back), then solid (it reads
+    // one pixel of the clear).
+    for (const bool gradient : { true, false })
     {
+      renderer->SetGradientBackground(gradient);
+      pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::AUTOMATIC);
+      std::vector<unsigned char> upload, shader;
+      std::vector<float> zUpload, zShader;
+      capture(upload, zUpload);
+      const std::string statistics = pass->GetFrameStatistics();
+      pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::SHADER);
+      capture(shader, zShader);
+      if (rank != 0)
+      {
+        continue;
+      }
       const std::string shaderStatistics = pass->GetFrameStatistics();
       if (statistics.find("\"push_method\": \"upload\"") == std::string::npos ||
         shaderStatistics.find("\"push_method\": \"shader\"") == std::string::npos)
@@ -166,21 +174,23 @@ int main(int argc, char* argv[])
                   << shaderStatistics << std::endl;
         result = 1;
       }
-      size_t colourDiff = 0, depthDiff = 0, covered = 0, gradient = 0;
+      size_t colourDiff = 0, depthDiff = 0, covered = 0, redder = 0;
       for (size_t i = 0; i < zShader.size(); ++i)
       {
         colourDiff += std::memcmp(&upload[4 * i], &shader[4 * i], 4) != 0;
         depthDiff += std::fabs(zUpload[i] - zShader[i]) > 1.0f / 16777215.0f;
         covered += zShader[i] < 1.0f;
         // the solid colour's red is 0.1: uncovered pixels redder than that
-        // are the gradient, which UPLOAD read back and kept
-        gradient += zShader[i] >= 1.0f && upload[4 * i] > 0.2 * 255;
+        // are the gradient's, which UPLOAD read back and kept
+        redder += zShader[i] >= 1.0f && upload[4 * i] > 0.2 * 255;
       }
-      std::cout << "draw methods: " << covered << " covered pixels of " << zShader.size()
-                << ", " << gradient << " gradient pixels; upload vs shader: " << colourDiff
+      std::cout << (gradient ? "gradient" : "solid") << " background: " << covered
+                << " covered pixels of " << zShader.size() << ", " << redder
+                << " uncovered with red > 0.2; upload vs shader: " << colourDiff
                 << " colours differ, " << depthDiff << " depths differ by more than 2^-24"
                 << std::endl;
-      if (colourDiff || depthDiff || covered < zShader.size() / 10 || gradient < zShader.size() / 10)
+      if (colourDiff || depthDiff || covered < zShader.size() / 10 ||
+        (gradient ? redder < zShader.size() / 10 : redder != 0))
       {
         std::cout << "FAIL: the two methods disagree or the scene is not what the test expects"
                   << std::endl;
