@@ -278,14 +278,16 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 11;
+  constexpr int NumberOfStats = 13;
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
     static_cast<double>(in.Compositor->GetMessagesSent()),
     static_cast<double>(balance.TrianglesBefore), balanceMs,
     static_cast<double>(balance.BytesSent),
-    static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()), startEpochMs };
+    static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()),
+    static_cast<double>(in.Rasterizer->GetNumberOfHiddenTriangles()),
+    in.Rasterizer->GetDrawnInReverse() ? 1.0 : 0.0, startEpochMs };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -325,7 +327,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   std::ostringstream js;
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
     "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent",
-    "skipped_props", "start_offset_ms" };
+    "skipped_props", "hidden_triangles", "reversed", "start_offset_ms" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

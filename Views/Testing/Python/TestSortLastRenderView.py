@@ -110,9 +110,14 @@ for algorithm in ("Pairwise Tree", "Binary Swap", "Dynamic Pairing"):
         st = stats(view)
         slt.check(st["ranks"] == ranks, "FrameStatistics ranks %s != %d" % (st["ranks"], ranks))
         for key in ("triangles", "raster_ms", "composite_ms", "bytes_sent", "bytes_received",
-                    "messages"):
+                    "messages", "hidden_triangles", "reversed"):
             slt.check(len(st[key]) == ranks, "FrameStatistics %s has %d entries" %
                       (key, len(st[key])))
+        slt.check(all(0 <= h <= t for h, t in zip(st["hidden_triangles"], st["triangles"])),
+                  "hidden triangles %s not within 0..triangles %s" %
+                  (st["hidden_triangles"], st["triangles"]))
+        slt.check(st.get("push_method") in ("upload", "shader"),
+                  "push_method %r: the composite was not drawn" % st.get("push_method"))
         slt.check(sum(st["triangles"]) == triangles, "ranks rasterized %d triangles of %d" %
                   (sum(st["triangles"]), triangles))
         slt.check(st["sparse"] == bool(sparse), "FrameStatistics sparse flag")
