@@ -56,10 +56,23 @@ with open(os.path.join(out, "view.md"), "w") as f:
     f.write("\nColumns: pass/raster/composite/push are medians over the frames of the view's"
             " FrameStatistics (max over ranks; composite_ms of a rank includes waiting for its"
             " partners); 'outside the pass' = SortLast frame - pass (ParaView's per-frame work,"
-            " the camera pass's clear, the window blit). 'empty frame' = the same view, size and"
-            " camera path with the geometry hidden: the per-frame floor no renderer can go below"
-            " in this ParaView; floor/stock = SortLast's empty frame / the stock frame, the best"
-            " ratio reachable with a free rasterizer and compositor.\n")
+            " the camera pass's clear; the SortLast view does not present an offscreen window,"
+            " the stock view's frame includes presenting it). 'empty frame' = the same view,"
+            " size and camera path with the geometry hidden: the view's per-frame floor in this"
+            " ParaView; floor/stock = SortLast's empty frame / the stock frame, the best ratio"
+            " reachable with a free rasterizer and compositor.\n")
+    f.write("\nThe rasterizer's stages in the same frames (medians, max over ranks, ms):"
+            " convert (reading the VTK scene; cached), transform, shade (per-vertex lighting),"
+            " fill (setup + rasterization + pixel shading); hidden = triangles dropped by the"
+            " hierarchical z test (sum over ranks).\n\n")
+    f.write("| scene | np | convert | transform | shade | fill | hidden triangles |\n")
+    f.write("|---|---|---|---|---|---|---|\n")
+    for r in rows:
+        st = r.get("raster_stages_ms_median", {})
+        f.write("| %s | %d | %.2f | %.2f | %.2f | %.2f | %d |\n" % (
+            r["scene"], r["ranks"], st.get("convert_ms", float("nan")),
+            st.get("transform_ms", float("nan")), st.get("shade_ms", float("nan")),
+            st.get("fill_ms", float("nan")), r.get("hidden_triangles_median", -1)))
 print(open(os.path.join(out, "view.md")).read())
 PY
 rm -rf "$tmp"

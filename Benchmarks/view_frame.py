@@ -95,6 +95,10 @@ if rank == 0:
            "raster_ms_median": stage(frames_stats, "raster_ms"),
            "composite_ms_median": stage(frames_stats, "composite_ms"),
            "push_ms_median": stage(frames_stats, "push_ms"),
+           # the rasterizer's stages on the rank with the longest raster_ms
+           "raster_stages_ms_median": {k: stage(frames_stats, k) for k in
+                                       ("convert_ms", "transform_ms", "shade_ms", "fill_ms")},
+           "hidden_triangles_median": stage(frames_stats, "hidden_triangles", sum),
            "stock_empty_ms_median": med(t_stock_empty),
            "sortlast_empty_ms_median": med(t_sl_empty),
            "sortlast_empty_pass_ms_median": stage(empty_stats, "total_ms"),

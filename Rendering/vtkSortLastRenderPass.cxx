@@ -278,7 +278,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 13;
+  constexpr int NumberOfStats = 17;
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
@@ -287,7 +287,9 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     static_cast<double>(balance.BytesSent),
     static_cast<double>(in.Rasterizer->GetNumberOfSkippedProps()),
     static_cast<double>(in.Rasterizer->GetNumberOfHiddenTriangles()),
-    in.Rasterizer->GetDrawnInReverse() ? 1.0 : 0.0, startEpochMs };
+    in.Rasterizer->GetDrawnInReverse() ? 1.0 : 0.0, in.Rasterizer->GetConvertTime(),
+    in.Rasterizer->GetTransformTime(), in.Rasterizer->GetShadeTime(),
+    in.Rasterizer->GetRasterTime(), startEpochMs };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -327,7 +329,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   std::ostringstream js;
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
     "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent",
-    "skipped_props", "hidden_triangles", "reversed", "start_offset_ms" };
+    "skipped_props", "hidden_triangles", "reversed", "convert_ms", "transform_ms", "shade_ms",
+    "fill_ms", "start_offset_ms" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

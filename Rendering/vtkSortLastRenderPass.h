@@ -33,7 +33,9 @@
  * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
  * messages, skipped_props: props not drawn, e.g. translucent ones;
  * hidden_triangles: dropped by the rasterizer's hierarchical z test;
- * reversed: 1 where the rasterizer drew in reverse order;
+ * reversed: 1 where the rasterizer drew in reverse order; convert_ms,
+ * transform_ms, shade_ms, fill_ms: the rasterizer's stages (see
+ * vtkSortLastRasterizer: ConvertTime, TransformTime, ShadeTime, RasterTime);
  * start_offset_ms: when the rank began the frame, after rank 0, by the wall
  * clocks; a rank's composite_ms includes waiting for later starters); push_ms
  * (rank 0 handing the composite to OpenGL, vtkSortLastCompositeDrawer:
