@@ -125,6 +125,14 @@ int main(int argc, char** argv)
   m.Material.Diffuse = 0.8;
   m.Material.Specular = 0.3;
   m.Material.SpecularPower = 30;
+  // bounds given, as vtkSortLastRasterizer gives them (else every frame scans
+  // the points for the trivial reject: ~4% of this frame, not in the real one)
+  m.HasBounds = true;
+  for (int k = 0; k < 3; ++k)
+  {
+    m.Bounds[2 * k] = lo[k];
+    m.Bounds[2 * k + 1] = hi[k];
+  }
   scene.Meshes.push_back(m);
   const double c[3] = { (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2 };
   const double r = 0.5 * std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
