@@ -10,6 +10,7 @@
 #include "vtkPNGWriter.h"
 #include "vtkPointData.h"
 #include "vtkRenderState.h"
+#include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSortLastCompositeDrawer.h"
 #include "vtkSortLastCompositor.h"
@@ -278,7 +279,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 17;
+  constexpr int NumberOfStats = 18;
+  vtkRenderWindow* window = ren->GetRenderWindow();
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
     static_cast<double>(in.Compositor->GetBytesReceived()),
@@ -289,7 +291,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     static_cast<double>(in.Rasterizer->GetNumberOfHiddenTriangles()),
     in.Rasterizer->GetDrawnInReverse() ? 1.0 : 0.0, in.Rasterizer->GetConvertTime(),
     in.Rasterizer->GetTransformTime(), in.Rasterizer->GetShadeTime(),
-    in.Rasterizer->GetRasterTime(), startEpochMs };
+    in.Rasterizer->GetRasterTime(), window && window->GetSwapBuffers() ? 1.0 : 0.0,
+    startEpochMs };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -330,7 +333,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
     "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent",
     "skipped_props", "hidden_triangles", "reversed", "convert_ms", "transform_ms", "shade_ms",
-    "fill_ms", "start_offset_ms" };
+    "fill_ms", "presented", "start_offset_ms" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

@@ -36,6 +36,7 @@
  * reversed: 1 where the rasterizer drew in reverse order; convert_ms,
  * transform_ms, shade_ms, fill_ms: the rasterizer's stages (see
  * vtkSortLastRasterizer: ConvertTime, TransformTime, ShadeTime, RasterTime);
+ * presented: 1 where the rank's window swaps (presents) its frames;
  * start_offset_ms: when the rank began the frame, after rank 0, by the wall
  * clocks; a rank's composite_ms includes waiting for later starters); push_ms
  * (rank 0 handing the composite to OpenGL, vtkSortLastCompositeDrawer:

@@ -26,8 +26,13 @@ img = slt.read_png(png)
 view.UpdatePropertyInformation()
 import json
 stats = json.loads(view.GetProperty("FrameStatistics").GetData())
+# Built-in, the GUI's own window presents its frames; a server's offscreen
+# ranks do not (their image is read back and sent here).
+remote = servermanager.ActiveConnection.IsRemote()
+presented_ok = stats["presented"] == ([0] * stats["ranks"] if remote else [1])
 ok = (img.shape[0] == 240 and img.shape[1] == 320 and img[..., :3].max() > 100
-      and sum(stats["triangles"]) == scene.GetDataInformation().GetNumberOfCells())
+      and sum(stats["triangles"]) == scene.GetDataInformation().GetNumberOfCells()
+      and presented_ok)
 print("GUI smoke test:", "OK" if ok else "FAILED", stats)
 if ok:
     with open(os.environ["SORTLAST_GUI_MARKER"], "w") as f:

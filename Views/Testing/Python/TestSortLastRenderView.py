@@ -116,6 +116,8 @@ for algorithm in ("Pairwise Tree", "Binary Swap", "Dynamic Pairing"):
         slt.check(all(0 <= h <= t for h, t in zip(st["hidden_triangles"], st["triangles"])),
                   "hidden triangles %s not within 0..triangles %s" %
                   (st["hidden_triangles"], st["triangles"]))
+        # pvbatch: no rank presents an offscreen window (their images are read back)
+        slt.check(st["presented"] == [0] * ranks, "presented %s" % st["presented"])
         slt.check(st.get("push_method") in ("upload", "shader"),
                   "push_method %r: the composite was not drawn" % st.get("push_method"))
         slt.check(sum(st["triangles"]) == triangles, "ranks rasterized %d triangles of %d" %
