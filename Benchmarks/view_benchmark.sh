@@ -19,7 +19,7 @@ for scene in molecules isosurface; do
     LP_NUM_THREADS=$threads \
       python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --mpi "$np" --timeout 1200 -- \
       pvbatch --force-offscreen-rendering "$here/Benchmarks/view_frame.py" \
-        --scene "$scene" --frames 12 --threads "$threads" --json "$tmp/$scene-$np.json"
+        --scene "$scene" --frames 36 --threads "$threads" --json "$tmp/$scene-$np.json"
   done
 done
 python3 - "$tmp" "$out" <<'PY'
@@ -31,7 +31,7 @@ cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"]
                      capture_output=True, text=True).stdout.strip()
 with open(os.path.join(out, "view.md"), "w") as f:
     f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
-    f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 12 frames,"
+    f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 36 frames (each configuration),"
             " camera orbiting, both views in the same pvbatch run, each frame timed from Render() until"
             " its image is readable (a one-pixel read-back after Render(): the SortLast view does"
             " not present offscreen windows, the stock view does); threads per rank = cores/np"
