@@ -2337,7 +2337,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
   const bool bands = splits > 1 && I.UseAvx512 &&
     (options.ThreadSplit == RasterOptions::Split::Bands ||
-      (options.ThreadSplit == RasterOptions::Split::Auto && 2 * ntri <= npix));
+      (options.ThreadSplit == RasterOptions::Split::Auto && ntri <= npix));
   I.RasterThreads = bands ? splits : 1;
   I.RasterBandHeight = bands ? 8 * ((scene.Height + 8 * splits - 1) / (8 * splits)) : std::max(1, scene.Height);
   I.Threads.resize(nt);

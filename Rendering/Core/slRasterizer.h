@@ -93,8 +93,9 @@ struct RasterOptions
   // Ranges, each thread a contiguous range of triangles into its own
   // buffers, merged per pixel; Bands (AVX-512 only, else Ranges), each
   // thread every triangle, drawing the rows of its band; Auto: Bands when
-  // there are at most half as many triangles as pixels (the duplicated
-  // setup then costs less than the buffer clear and merge), else Ranges.
+  // there are at most as many triangles as pixels (the duplicated setup
+  // then costs less than the buffer clear and merge; measured at 677k
+  // triangles, 1024^2: bands ~10% faster, at 2.15M: about equal), else Ranges.
   enum class Split : int
   {
     Auto = 0,
