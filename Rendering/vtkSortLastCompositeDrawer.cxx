@@ -11,7 +11,6 @@
 #include "vtk_glew.h"
 
 #include "slSparseImage.h"
-#include "slZMerge.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -45,8 +44,8 @@ void main()
 }
 )GLSL";
 
-// (Re)allocates a colour texture only when the size changes.
-void EnsureColorTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, int h, int comps, int type)
+// (Re)allocates a texture only when the size changes.
+void EnsureTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, int h, int comps, int type)
 {
   t->SetContext(win);
   if (!t->GetHandle() || static_cast<int>(t->GetWidth()) != w ||
@@ -56,17 +55,18 @@ void EnsureColorTexture(vtkTextureObject* t, vtkOpenGLRenderWindow* win, int w, 
   }
 }
 
-// Uploads the w x h block at (x, y) of a rowLength-wide client image into the
-// texture at (tx, ty).
-void UploadBlock(vtkTextureObject* t, int tx, int ty, int x, int y, int w, int h, int rowLength,
+// Uploads the rectangle r of a rowLength-wide client image into the same
+// place of the texture.
+void UploadRect(vtkTextureObject* t, const sortlast::PixelRect& r, int rowLength,
   unsigned int format, unsigned int type, const void* pixels)
 {
   t->Bind();
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, rowLength);
-  glPixelStorei(GL_UNPACK_SKIP_PIXELS, x);
-  glPixelStorei(GL_UNPACK_SKIP_ROWS, y);
-  glTexSubImage2D(GL_TEXTURE_2D, 0, tx, ty, w, h, format, type, pixels);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.X0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, r.Y0);
+  glTexSubImage2D(
+    GL_TEXTURE_2D, 0, r.X0, r.Y0, r.X1 - r.X0, r.Y1 - r.Y0, format, type, pixels);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
   glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
   glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
@@ -83,19 +83,23 @@ enum class DepthKind
   D32F
 };
 
-// UPLOAD's merge of one row for a 24-bit depth + 8-bit stencil buffer (VTK's
-// render framebuffer): the covered pixels' colour over the read-back one,
-// depth 1 elsewhere, as GL_UNSIGNED_INT_24_8 (round(z (2^24 - 1)), stencil 0).
-// Branch-free, so that it vectorizes (AVX2 where the CPU has it).
-__attribute__((target_clones("avx2", "default"))) void MergeRowD24S8(
-  const float* z, const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w)
+// UPLOAD's merge of one row: the covered pixels' colour (depth bits below
+// 1.0f's, slZMerge.h's DepthIsActive) over the read-back one in `out`;
+// `depth` gets their depth clamped to >= 0 and 1 (the cleared depth)
+// elsewhere, as the target stores it. Fixed-point depth
+// as OpenGL converts it, round(z (2^b - 1)): 24 bits as GL_UNSIGNED_INT_24_8
+// with stencil 0 (the cleared stencil) or, without stencil, as a normalized
+// 32-bit value that converts back to them exactly. Integer selects only: a
+// float compare would stop GCC vectorizing the loop.
+template <DepthKind Kind, typename Depth>
+inline __attribute__((always_inline)) void MergeRow(
+  const float* z, const unsigned char* color, unsigned char* out, Depth* depth, int w)
 {
   for (int x = 0; x < w; ++x)
   {
-    // Integer selects only: a float compare would stop GCC vectorizing.
     std::int32_t bits;
     std::memcpy(&bits, z + x, 4);
-    const std::uint32_t keep = bits < 0x3f800000 ? 0u : ~0u; // inactive (DepthIsActive)
+    const std::uint32_t keep = bits < 0x3f800000 ? 0u : ~0u; // uncovered: keep the background
     std::uint32_t c, o;
     std::memcpy(&c, color + 4 * x, 4);
     std::memcpy(&o, out + 4 * x, 4);
@@ -106,10 +110,29 @@ __attribute__((target_clones("avx2", "default"))) void MergeRowD24S8(
       (static_cast<std::uint32_t>(clamped) & ~keep) | (0x3f800000u & keep));
     float zi;
     std::memcpy(&zi, &ziBits, 4);
-    depth[x] = static_cast<std::uint32_t>(
-                 static_cast<std::int32_t>(static_cast<double>(zi) * 16777215.0 + 0.5))
-      << 8;
+    if constexpr (Kind == DepthKind::D32F)
+    {
+      depth[x] = zi;
+    }
+    else if constexpr (Kind == DepthKind::D32)
+    {
+      depth[x] = static_cast<std::uint32_t>(static_cast<double>(zi) * 4294967295.0 + 0.5);
+    }
+    else
+    {
+      const auto d24 = static_cast<std::uint32_t>(
+        static_cast<std::int32_t>(static_cast<double>(zi) * 16777215.0 + 0.5));
+      depth[x] = (d24 << 8) | (Kind == DepthKind::D24 ? d24 >> 16 : 0u);
+    }
   }
+}
+
+// The row merge for VTK's render framebuffer (24-bit depth + 8-bit stencil),
+// the one met every frame: an AVX2 clone where the CPU has it.
+__attribute__((target_clones("avx2", "default"))) void MergeRowD24S8(
+  const float* z, const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w)
+{
+  MergeRow<DepthKind::D24S8>(z, color, out, depth, w);
 }
 
 GLint AttachmentParameter(GLenum attachment, GLenum name)
@@ -276,10 +299,7 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   ostate->PopReadFramebufferBinding();
 
-  // 2. The composite's covered pixels over it; depth 1 (the cleared depth)
-  //    elsewhere. Fixed-point depth as OpenGL converts it, round(z (2^b - 1)),
-  //    24 bits packed as GL_UNSIGNED_INT_24_8 with stencil 0 (the cleared
-  //    stencil), or as a 32-bit value that converts back to them exactly.
+  // 2. The composite's covered pixels over it (MergeRow).
   for (int y = 0; y < h; ++y)
   {
     const std::size_t src = static_cast<std::size_t>(r.Y0 + y) * image.Width + r.X0;
@@ -287,32 +307,20 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
     const float* z = image.Depth.data() + src;
     const unsigned char* c = image.Color.data() + 4 * src;
     unsigned char* oc = this->Color.data() + 4 * dst;
-    if (kind == DepthKind::D24S8)
+    switch (kind)
     {
-      MergeRowD24S8(z, c, oc, this->Packed.data() + dst, w);
-      continue;
-    }
-    for (int x = 0; x < w; ++x)
-    {
-      const bool active = sortlast::DepthIsActive(z[x]);
-      if (active)
-      {
-        std::memcpy(oc + 4 * x, c + 4 * x, 4);
-      }
-      const float zi = active ? std::max(z[x], 0.0f) : 1.0f;
-      if (kind == DepthKind::D32)
-      {
-        this->Packed[dst + x] = static_cast<std::uint32_t>(zi * 4294967295.0 + 0.5);
-      }
-      else if (packed)
-      {
-        const auto d24 = static_cast<std::uint32_t>(zi * 16777215.0 + 0.5);
-        this->Packed[dst + x] = (d24 << 8) | (kind == DepthKind::D24 ? d24 >> 16 : 0u);
-      }
-      else
-      {
-        this->Depth[dst + x] = zi;
-      }
+      case DepthKind::D24S8:
+        MergeRowD24S8(z, c, oc, this->Packed.data() + dst, w);
+        break;
+      case DepthKind::D24:
+        MergeRow<DepthKind::D24>(z, c, oc, this->Packed.data() + dst, w);
+        break;
+      case DepthKind::D32:
+        MergeRow<DepthKind::D32>(z, c, oc, this->Packed.data() + dst, w);
+        break;
+      default:
+        MergeRow<DepthKind::D32F>(z, c, oc, this->Depth.data() + dst, w);
+        break;
     }
   }
 
@@ -370,13 +378,12 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Shade(vtkOpenGLRenderWindow* win,
     this->ColorTexture = vtkTextureObject::New();
     this->DepthTexture = vtkTextureObject::New();
   }
-  EnsureColorTexture(this->ColorTexture, win, image.Width, image.Height, 4, VTK_UNSIGNED_CHAR);
-  EnsureColorTexture(this->DepthTexture, win, image.Width, image.Height, 1, VTK_FLOAT);
+  EnsureTexture(this->ColorTexture, win, image.Width, image.Height, 4, VTK_UNSIGNED_CHAR);
+  EnsureTexture(this->DepthTexture, win, image.Width, image.Height, 1, VTK_FLOAT);
+  UploadRect(
+    this->ColorTexture, r, image.Width, GL_RGBA, GL_UNSIGNED_BYTE, image.Color.data());
+  UploadRect(this->DepthTexture, r, image.Width, GL_RED, GL_FLOAT, image.Depth.data());
   const int w = r.X1 - r.X0, h = r.Y1 - r.Y0;
-  UploadBlock(this->ColorTexture, r.X0, r.Y0, r.X0, r.Y0, w, h, image.Width, GL_RGBA,
-    GL_UNSIGNED_BYTE, image.Color.data());
-  UploadBlock(this->DepthTexture, r.X0, r.Y0, r.X0, r.Y0, w, h, image.Width, GL_RED, GL_FLOAT,
-    image.Depth.data());
   this->ColorTexture->Activate();
   this->DepthTexture->Activate();
   this->Quad->Program->SetUniformi("slColor", this->ColorTexture->GetTextureUnit());

@@ -5,8 +5,6 @@
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
-#include "vtkOpenGLRenderWindow.h"
-#include "vtkOpenGLState.h"
 #include "vtkPNGWriter.h"
 #include "vtkPointData.h"
 #include "vtkRenderState.h"
@@ -26,7 +24,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstring>
 #include <sstream>
 #include <vector>
