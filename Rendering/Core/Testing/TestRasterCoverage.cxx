@@ -78,6 +78,24 @@ Counted RenderCounted(const RasterScene& scene, int threads = 2,
   return c;
 }
 
+// Whether pixel i has the same depth and colour bytes in both images.
+bool SamePixel(const ImageRGBAZ& a, const ImageRGBAZ& b, std::size_t i)
+{
+  return a.Depth[i] == b.Depth[i] &&
+    std::equal(a.Color.begin() + 4 * i, a.Color.begin() + 4 * i + 4, b.Color.begin() + 4 * i);
+}
+
+// Pixels whose depth or colour bytes differ between two images of one size.
+std::size_t DifferingPixels(const ImageRGBAZ& a, const ImageRGBAZ& b)
+{
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.NumberOfPixels(); ++i)
+  {
+    n += SamePixel(a, b, i) ? 0 : 1;
+  }
+  return n;
+}
+
 // The rasterizer's bounds hint (ImageRGBAZ::Bounds): known, and every pixel
 // outside it is the clear value (RGBA 0, depth 1); it holds the rectangle
 // ComputeBounds finds.
@@ -586,14 +604,7 @@ void TestSimdLevels()
           SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized &&
             st.TrianglesEmpty == refStats.TrianglesEmpty && st.TrianglesCulled == refStats.TrianglesCulled &&
             st.TrianglesRejected == refStats.TrianglesRejected && st.TrianglesClipped == refStats.TrianglesClipped);
-          for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
-          {
-            mismatches += (im.Depth[i] != ref.Depth[i] ||
-                            !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4,
-                              ref.Color.begin() + 4 * i))
-              ? 1
-              : 0;
-          }
+          mismatches += DifferingPixels(im, ref);
         }
         std::printf("simd levels: perspective %d shading %d threads %d: %zu pixels differ from scalar (both orders)\n",
           persp, int(sh), threads, mismatches);
@@ -751,14 +762,7 @@ void TestThreadMergeOrder()
       SL_CHECK(frags > 10 * static_cast<std::size_t>(w * h) && far > 0);
       continue;
     }
-    std::size_t diff = 0;
-    for (std::size_t i = 0; i < im.NumberOfPixels(); ++i)
-    {
-      diff += (im.Depth[i] != ref.Depth[i] ||
-                !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4, ref.Color.begin() + 4 * i))
-        ? 1
-        : 0;
-    }
+    const std::size_t diff = DifferingPixels(im, ref);
     SL_CHECK(BoundsHintHolds(im));
     // the statistics count each triangle once in either split
     SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized && st.TrianglesEmpty == refStats.TrianglesEmpty &&
@@ -875,10 +879,7 @@ void TestHiZ()
       if (alone.Depth[i] < 1.0f)
       {
         ++copyPx;
-        wrong += (im.Depth[i] != alone.Depth[i] ||
-                   !std::equal(im.Color.begin() + 4 * i, im.Color.begin() + 4 * i + 4, alone.Color.begin() + 4 * i))
-          ? 1
-          : 0;
+        wrong += SamePixel(im, alone, i) ? 0 : 1;
       }
     }
     std::printf("hiz: level %d: %zu of %zu triangles hidden; the tied copy wrong in %zu of %zu pixels\n",
@@ -1077,17 +1078,6 @@ void TestDrawOrder()
     rm.Triangles = rev[nm - 1 - m].data();
     sr.Meshes.push_back(rm);
   }
-  auto differing = [](const ImageRGBAZ& a, const ImageRGBAZ& b) {
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < a.NumberOfPixels(); ++i)
-    {
-      n += (a.Depth[i] != b.Depth[i] ||
-             !std::equal(a.Color.begin() + 4 * i, a.Color.begin() + 4 * i + 4, b.Color.begin() + 4 * i))
-        ? 1
-        : 0;
-    }
-    return n;
-  };
   for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
   {
     RasterOptions o;
@@ -1100,7 +1090,7 @@ void TestDrawOrder()
     RasterStats refStats;
     SL_CHECK(r.Render(s, o, ref, &refStats));
     SL_CHECK(r.Render(sr, o, flipped));
-    const std::size_t flippedDiff = differing(ref, flipped);
+    const std::size_t flippedDiff = DifferingPixels(ref, flipped);
     std::size_t far = 0;
     for (float d : ref.Depth)
     {
@@ -1123,7 +1113,7 @@ void TestDrawOrder()
           ImageRGBAZ im;
           RasterStats st;
           SL_CHECK(r.Render(s, lo, im, &st));
-          const std::size_t d = differing(ref, im);
+          const std::size_t d = DifferingPixels(ref, im);
           worst = std::max(worst, d);
           ++runs;
           SL_CHECK(d == 0 && BoundsHintHolds(im) && st.Reversed == (order == RasterOptions::Order::Reverse));
@@ -1174,8 +1164,8 @@ void TestDrawOrder()
     SL_CHECK(r.Render(ls, o, au, &sa));
     std::printf("draw order: auto, layers %s: reversed %d, hidden %zu (forward %zu) of %zu, %zu px differ\n",
       dir == 0 ? "back to front" : "front to back", int(sa.Reversed), sa.TrianglesHidden, sf.TrianglesHidden,
-      sa.TrianglesRasterized, differing(fwd, au));
-    SL_CHECK(sa.Reversed == (dir == 0) && differing(fwd, au) == 0);
+      sa.TrianglesRasterized, DifferingPixels(fwd, au));
+    SL_CHECK(sa.Reversed == (dir == 0) && DifferingPixels(fwd, au) == 0);
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
     if (dir == 0 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
       __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi2"))
