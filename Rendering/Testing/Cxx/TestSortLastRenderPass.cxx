@@ -10,29 +10,28 @@
 // Arguments (from sortlast_add_cxx_test): -D <data> -T <temp> -V <baseline dir>
 //   [--sparse 0|1] [--algorithm 0|1|2] [--empty-root] [--draw-methods]
 //
-// --draw-methods: over a gradient background, the composite drawn into the
-// framebuffer by vtkSortLastCompositeDrawer's UPLOAD (the default here) must
-// give the same colour bytes as its SHADER method (the reference: a quad that
-// discards uncovered pixels), depth within one unit of the 24-bit buffer, and
+// --draw-methods: over a gradient and over a solid background, the composite
+// drawn into the framebuffer by vtkSortLastCompositeDrawer's UPLOAD (the
+// default here) must give the same colour bytes as its SHADER method (the
+// reference: a quad that discards uncovered pixels), depth within 2^-24, and
 // the gradient must survive where nothing was drawn.
 #include "vtkActor.h"
 #include "vtkCamera.h"
 #include "vtkCameraPass.h"
+#include "vtkImageData.h"
 #include "vtkMPIController.h"
 #include "vtkNew.h"
+#include "vtkPointData.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProperty.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
-#include "vtkFloatArray.h"
-#include "vtkImageData.h"
-#include "vtkPointData.h"
 #include "vtkSortLastCompositeDrawer.h"
 #include "vtkSortLastCompositor.h"
-#include "vtkUnsignedCharArray.h"
 #include "vtkSortLastRenderPass.h"
 #include "vtkSphereSource.h"
 #include "vtkTesting.h"
+#include "vtkUnsignedCharArray.h"
 #include "vtkWindowToImageFilter.h"
 
 #include <cmath>
@@ -41,6 +40,81 @@
 #include <iostream>
 #include <string>
 #include <vector>
+
+// --draw-methods: renders (collectively) with UPLOAD, then SHADER, over a
+// gradient and over a solid background; 0 on rank 0 if they agree.
+int CheckDrawMethods(vtkRenderWindow* window, vtkRenderer* renderer,
+  vtkSortLastRenderPass* pass, int rank)
+{
+  int result = 0;
+  // Every rank renders (collective); rank 0 owns the framebuffer checked.
+  auto capture = [&](std::vector<unsigned char>& rgba, std::vector<float>& z) {
+    window->Render();
+    if (rank != 0)
+    {
+      return;
+    }
+    vtkNew<vtkWindowToImageFilter> grab;
+    grab->SetInput(window);
+    grab->ShouldRerenderOff();
+    grab->ReadFrontBufferOff();
+    grab->SetInputBufferTypeToRGBA();
+    grab->Update();
+    auto* c = vtkUnsignedCharArray::SafeDownCast(grab->GetOutput()->GetPointData()->GetScalars());
+    rgba.assign(c->GetPointer(0), c->GetPointer(0) + c->GetNumberOfValues());
+    const int* size = window->GetSize();
+    z.resize(static_cast<size_t>(size[0]) * size[1]);
+    window->GetZbufferData(0, 0, size[0] - 1, size[1] - 1, z.data());
+  };
+  // Gradient first (UPLOAD reads the rectangle back), then solid (it reads
+  // one pixel of the clear).
+  for (const bool gradient : { true, false })
+  {
+    renderer->SetGradientBackground(gradient);
+    pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::AUTOMATIC);
+    std::vector<unsigned char> upload, shader;
+    std::vector<float> zUpload, zShader;
+    capture(upload, zUpload);
+    const std::string statistics = pass->GetFrameStatistics();
+    pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::SHADER);
+    capture(shader, zShader);
+    if (rank != 0)
+    {
+      continue;
+    }
+    const std::string shaderStatistics = pass->GetFrameStatistics();
+    if (statistics.find("\"push_method\": \"upload\"") == std::string::npos ||
+      shaderStatistics.find("\"push_method\": \"shader\"") == std::string::npos)
+    {
+      std::cout << "FAIL: expected the upload, then the shader method: " << statistics << "\n"
+                << shaderStatistics << std::endl;
+      result = 1;
+    }
+    size_t colourDiff = 0, depthDiff = 0, covered = 0, redder = 0;
+    for (size_t i = 0; i < zShader.size(); ++i)
+    {
+      colourDiff += std::memcmp(&upload[4 * i], &shader[4 * i], 4) != 0;
+      depthDiff += std::fabs(zUpload[i] - zShader[i]) > 1.0f / 16777215.0f;
+      covered += zShader[i] < 1.0f;
+      // the solid colour's red is 0.1: uncovered pixels redder than that
+      // are the gradient's, which UPLOAD read back and kept
+      redder += zShader[i] >= 1.0f && upload[4 * i] > 0.2 * 255;
+    }
+    std::cout << (gradient ? "gradient" : "solid") << " background: " << covered
+              << " covered pixels of " << zShader.size() << ", " << redder
+              << " uncovered with red > 0.2; upload vs shader: " << colourDiff
+              << " colours differ, " << depthDiff << " depths differ by more than 2^-24"
+              << std::endl;
+    if (colourDiff || depthDiff || covered < zShader.size() / 10 ||
+      (gradient ? redder < zShader.size() / 10 : redder != 0))
+    {
+      std::cout << "FAIL: the two methods disagree or the scene is not what the test expects"
+                << std::endl;
+      result = 1;
+    }
+  }
+  return result;
+}
 
 int main(int argc, char* argv[])
 {
@@ -123,88 +197,16 @@ int main(int argc, char* argv[])
 
   if (drawMethods)
   {
-    renderer->GradientBackgroundOn();
-    renderer->SetBackground2(0.7, 0.6, 0.3);
+    renderer->SetBackground2(0.7, 0.6, 0.3); // CheckDrawMethods turns the gradient on and off
   }
   window->Render();
   window->Render(); // a second frame must give the same image (cached geometry)
+  int result = 1;
   if (drawMethods)
   {
-    int result = 0;
-    // Every rank renders (collective); rank 0 owns the framebuffer checked.
-    auto capture = [&](std::vector<unsigned char>& rgba, std::vector<float>& z) {
-      window->Render();
-      if (rank != 0)
-      {
-        return;
-      }
-      vtkNew<vtkWindowToImageFilter> grab;
-      grab->SetInput(window);
-      grab->ShouldRerenderOff();
-      grab->ReadFrontBufferOff();
-      grab->SetInputBufferTypeToRGBA();
-      grab->Update();
-      auto* c = vtkUnsignedCharArray::SafeDownCast(grab->GetOutput()->GetPointData()->GetScalars());
-      rgba.assign(c->GetPointer(0), c->GetPointer(0) + c->GetNumberOfValues());
-      const int* size = window->GetSize();
-      z.resize(static_cast<size_t>(size[0]) * size[1]);
-      window->GetZbufferData(0, 0, size[0] - 1, size[1] - 1, z.data());
-    };
-    // Gradient first (UPLOAD reads the rectangle back), then solid (it reads
-    // one pixel of the clear).
-    for (const bool gradient : { true, false })
-    {
-      renderer->SetGradientBackground(gradient);
-      pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::AUTOMATIC);
-      std::vector<unsigned char> upload, shader;
-      std::vector<float> zUpload, zShader;
-      capture(upload, zUpload);
-      const std::string statistics = pass->GetFrameStatistics();
-      pass->GetCompositeDrawer()->SetMethod(vtkSortLastCompositeDrawer::SHADER);
-      capture(shader, zShader);
-      if (rank != 0)
-      {
-        continue;
-      }
-      const std::string shaderStatistics = pass->GetFrameStatistics();
-      if (statistics.find("\"push_method\": \"upload\"") == std::string::npos ||
-        shaderStatistics.find("\"push_method\": \"shader\"") == std::string::npos)
-      {
-        std::cout << "FAIL: expected the upload, then the shader method: " << statistics << "\n"
-                  << shaderStatistics << std::endl;
-        result = 1;
-      }
-      size_t colourDiff = 0, depthDiff = 0, covered = 0, redder = 0;
-      for (size_t i = 0; i < zShader.size(); ++i)
-      {
-        colourDiff += std::memcmp(&upload[4 * i], &shader[4 * i], 4) != 0;
-        depthDiff += std::fabs(zUpload[i] - zShader[i]) > 1.0f / 16777215.0f;
-        covered += zShader[i] < 1.0f;
-        // the solid colour's red is 0.1: uncovered pixels redder than that
-        // are the gradient's, which UPLOAD read back and kept
-        redder += zShader[i] >= 1.0f && upload[4 * i] > 0.2 * 255;
-      }
-      std::cout << (gradient ? "gradient" : "solid") << " background: " << covered
-                << " covered pixels of " << zShader.size() << ", " << redder
-                << " uncovered with red > 0.2; upload vs shader: " << colourDiff
-                << " colours differ, " << depthDiff << " depths differ by more than 2^-24"
-                << std::endl;
-      if (colourDiff || depthDiff || covered < zShader.size() / 10 ||
-        (gradient ? redder < zShader.size() / 10 : redder != 0))
-      {
-        std::cout << "FAIL: the two methods disagree or the scene is not what the test expects"
-                  << std::endl;
-        result = 1;
-      }
-    }
-    controller->Broadcast(&result, 1, 0);
-    vtkMultiProcessController::SetGlobalController(nullptr);
-    controller->Finalize();
-    return result;
+    result = CheckDrawMethods(window, renderer, pass, rank);
   }
-
-  int result = 1;
-  if (rank == 0)
+  else if (rank == 0)
   {
     std::cout << "FrameStatistics: " << pass->GetFrameStatistics() << std::endl;
     vtkNew<vtkTesting> testing;
