@@ -95,7 +95,7 @@ if rank == 0:
            "raster_ms_median": stage(frames_stats, "raster_ms"),
            "composite_ms_median": stage(frames_stats, "composite_ms"),
            "push_ms_median": stage(frames_stats, "push_ms"),
-           # the rasterizer's stages on the rank with the longest raster_ms
+           # the rasterizer's stages: each the median over frames of its max over ranks
            "raster_stages_ms_median": {k: stage(frames_stats, k) for k in
                                        ("convert_ms", "transform_ms", "shade_ms", "fill_ms")},
            "hidden_triangles_median": stage(frames_stats, "hidden_triangles", sum),
