@@ -32,27 +32,32 @@ cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"]
 with open(os.path.join(out, "view.md"), "w") as f:
     f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
     f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 36 frames (each configuration),"
-            " camera orbiting, both views in the same pvbatch run, each frame timed from Render() until"
+            " camera orbiting, both views in the same pvbatch run taking turns in blocks of 6 frames over"
+            " the same camera angles (a load change falls on both; each block starts with one"
+            " untimed frame, the switch from the other view's window), each frame timed from Render() until"
             " its image is readable (a one-pixel read-back after Render(): the SortLast view does"
             " not present offscreen windows, the stock view does); threads per rank = cores/np"
             " for both (LP_NUM_THREADS and RasterizerThreads). 1-minute load average at the end:"
             " %.1f (above 2 = other jobs shared the 2 cores; trust the ratios more than the"
             " times).\n\n" % (cpu, os.cpu_count(), os.getloadavg()[0]))
-    f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target |"
+    f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target | pairs' median ratio |"
             " SortLast pass ms | raster ms | composite ms | push ms (method) | outside the pass ms |"
             " empty frame: stock ms | empty frame: SortLast ms | floor/stock |\n")
-    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
-        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.1f | %.1f | %.1f | %.2f (%s)"
+        f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.3f | %.1f | %.1f | %.1f | %.2f (%s)"
                 " | %.1f | %.1f | %.1f | %.3f |\n" % (
             r["scene"], r["ranks"], r["triangles"], r["size"], r["stock_ms_median"],
             r["sortlast_ms_median"], r["ratio_sortlast_over_stock"],
-            "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met",
+            "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met", r["pair_ratio_median"],
             r["pass_ms_median"], r["raster_ms_median"], r["composite_ms_median"],
             r["push_ms_median"], r["last_frame_statistics"].get("push_method", "?"),
             r["sortlast_ms_median"] - r["pass_ms_median"],
             r["stock_empty_ms_median"], r["sortlast_empty_ms_median"],
             r["sortlast_empty_ms_median"] / r["stock_ms_median"]))
+    f.write("\nSortLast/stock = median SortLast frame / median stock frame (the target's ratio);"
+            " pairs' median ratio = the median over camera angles of SortLast's frame / the stock"
+            " frame at the same angle (a few frames apart), which a load change mid-run moves less.\n")
     f.write("\nColumns: pass/raster/composite/push are medians over the frames of the view's"
             " FrameStatistics (max over ranks; composite_ms of a rank includes waiting for its"
             " partners); 'outside the pass' = SortLast frame - pass (ParaView's per-frame work,"

@@ -37,46 +37,65 @@ src.UpdatePipeline()
 triangles = src.GetDataInformation().GetNumberOfCells()
 
 
-def frame_times(view, frames, statistics=None, visible=True):
-    """Median-ready sorted frame times (ms) of `frames` orbiting renders;
-    with `statistics` (a list) also the view's FrameStatistics of each frame."""
+def setup(view):
     view.ViewSize = [a.size, a.size]
     view.OrientationAxesVisibility = 0
     Show(src, view)
     ResetCamera(view)
-    if not visible:
-        Hide(src, view)
-    cam = view.GetActiveCamera()
     Render(view)  # first frame: geometry upload / conversion, not timed
-    times = []
-    for i in range(frames):
-        cam.Azimuth(360.0 / frames)
-        t0 = time.perf_counter()
-        Render(view)
-        slt.finish_frame(view)  # both views timed until the image is readable
-        times.append(1000.0 * (time.perf_counter() - t0))
-        if statistics is not None:
-            view.UpdatePropertyInformation()
-            statistics.append(json.loads(view.GetProperty("FrameStatistics").GetData()))
-    return sorted(times)
+
+
+def timed_render(view):
+    t0 = time.perf_counter()
+    Render(view)
+    slt.finish_frame(view)  # both views timed until the image is readable
+    return 1000.0 * (time.perf_counter() - t0)
+
+
+def paired_frames(views, frames, statistics=None, block=6):
+    """Frame times (ms), one list per view, of `frames` orbiting renders each.
+    The views take turns in blocks of `block` frames over the same camera
+    angles, so a change of the machine's load (it is shared) falls on all of
+    them alike. Each block starts with one untimed frame: the first render
+    after another window's costs a context switch (measured: the empty
+    SortLast frame 1.5 ms alone, 5-9 ms right after a stock frame), which a
+    user with one view does not pay. With `statistics` (a list) also the last
+    view's FrameStatistics of each timed frame."""
+    cams = [v.GetActiveCamera() for v in views]
+    times = [[] for _ in views]
+    step = 360.0 / frames
+    for first in range(0, frames, block):
+        n = min(block, frames - first)
+        for k, (v, cam) in enumerate(zip(views, cams)):
+            Render(v)  # the switch-in frame, at the last angle
+            for i in range(n):
+                cam.Azimuth(step)
+                times[k].append(timed_render(v))
+                if statistics is not None and k == len(views) - 1:
+                    v.UpdatePropertyInformation()
+                    statistics.append(json.loads(v.GetProperty("FrameStatistics").GetData()))
+    return times
 
 
 med = lambda t: sorted(t)[len(t) // 2]
 stock = CreateView("RenderView")
-t_stock = frame_times(stock, a.frames)
-SaveScreenshot(slt.temp_path("bench_stock_%s_np%d.png" % (a.scene, ranks)), stock)
-# The floor: the same view and size with nothing visible (ParaView's own
-# per-frame work, clear, blit; for SortLast also the empty pass).
-t_stock_empty = frame_times(stock, a.frames, visible=False)
-Delete(stock)
+setup(stock)
 view = CreateView("SortLastRenderView")
 view.RasterizerThreads = a.threads
+setup(view)
 frames_stats = []
-t_sl = frame_times(view, a.frames, frames_stats)
+t_stock, t_sl = paired_frames([stock, view], a.frames, frames_stats)
+SaveScreenshot(slt.temp_path("bench_stock_%s_np%d.png" % (a.scene, ranks)), stock)
 SaveScreenshot(slt.temp_path("bench_sortlast_%s_np%d.png" % (a.scene, ranks)), view)
+# The floor: the same views and size with nothing visible (ParaView's own
+# per-frame work, clear, blit; for SortLast also the empty pass).
+Hide(src, stock)
+Hide(src, view)
 empty_stats = []
-t_sl_empty = frame_times(view, a.frames, empty_stats, visible=False)
+t_stock_empty, t_sl_empty = paired_frames([stock, view], a.frames, empty_stats)
+Delete(stock)
 stats = frames_stats[-1]
+pair_ratios = [s / k for s, k in zip(t_sl, t_stock)]
 
 
 def stage(stats_list, key, reduce=max):
@@ -90,6 +109,9 @@ if rank == 0:
            "stock_ms_median": med(t_stock), "sortlast_ms_median": med(t_sl),
            "stock_ms": t_stock, "sortlast_ms": t_sl,
            "ratio_sortlast_over_stock": med(t_sl) / med(t_stock),
+           # the same from frame pairs (SortLast / stock at the same angle,
+           # a few frames apart): less sensitive to a load change mid-run
+           "pair_ratio_median": med(pair_ratios),
            # medians over the frames of the pass's own stages (max over ranks)
            "pass_ms_median": stage(frames_stats, "total_ms"),
            "raster_ms_median": stage(frames_stats, "raster_ms"),
@@ -106,6 +128,6 @@ if rank == 0:
     with open(a.json, "w") as f:
         json.dump(out, f, indent=1)
     print("%s np=%d %d triangles %dx%d: stock %.1f ms, SortLast %.1f ms (pass %.1f), ratio %.3f;"
-          " empty frame: stock %.1f ms, SortLast %.1f ms" %
+          " median of the frame pairs' ratios %.3f; empty frame: stock %.1f ms, SortLast %.1f ms" %
           (a.scene, ranks, triangles, a.size, a.size, med(t_stock), med(t_sl),
-           out["pass_ms_median"], med(t_sl) / med(t_stock), med(t_stock_empty), med(t_sl_empty)))
+           out["pass_ms_median"], med(t_sl) / med(t_stock), med(pair_ratios), med(t_stock_empty), med(t_sl_empty)))
