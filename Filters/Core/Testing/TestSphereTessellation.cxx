@@ -58,6 +58,31 @@ double Dist2(const double* a, const double* b)
   return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
 }
 
+// Max of | sc |p| - 1 | over every triangle of `s` (its points scaled by sc),
+// sampled on a barycentric grid of n steps per edge (corners included); the
+// longest squared edge goes to *lmax2 (it bounds the sampling's miss).
+double SampledTwoSidedError(const UnitSphere& s, double sc, int n, double* lmax2)
+{
+  double measured = 0, lmax = 0;
+  for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
+  {
+    const double* a = &s.Points[3 * s.Triangles[3 * t]];
+    const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
+    const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
+    lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n - i; ++j)
+      {
+        const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
+        const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
+          sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
+        measured = std::max(measured, std::fabs(Norm(p) - 1));
+      }
+  }
+  *lmax2 = lmax;
+  return measured;
+}
+
 void RandomUnit(std::mt19937& g, double p[3])
 {
   std::normal_distribution<double> n(0, 1);
@@ -336,22 +361,8 @@ int main()
     const UnitSphere& s = sortlast::GetUnitIcosphere(l);
     const double sc = sortlast::SphereVertexScale(l, sortlast::SpherePlacement::Balanced);
     const int n = l <= 2 ? 48 : 12;
-    double measured = 0, lmax = 0;
-    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
-    {
-      const double* a = &s.Points[3 * s.Triangles[3 * t]];
-      const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
-      const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
-      lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
-      for (int i = 0; i <= n; ++i)
-        for (int j = 0; j <= n - i; ++j)
-        {
-          const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
-          const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
-            sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
-          measured = std::max(measured, std::fabs(Norm(p) - 1));
-        }
-    }
+    double lmax = 0;
+    const double measured = SampledTwoSidedError(s, sc, n, &lmax);
     const double e = sortlast::SphereError(l, sortlast::SpherePlacement::Balanced);
     SL_CHECK(measured <= e + 1e-13);
     SL_CHECK(e - measured <= sc * 0.5 * lmax / (double(n) * n) + 1e-13);
@@ -511,22 +522,8 @@ int main()
     const UnitSphere& s = sortlast::GetGeodesicSphere(n);
     const double sc = sortlast::SphereVertexScale(geo, n, bal);
     const int m = 32;
-    double measured = 0, lmax = 0;
-    for (std::size_t t = 0; t < s.NumberOfTriangles(); ++t)
-    {
-      const double* a = &s.Points[3 * s.Triangles[3 * t]];
-      const double* b = &s.Points[3 * s.Triangles[3 * t + 1]];
-      const double* c = &s.Points[3 * s.Triangles[3 * t + 2]];
-      lmax = std::max({ lmax, Dist2(a, b), Dist2(b, c), Dist2(a, c) });
-      for (int i = 0; i <= m; ++i)
-        for (int j = 0; j <= m - i; ++j)
-        {
-          const double u = double(i) / m, v = double(j) / m, w = 1 - u - v;
-          const double p[3] = { sc * (u * a[0] + v * b[0] + w * c[0]),
-            sc * (u * a[1] + v * b[1] + w * c[1]), sc * (u * a[2] + v * b[2] + w * c[2]) };
-          measured = std::max(measured, std::fabs(Norm(p) - 1));
-        }
-    }
+    double lmax = 0;
+    const double measured = SampledTwoSidedError(s, sc, m, &lmax);
     const double e = sortlast::SphereError(geo, n, bal);
     SL_CHECK_NEAR(e, s.MaxError / (2 - s.MaxError), 1e-15);
     SL_CHECK(measured <= e + 1e-13);
