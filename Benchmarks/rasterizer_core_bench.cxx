@@ -194,7 +194,8 @@ int main(int argc, char** argv)
     };
     mix(im.Color.data(), im.Color.size());
     mix(im.Depth.data(), im.Depth.size() * sizeof(float));
-    std::printf("image hash %016llx\n", static_cast<unsigned long long>(hash));
+    std::printf("image hash %016llx (bounds hint: inside canonical %d)\n", static_cast<unsigned long long>(hash),
+      im.Bounds.InsideCanonical ? 1 : 0);
     {
       // setup alone (an extra pass that draws nothing): the fused
       // setup + raster pass is then split into the two

@@ -593,6 +593,9 @@ struct alignas(64) Batch16
   std::uint32_t Draw;   // of those, to draw in this thread's band (not hidden)
   std::uint32_t Flat;   // one colour
   std::uint32_t Hidden; // skipped by the HiZ test (not in Fast nor in the live mask returned)
+  // of the lanes to draw, those whose fragments may reach depth 1 (an upper
+  // bound of their depths, ZNear's margin added, is not below 1; NaN too)
+  std::uint32_t Far;
   std::uint32_t Linear; // screen-linear colours
 };
 
@@ -808,6 +811,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   b.Fast = fast;
   b.Draw = 0;
   b.Hidden = 0;
+  b.Far = 0;
   if (!fast)
   {
     return live;
@@ -902,6 +906,12 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     const __m512 zn = _mm512_sub_ps(zmin, _mm512_mul_ps(_mm512_add_ps(m, _mm512_set1_ps(4.0f)), _mm512_set1_ps(0x1p-20f)));
     const __m512 znc = _mm512_min_ps(_mm512_max_ps(zn, _mm512_setzero_ps()), _mm512_set1_ps(1.0f));
     _mm512_store_ps(b.ZNear, znc);
+    // ImageBounds::InsideCanonical: the same margin above the largest vertex
+    // depth bounds every fragment's depth from above; a lane where it is not
+    // below 1 may store a fragment at depth 1 (clamped) over the clear value
+    const __m512 zmax = _mm512_max_ps(z[0], _mm512_max_ps(z[1], z[2]));
+    const __m512 zf = _mm512_add_ps(zmax, _mm512_mul_ps(_mm512_add_ps(m, _mm512_set1_ps(4.0f)), _mm512_set1_ps(0x1p-20f)));
+    b.Far = _mm512_mask_cmp_ps_mask(draw, zf, _mm512_set1_ps(1.0f), _CMP_NLT_UQ);
     if (tileMax)
     {
       // HiZ, for boxes within 2 x 2 whole tiles: behind the farthest depth
@@ -1029,6 +1039,59 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
 #endif
 } // namespace
 
+namespace
+{
+// Whether a fragment of tri (set up, with its vertices' window depths z) may
+// reach depth 1: an upper bound of its fragments' depths, with the rounding
+// of the depth plane and of its float evaluation, is not below 1 (or NaN).
+// The float evaluation (ZOrigin + DzDy dy) + DzDx dx over the box and the
+// plane's roundings to float are within a few ulp of M = |ZOrigin| + (box
+// width) |DzDx| + (box height) |DzDy| (SetupBatch512's ZNear margin, for
+// any box); the double plane within 2^-50 S D (S the relative size of its
+// products over the area, D the largest offset in fixed-point units), taken
+// 4 times.
+bool FragmentsMayReachFar(const SetupTriangle& t, const float z[3])
+{
+  const double zmax = std::max(static_cast<double>(z[0]), std::max<double>(z[1], z[2]));
+  const double x1 = static_cast<double>(t.X[1]) - t.X[0], y1 = static_cast<double>(t.Y[1]) - t.Y[0];
+  const double x2 = static_cast<double>(t.X[2]) - t.X[0], y2 = static_cast<double>(t.Y[2]) - t.Y[0];
+  const double z1 = std::fabs(static_cast<double>(z[1]) - z[0]), z2 = std::fabs(static_cast<double>(z[2]) - z[0]);
+  const double a = std::fabs(x1 * y2 - x2 * y1);
+  const double w = t.MaxX - t.MinX, h = t.MaxY - t.MinY;
+  const double m = std::fabs(static_cast<double>(t.ZOrigin)) + w * std::fabs(static_cast<double>(t.DzDx)) +
+    h * std::fabs(static_cast<double>(t.DzDy));
+  const double s = (z1 * (std::fabs(y2) + std::fabs(x2)) + z2 * (std::fabs(y1) + std::fabs(x1))) / a;
+  const double d = std::fabs(static_cast<double>(t.MinX) * RasterSubpixelScale - t.X[0]) +
+    std::fabs(static_cast<double>(t.MinY) * RasterSubpixelScale - t.Y[0]) + RasterSubpixelScale * (w + h + 2);
+  const double bound = zmax + (m + 4) * 0x1p-20 + s * d * 0x1p-48;
+  return !(bound < 1.0);
+}
+
+// Every pixel of image inside b with depth >= 1 is (RGBA 0, 1.0).
+bool InactiveCanonical(const ImageRGBAZ& image, const ImageBounds& b)
+{
+  const int x0 = std::max(0, b.X0), x1 = std::min(image.Width, b.X1);
+  const int y0 = std::max(0, b.Y0), y1 = std::min(image.Height, b.Y1);
+  for (int y = y0; y < y1; ++y)
+  {
+    const std::size_t row = static_cast<std::size_t>(y) * image.Width;
+    for (int x = x0; x < x1; ++x)
+    {
+      const std::size_t i = row + x;
+      std::int32_t zb;
+      std::uint32_t c;
+      std::memcpy(&zb, &image.Depth[i], 4);
+      std::memcpy(&c, &image.Color[4 * i], 4);
+      if (zb >= 0x3f800000 && (zb != 0x3f800000 || c != 0))
+      {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+} // namespace
+
 struct Rasterizer::Internals
 {
   RasterVertices V;
@@ -1054,6 +1117,10 @@ struct Rasterizer::Internals
     std::size_t Hidden = 0; // skipped whole by the HiZ test (counted in Count too)
     // union of the pixel boxes this thread drew (ImageRGBAZ::Bounds)
     int BoxX0 = 0, BoxY0 = 0, BoxX1 = -1, BoxY1 = -1;
+    // a triangle drawn here may have stored a fragment at depth 1 (an upper
+    // bound of its fragment depths is not below 1): then Render checks the
+    // image before it sets ImageBounds::InsideCanonical
+    bool MaybeFar = false;
   };
   std::vector<ThreadData> Threads;
   std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
@@ -1188,6 +1255,10 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
     tri.InvW[k] = iw[order[k]];
   }
   SetupDepthPlane(tri, zo);
+  if (!td.MaybeFar && !this->NoDraw)
+  {
+    td.MaybeFar = FragmentsMayReachFar(tri, zo);
+  }
   const bool flat = this->UseFlat[mesh] != 0;
   if (flat)
   {
@@ -1510,6 +1581,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           draw = this->NoDraw ? 0u : setup.Draw;
           td.Count += counts ? static_cast<std::size_t>(__builtin_popcount(fast)) : 0;
           td.Hidden += static_cast<std::size_t>(__builtin_popcount(setup.Hidden));
+          td.MaybeFar |= setup.Far != 0;
           td.BoxX0 = box[0];
           td.BoxY0 = box[1];
           td.BoxX1 = box[2];
@@ -2347,6 +2419,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       td.Count = 0;
       td.Phong.clear();
       td.Rejected = td.Clipped = td.Culled = td.Empty = td.Hidden = 0;
+      td.MaybeFar = false;
       td.BoxX0 = td.BoxY0 = 0;
       td.BoxX1 = td.BoxY1 = -1;
     }
@@ -2489,6 +2562,11 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     st.TrianglesRasterized += td.Count;
     st.TrianglesHidden += td.Hidden;
   }
+  bool maybeFar = false;
+  for (int t = 0; t < splits; ++t)
+  {
+    maybeFar = maybeFar || I.Threads[t].MaybeFar;
+  }
 
   // ---- deferred per-pixel lighting (Phong)
   if (options.Shading == RasterShading::Phong)
@@ -2502,6 +2580,13 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     });
     st.ShadeMs += Ms(t4, Clock::now());
   }
+  // The strong hint (ImageBounds::InsideCanonical): every inactive pixel
+  // (depth >= 1) is (RGBA 0, 1.0). Pixels no fragment reached are; a
+  // fragment's depth is clamped to [0, 1], so only one stored at exactly 1
+  // (GL_LEQUAL over the clear, or GL_LESS over reverse's 2) breaks it. No
+  // drawn triangle could store one (their depth bounds, maybeFar): set. Else
+  // the rectangle is checked (rare: geometry at the far plane).
+  bounds.InsideCanonical = !maybeFar || InactiveCanonical(image, bounds);
   image.Bounds = bounds;
   st.TotalMs = Ms(tStart, Clock::now()) - (options.MeasureSetup ? st.SetupMs : 0.0);
   I.Scene = nullptr;

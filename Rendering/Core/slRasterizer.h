@@ -146,7 +146,11 @@ public:
 
   /// Renders the scene into image (resized to scene.Width x scene.Height)
   /// and sets image.Bounds (the compositor's hint): the union of the drawn
-  /// triangles' pixel boxes, outside which every pixel is RGBA 0, depth 1.
+  /// triangles' pixel boxes, outside which every pixel is RGBA 0, depth 1,
+  /// and Bounds.InsideCanonical when every pixel of depth >= 1 inside it is
+  /// RGBA 0, depth 1 too (false only when a fragment landed at exactly depth
+  /// 1, e.g. on the far plane: found by an upper bound of each triangle's
+  /// fragment depths, then a scan of the rectangle).
   /// Returns false with a message in error for a bad scene (viewport too
   /// large, a mesh without points); 0 x 0 gives an empty image and true.
   bool Render(const RasterScene& scene, const RasterOptions& options, ImageRGBAZ& image,

@@ -1176,6 +1176,131 @@ void TestDrawOrder()
   }
 }
 
+// ImageBounds::InsideCanonical (the compositor's strong hint): set exactly
+// when every pixel of depth >= 1 is (RGBA 0, 1.0), by a brute-force scan
+// (ComputeBounds knows the bounds only then). A fragment stored at exactly
+// depth 1 (the far plane, GL_LEQUAL over the clear) breaks it; one a hair
+// nearer does not. Every SIMD level, order, thread split and shading; small
+// (16-triangle batches), large, clipped and sliver triangles.
+void TestInsideCanonical()
+{
+  const int w = 160, h = 120;
+  // z in PixelCamera: -1 is the far plane (depth 1), +1 the near plane
+  auto makeScene = [&](double farZ, double bigZ, bool clipped, std::vector<double>& pts, std::vector<std::uint32_t>& tri,
+                     std::vector<float>& nrm, std::vector<double>& pts2, std::vector<std::uint32_t>& tri2) {
+    pts.clear();
+    tri.clear();
+    const int gx = 100, gy = 50; // 120 x 60 pixels of 1.2-pixel quads
+    for (int j = 0; j <= gy; ++j)
+    {
+      for (int i = 0; i <= gx; ++i)
+      {
+        pts.insert(pts.end(), { 1.2 * i, 1.2 * j, farZ });
+      }
+    }
+    for (int j = 0; j < gy; ++j)
+    {
+      for (int i = 0; i < gx; ++i)
+      {
+        const std::uint32_t a = j * (gx + 1) + i, b = a + 1, c = a + gx + 1, d = c + 1;
+        tri.insert(tri.end(), { a, b, d, a, d, c });
+      }
+    }
+    auto add = [&](std::vector<double>& p, std::vector<std::uint32_t>& t, std::initializer_list<double> v) {
+      const std::uint32_t b = static_cast<std::uint32_t>(p.size() / 3);
+      p.insert(p.end(), v);
+      t.insert(t.end(), { b, b + 1, b + 2 });
+    };
+    add(pts, tri, { 3, 4, bigZ, 150, 20, bigZ, 40, 110, bigZ });           // large
+    add(pts, tri, { 10.3, 7.1, bigZ, 150.7, 7.9, bigZ, 80.2, 7.6, bigZ }); // sliver
+    nrm.assign(pts.size(), 0.0f);
+    for (std::size_t k = 2; k < nrm.size(); k += 3)
+    {
+      nrm[k] = 1.0f;
+    }
+    // a nearer mesh over part of it, and one crossing the far plane (clipped)
+    pts2.clear();
+    tri2.clear();
+    add(pts2, tri2, { 20, 20, 0.2, 90, 30, 0.1, 50, 80, 0.3 });
+    if (clipped)
+    {
+      add(pts2, tri2, { 100, 10, -1.6, 155, 60, 0.4, 110, 115, -0.5 });
+    }
+  };
+  int cases = 0, notCanonical = 0;
+  for (int variant = 0; variant < 6; ++variant)
+  {
+    // 0: on the far plane (not canonical); 1: 2^-12 nearer (canonical, no
+    // scan needed); 2: on the far plane, coloured RGBA 0 (canonical);
+    // 3: random depths within 2^-22 of the far plane; 4: only the small
+    // triangles on it (16-triangle batches), 5: only the large and the sliver
+    // (the general path), the rest 2^-12 nearer (not canonical); a triangle
+    // crossing the far plane (clipped) in 0 and 3 only
+    const double nearer = -1.0 + 0x1p-11;
+    std::vector<double> pts, pts2;
+    std::vector<std::uint32_t> tri, tri2;
+    std::vector<float> nrm;
+    makeScene(variant == 1 || variant == 5 ? nearer : -1.0, variant == 1 || variant == 4 ? nearer : -1.0, variant == 0 || variant == 3, pts, tri, nrm, pts2, tri2);
+    if (variant == 3)
+    {
+      std::mt19937 rng(7);
+      std::uniform_real_distribution<double> U(0.0, 0x1p-21);
+      for (std::size_t k = 2; k < pts.size(); k += 3)
+      {
+        pts[k] = -1.0 + U(rng);
+      }
+    }
+    RasterScene scene = ScreenScene(w, h, pts, tri);
+    scene.Meshes[0].Normals = nrm.data();
+    if (variant == 2)
+    {
+      for (int c = 0; c < 4; ++c)
+      {
+        scene.Meshes[0].Color[c] = 0;
+      }
+    }
+    RasterMesh m2;
+    m2.PointsDouble = pts2.data();
+    m2.NumberOfPoints = pts2.size() / 3;
+    m2.Triangles = tri2.data();
+    m2.NumberOfTriangles = tri2.size() / 3;
+    m2.Color[0] = 200;
+    m2.Color[1] = 50;
+    scene.Meshes.push_back(m2);
+    for (RasterShading shading : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+    {
+      for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::Best })
+      {
+        for (RasterOptions::Order order : { RasterOptions::Order::Forward, RasterOptions::Order::Reverse })
+        {
+          for (int split = 0; split < 3; ++split)
+          {
+            RasterOptions o;
+            o.Shading = shading;
+            o.Simd = level;
+            o.DrawOrder = order;
+            o.NumberOfThreads = split == 0 ? 1 : 2;
+            o.ThreadSplit = split == 2 ? RasterOptions::Split::Bands : RasterOptions::Split::Ranges;
+            Rasterizer r;
+            ImageRGBAZ im;
+            SL_CHECK(r.Render(scene, o, im));
+            SL_CHECK(BoundsHintHolds(im));
+            ImageRGBAZ exact = im;
+            const std::uint8_t clear[4] = { 0, 0, 0, 0 };
+            exact.ComputeBounds(clear);
+            const bool canonical = exact.Bounds.Known; // checked every pixel
+            SL_CHECK(im.Bounds.InsideCanonical == canonical);
+            SL_CHECK(variant == 3 || canonical == (variant == 1 || variant == 2));
+            ++cases;
+            notCanonical += canonical ? 0 : 1;
+          }
+        }
+      }
+    }
+  }
+  std::printf("InsideCanonical: %d renders, %d not canonical\n", cases, notCanonical);
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1189,5 +1314,6 @@ int main()
   TestThreadMergeOrder();
   TestHiZ();
   TestDrawOrder();
+  TestInsideCanonical();
   return sortlast::test::Result();
 }
