@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
 #include <map>
 #include <random>
@@ -45,6 +46,20 @@ struct Atoms
     return in;
   }
 };
+
+// n unit atoms of one colour on the -z axis from z = -2, `spacing` apart:
+// the camera at +z sees them at growing distance.
+Atoms AtomsOnAxis(int n, double spacing, std::initializer_list<unsigned char> rgb)
+{
+  Atoms a;
+  for (int i = 0; i < n; ++i)
+  {
+    a.P.insert(a.P.end(), { 0.0, 0.0, -2.0 - spacing * i });
+    a.R.push_back(1.0);
+    a.C.insert(a.C.end(), rgb);
+  }
+  return a;
+}
 
 Atoms RandomAtoms(int n, unsigned seed, double offset)
 {
@@ -279,13 +294,7 @@ int main()
 
   // Screen tolerance: near atoms get more triangles than far ones; bound met.
   {
-    Atoms a;
-    for (int i = 0; i < 200; ++i)
-    {
-      a.P.insert(a.P.end(), { 0.0, 0.0, -2.0 - 2.0 * i });
-      a.R.push_back(1.0);
-      a.C.insert(a.C.end(), { 10, 20, 30 });
-    }
+    Atoms a = AtomsOnAxis(200, 2.0, { 10, 20, 30 });
     sortlast::MolecularOptions opt;
     opt.Mode = sortlast::TessellationMode::ScreenTolerance;
     opt.PixelTolerance = 0.5;
@@ -377,13 +386,7 @@ int main()
     SL_CHECK(worstB < 4e-6);
 
     // Screen tolerance with geodesic frequencies: the bound per atom.
-    Atoms line;
-    for (int i = 0; i < 100; ++i)
-    {
-      line.P.insert(line.P.end(), { 0.0, 0.0, -2.0 - 0.5 * i }); // |p| < 64: see CheckAtoms
-      line.R.push_back(1.0);
-      line.C.insert(line.C.end(), { 1, 2, 3 });
-    }
+    Atoms line = AtomsOnAxis(100, 0.5, { 1, 2, 3 }); // |p| < 64: see CheckAtoms
     sortlast::MolecularOptions so;
     so.Mode = sortlast::TessellationMode::ScreenTolerance;
     so.Family = sortlast::SphereFamily::Geodesic;
@@ -464,13 +467,7 @@ int main()
         (long long)r.Plan.NumberOfTriangles, onHull, (long long)g.NumberOfTriangles);
     }
 
-    Atoms line;
-    for (int i = 0; i < 100; ++i)
-    {
-      line.P.insert(line.P.end(), { 0.0, 0.0, -2.0 - 0.5 * i });
-      line.R.push_back(1.0);
-      line.C.insert(line.C.end(), { 1, 2, 3 });
-    }
+    Atoms line = AtomsOnAxis(100, 0.5, { 1, 2, 3 });
     sortlast::MolecularOptions so;
     so.Mode = sortlast::TessellationMode::ScreenTolerance;
     so.Family = few;
