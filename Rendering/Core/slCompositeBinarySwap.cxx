@@ -94,7 +94,7 @@ SparseDecode CompositeBinarySwap::LastMergeMode(int rank) const
 
 SparseDecode CompositeBinarySwap::GatherMode() const
 {
-  if (!this->Options->Sparse || !(this->OwnCanonical || this->OutsideCanonical))
+  if (!this->Options->Sparse)
   {
     return SparseDecode::Copy;
   }
@@ -104,8 +104,12 @@ SparseDecode CompositeBinarySwap::GatherMode() const
   // composite where it is active, and where it is inactive so is rank 0's
   // pixel, which MergeFinal canonicalises only where it may not be canonical
   // (nowhere with the strong hint, else inside the hint rectangle: sparse
-  // merges never wrote an inactive pixel). That skips Copy's write of the
-  // background over every inactive run.
+  // merges never wrote an inactive pixel; without a hint, everywhere under
+  // the inactive runs). That replaces Copy's write of the background over
+  // every inactive run by a read of rank 0's pixels there, which writes only
+  // the pixels not canonical yet (none, for a renderer that cleared to the
+  // background): 8 bytes per pixel read instead of written (a write costs
+  // the read for ownership too; measured 1.8 vs 2.8 ms over 2048^2).
   return SparseDecode::MergeFinal;
 }
 

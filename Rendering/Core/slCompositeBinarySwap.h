@@ -8,8 +8,8 @@
 // without bit b keeps the lower half), send each other the half the other
 // keeps and merge what arrives. After log2 P2 rounds each rank owns about
 // N/P2 pixels of the final image. Gather: ranks 1..P2-1 send their span to
-// rank 0, which places it (GatherMode: overwrite, or in sparse mode with a
-// bounds hint a merge, which gives the same bytes and writes less).
+// rank 0, which places it (GatherMode: overwrite, or in sparse mode a
+// merge, which gives the same bytes and writes less).
 //
 // Spans are contiguous pixel ranges of the row-major image, not rectangles,
 // so any W x H (1 x 1, 997 x 1, W*H not divisible by P) works; spans may be
@@ -51,11 +51,10 @@ protected:
   /// plain Merge on ranks other than 0 in sparse mode (their span travels as
   /// active pixels only; rank 0 writes the background under inactive runs).
   SparseDecode LastMergeMode(int rank) const;
-  /// How rank 0 takes in the gathered spans: Copy (overwrite, background
-  /// under inactive runs), or in sparse mode when its own inactive pixels are
-  /// known canonical at least outside the hint rectangle, MergeFinal (the
-  /// composite never loses to rank 0's pixel; only inactive pixels that may
-  /// not be canonical are rewritten).
+  /// How rank 0 takes in the gathered spans: full mode Copy (overwrite),
+  /// sparse mode MergeFinal (the composite never loses to rank 0's pixel;
+  /// only inactive pixels that are not canonical are rewritten, and only
+  /// inside the hint rectangle when the outside is known canonical).
   SparseDecode GatherMode() const;
 
 private:

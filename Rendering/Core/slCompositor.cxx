@@ -234,20 +234,15 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
   const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
   const bool whole = begin == 0 && end == this->N && !this->RowMap;
   *learn = false;
-  if (!this->RectKnown && !whole && end - begin >= 2 * MinChunkPixels)
-  {
-    StageTimer t(this->Stats.EncodeMs);
-    this->RectKnown = true;
-    this->Rect = ActiveRect(this->Depth, this->Width, this->Height); // includes merged data
-  }
-  if (end - begin < 2 * MinChunkPixels || (!this->RectKnown && !whole))
+  if (end - begin < 2 * MinChunkPixels)
   {
     *scanRect = this->Rect; // one chunk; Encode() knows what to do
     bounds.push_back(end);
     return;
   }
   // Rows to scan: the known rectangle's, else the whole span's (learning the
-  // exact rectangle on the way). With a row map the span's rows are virtual
+  // exact rectangle on the way; kept for later encodes only when the span is
+  // the whole image). With a row map the span's rows are virtual
   // (spread over the image): chunks split them evenly, and the rectangle
   // only serves to estimate the pixels to scan.
   *learn = !this->RectKnown;
@@ -314,7 +309,7 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
       this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
     ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
   }
-  if (learn)
+  if (learn && this->ChunkBounds.front() == 0 && this->ChunkBounds.back() == this->N && !this->RowMap)
   {
     this->RectKnown = true;
     this->Rect = exact;
@@ -359,15 +354,23 @@ std::size_t Compositor::Encode(std::size_t begin, std::size_t end)
   StageTimer t(this->Stats.EncodeMs);
   if (!this->RectKnown)
   {
-    this->RectKnown = true;
-    if (begin == 0 && end == this->N && !this->RowMap)
+    // No rectangle known: scan the whole span, in the same pass as the
+    // encoding (no separate ActiveRect pass over the whole image: of the
+    // span's rows only the encoder's own reads). The exact rectangle it finds
+    // is kept for later encodes when the span is the whole image; a part of
+    // the image says nothing about the rest, so the next span is scanned
+    // whole too (together the spans a rank sends cover each pixel about once).
+    const bool whole = begin == 0 && end == this->N && !this->RowMap;
+    PixelRect exact;
+    const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, begin, end,
+      PixelRect{ 0, 0, this->Width, this->Height }, this->SendBuffer, this->RunsScratch,
+      this->RowMap, &exact);
+    if (whole)
     {
-      // One pass: scan everything, learn the exact rectangle on the way.
-      return EncodeSparse(this->Color, this->Depth, this->Width, begin, end,
-        PixelRect{ 0, 0, this->Width, this->Height }, this->SendBuffer, this->RunsScratch, nullptr,
-        &this->Rect);
+      this->RectKnown = true;
+      this->Rect = exact;
     }
-    this->Rect = ActiveRect(this->Depth, this->Width, this->Height); // includes merged data
+    return bytes;
   }
   return EncodeSparse(this->Color, this->Depth, this->Width, begin, end, this->Rect,
     this->SendBuffer, this->RunsScratch, this->RowMap);

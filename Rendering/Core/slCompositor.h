@@ -31,10 +31,12 @@
 // says where its active pixels are, the sparse encoder scans only that
 // rectangle, and when its clear colour is Options.Background the outside is
 // not canonicalised either; with the strong form (ImageBounds::InsideCanonical)
-// nothing of that image is (every MergeFinal is a plain Merge). Binary swap
-// and direct send then also merge the gathered spans on rank 0 instead of
-// overwriting them (no background fill). Without it the whole image is
-// scanned. On return every rank's image has Bounds reset to not known.
+// nothing of that image is (every MergeFinal is a plain Merge). Without it
+// each span sent is scanned whole (in the encoding pass itself). Binary swap
+// and direct send merge the gathered spans on rank 0 (SparseDecode::
+// MergeFinal) instead of overwriting them: no background fill, rank 0's own
+// inactive pixels are only read (and rewritten where not canonical). On
+// return every rank's image has Bounds reset to not known.
 //
 // Statistics (this rank, last frame): bytes and messages sent / received
 // (every message counts, including the small control messages of the size
@@ -165,9 +167,10 @@ protected:
   std::uint8_t* Color = nullptr;
   float* Depth = nullptr;
   PixelRect Rect;
-  /// Rect is computed on the first sparse encode (fused with it when that
-  /// encode covers the whole image), not before: ranks that never send, or
-  /// send the whole image once, scan their image only once.
+  /// Rect is learnt by the first sparse encode of the whole image (fused
+  /// with it), never by a separate pass: without a hint, an encode of part of
+  /// the image scans that part whole (its own pass), so ranks that never
+  /// send, or send each pixel once, read their depths only once.
   bool RectKnown = false;
   /// The image's bounds hint (slImage.h ImageBounds), clipped: HintKnown when
   /// given; OutsideCanonical when, besides, its clear colour is the

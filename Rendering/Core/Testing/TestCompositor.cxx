@@ -1050,7 +1050,8 @@ void TestGatherMerges()
   // them, canonicalising only inside its rectangle. Shown by a wrong hint: a
   // non-canonical inactive pixel planted in rank 0's image outside its
   // rectangle, inside rank 1's final span, survives; without rank 0's hint
-  // (Copy) the result is the reference.
+  // (MergeFinal canonicalising every inactive pixel under the gathered
+  // inactive runs) the result is the reference.
   const std::uint8_t bg[4] = { 0, 0, 0, 0 };
   test::SceneParams p;
   p.Width = 160;
