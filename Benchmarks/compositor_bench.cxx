@@ -8,7 +8,9 @@
 //     on, per-rank bounds), through icetCompositeImage on pre-rendered buffers;
 //   - the LIMIT for each of ours: the same bytes (the busiest rank's max of
 //     sent / received) moved by a bare MPI_Sendrecv between rank pairs, all
-//     pairs at once, plus one streaming 64-bit z-min over them.
+//     pairs at once, plus one streaming 64-bit z-min over them; for sparse
+//     rows without a hint also that plus the root's own 8 B/px pass (see
+//     rootScratch below), a model of that mode's floor.
 // Bytes and messages are counted for everyone the same way, by PMPI
 // interposition of the MPI send calls made inside the timed call (point-to-
 // point sends count their payload; a collective counts as one message of its
@@ -30,6 +32,7 @@
 
 #include "slDemoScene.h"
 #include "slImage.h"
+#include "slZMerge.h"
 
 #include <IceT.h>
 #include <IceTMPI.h>
@@ -364,6 +367,17 @@ int main(int argc, char* argv[])
     }
   }
 
+  // The root's own pass for sparse rows without a hint: under the present
+  // result contract (every inactive pixel of rank 0's composite is the
+  // background in memory) rank 0 must read every depth of its image and, at
+  // each inactive pixel, read (or write) its colour: 8 bytes per pixel. Timed
+  // as the compositor's own canonicalisation kernel over a canonical copy of
+  // rank 0's image (read only: nothing to fix), beside the limit.
+  sortlast::ImageRGBAZ rootScratch = mine;
+  const std::uint8_t rootBackground[4] = { 0, 0, 0, 0 };
+  sortlast::CanonicalizeBackground(
+    rootScratch.Color.data(), rootScratch.Depth.data(), rootScratch.NumberOfPixels(), rootBackground);
+
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
   sortlast::ImageRGBAZ ours; // rank 0: the composite of the first variant
@@ -409,7 +423,7 @@ int main(int argc, char* argv[])
       recvBuf.assign(words, 0);
       dstBuf.assign(words, ~0ull);
       const int partner = rank ^ 1;
-      std::vector<double> ms, xms, zms, sms, ratio, ratioScan, lims, limsScan;
+      std::vector<double> ms, xms, zms, sms, ratio, ratioScan, lims, limsScan, rms, ratioRoot, limsRoot;
       std::vector<double> stage[5];
       std::vector<double> x1ms, ratio1; // one-way exchange // this rank's own stage times per frame
       Sample last{};
@@ -453,6 +467,19 @@ int main(int argc, char* argv[])
           scan = Timed([&] { sink = mine.CountActivePixels(); }).Ms;
           (void)sink;
         }
+        if (sparse && !hint)
+        {
+          const double root = Timed([&] {
+            if (rank == 0)
+            {
+              sortlast::CanonicalizeBackground(rootScratch.Color.data(), rootScratch.Depth.data(),
+                rootScratch.NumberOfPixels(), rootBackground);
+            }
+          }).Ms;
+          rms.push_back(root);
+          limsRoot.push_back(x.Ms + z.Ms + root);
+          ratioRoot.push_back(last.Ms / std::max(1e-6, x.Ms + z.Ms + root));
+        }
         ms.push_back(last.Ms);
         xms.push_back(x.Ms);
         zms.push_back(z.Ms);
@@ -491,6 +518,7 @@ int main(int argc, char* argv[])
                     "\"limit_exchange_ms\": %.3f, \"limit_oneway_exchange_ms\": %.3f, \"ratio_vs_oneway_limit\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
                     "\"ratio_vs_limit\": %.3f, \"ratio_vs_limit_with_scan\": %.3f, "
                     "\"best_ratio_vs_limit\": %.3f, \"best_ratio_vs_limit_with_scan\": %.3f, "
+                    "\"root_pass_ms\": %.3f, \"ratio_vs_limit_with_root_pass\": %.3f, \"best_ratio_vs_limit_with_root_pass\": %.3f, "
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false",
@@ -499,6 +527,10 @@ int main(int argc, char* argv[])
           ownMax[0], B, Median(xms), Median(x1ms), Median(ratio1), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(limsScan.begin(), limsScan.end())),
+          rms.empty() ? 0.0 : Median(rms), ratioRoot.empty() ? 0.0 : Median(ratioRoot),
+          limsRoot.empty() ? 0.0
+                           : *std::min_element(ms.begin(), ms.end()) /
+              std::max(1e-6, *std::min_element(limsRoot.begin(), limsRoot.end())),
           identical ? "true" : "false",
           ok ? "true" : "false", static_cast<double>(activeSum) / static_cast<double>(N) / P,
           static_cast<double>(ours.CountActivePixels()) / static_cast<double>(N));

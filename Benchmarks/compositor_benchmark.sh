@@ -78,7 +78,13 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           " no real algorithm reaches exactly. For sparse rows a second ratio adds one read pass"
           " over the rank's depth buffer (depth scan), which a sparse encoder without a bounds hint"
           " needs. 'one-way limit' = the same bytes sent one way (odd rank to even rank, the"
-          " pattern of a pairwise step) + the z-min, also measured after every frame.\n"
+          " pattern of a pairwise step) + the z-min, also measured after every frame."
+          " 'root pass' (sparse rows without a hint only) = the pass rank 0 cannot skip there under"
+          " the present result contract (every inactive pixel of its composite is the background in"
+          " memory, and any of its pixels may be active or not canonical): 8 bytes per pixel of its"
+          " image read (its depth, and its colour where inactive), timed as the compositor's own"
+          " canonicalisation kernel over a canonical copy of rank 0's image after every frame; the"
+          " column adds it to the limit (a model of the floor, not a target).\n"
           "- modes: full (whole colour + depth spans), sparse (active pixels + runs; the encoder"
           " scans the whole image), sparse+hint (the same with the image's bounds hint"
           " (slImage.h ImageBounds) set to the rectangle the rank drew into, the rectangle IceT"
@@ -109,8 +115,8 @@ for (scene, size, P) in configs:
     md.append("Active pixels: %.1f%% of the composite, %.1f%% of a rank's image on average.\n"
               % (100 * cov, 100 * rcov))
     md.append("| method | mode | ms | min ms | limit ms | ms / limit | best / best | ms / (limit + depth scan) |"
-              " ms / one-way limit | bytes (busiest rank) | bytes / IceT | msgs | same bytes |")
-    md.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+              " ms / one-way limit | ms / (limit + root pass) | bytes (busiest rank) | bytes / IceT | msgs | same bytes |")
+    md.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in ours:
         mode = mode_of(r)
         # median over frames of (method / limit measured right after it)
@@ -119,18 +125,23 @@ for (scene, size, P) in configs:
         ratio_s = r.get("ratio_vs_limit_with_scan", float("nan")) if r["sparse"] else float("nan")
         ratio_1 = r.get("ratio_vs_oneway_limit", float("nan"))
         best = r.get("best_ratio_vs_limit", float("nan"))
-        md.append("| %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %s | %.2f | %d | %.2f | %d | %s |" % (
+        ratio_r = r.get("ratio_vs_limit_with_root_pass", 0) if mode == "sparse" else 0
+        best_r = r.get("best_ratio_vs_limit_with_root_pass", 0) if mode == "sparse" else 0
+        md.append("| %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %s | %.2f | %s | %d | %.2f | %d | %s |" % (
             r["method"], mode, r["ms"], r.get("ms_min", float("nan")), r["limit_ms"], ratio_t, best,
             ("%.2f" % ratio_s) if r["sparse"] else "", ratio_1,
+            ("%.2f (best %.2f)" % (ratio_r, best_r)) if ratio_r > 0 else "",
             r["bytes_max_rank"], ratio_b, r["msgs_max_rank"], "yes" if r["identical_to_first"] and r["ok"] else "NO"))
         summary["time_vs_limit"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
                                          "mode": mode, "sparse": r["sparse"], "ratio": ratio_t,
                                          "best_ratio": best, "ratio_oneway": ratio_1,
-                                         "ratio_with_scan": ratio_s if r["sparse"] else ratio_t})
+                                         "ratio_with_scan": ratio_s if r["sparse"] else ratio_t,
+                                         "ratio_with_root_pass": ratio_r if ratio_r > 0 else None,
+                                         "best_ratio_with_root_pass": best_r if best_r > 0 else None})
         summary["bytes_vs_icet"].append({"scene": scene, "size": size, "P": P, "method": r["method"],
                                          "mode": mode, "sparse": r["sparse"], "ratio": ratio_b})
     if icet:
-        md.append("| IceT (%s) | sparse | %.2f | %.2f | | | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
+        md.append("| IceT (%s) | sparse | %.2f | %.2f | | | | | | | %d | 1.00 | %d | IceT diff: %d px |" % (
             "radix-kr" if icet["icet_single_image_strategy"] == "0x7001" else icet["icet_single_image_strategy"],
             icet["ms"], icet.get("ms_min", float("nan")), icet["bytes_max_rank"], icet["msgs_max_rank"],
             icet["pixels_differing_from_ours"]))
@@ -186,6 +197,14 @@ for mode in MODES:
 md.append("  With one read pass over the depth buffer added to the limit for sparse rows (finding"
           " the active pixels needs it without a hint): %d of %d within 1.5x." % (
               sum(1 for t in tl if t["ratio_with_scan"] <= 1.5), len(tl)))
+tr = [t for t in tl if t["mode"] == "sparse" and t.get("ratio_with_root_pass")]
+if tr:
+    md.append("  Sparse without a hint, with the root's 8 B/px pass added to the limit (the floor model"
+              " of that mode under the present result contract): %d of %d within 1.5x (median), %d of"
+              " %d by best / best; ms / limit of the same rows: %s." % (
+                  sum(1 for t in tr if t["ratio_with_root_pass"] <= 1.5), len(tr),
+                  sum(1 for t in tr if t["best_ratio_with_root_pass"] <= 1.5), len(tr),
+                  ", ".join("%s %d^2 %s %s" % (t["scene"], t["size"], t["method"], fmt(t["ratio"])) for t in tr)))
 tlo = [t for t in summary["time_vs_limit"] if t["P"] > cores]
 if tlo:
     md.append("  Oversubscribed (P > %d): %d of %d within 1.5x (median ratio %s)." % (
