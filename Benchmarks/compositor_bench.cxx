@@ -23,7 +23,7 @@
 // view (most pixels background); "zoomed": it fills the whole view.
 //
 // Output: one JSON object per line on stdout from rank 0.
-//   compositor_bench --size N --scene molecular|zoomed --frames F [--only METHOD[:full|:sparse|:sparse+hint|:sparse+canon]] [--no-icet]
+//   compositor_bench --size N --scene molecular|zoomed --frames F [--only METHOD[:full|:sparse|:sparse+hint|:sparse+canon|:sparse+bounded]] [--no-icet]
 //   (--only / --no-icet are for profiling; the benchmark script runs everything)
 #include "vtkMPICommunicator.h"
 #include "vtkMPIController.h"
@@ -318,7 +318,7 @@ int main(int argc, char* argv[])
 
   int size = 1024, frames = 5;
   std::string scene = "molecular";
-  std::string only;  // --only NAME[:full|:sparse|:sparse+hint|:sparse+canon]: one variant (for profiling)
+  std::string only;  // --only NAME[:full|:sparse|:sparse+hint|:sparse+canon|:sparse+bounded]: one variant (for profiling)
   bool skipIceT = false;
   for (int i = 1; i < argc; ++i)
   {
@@ -387,13 +387,20 @@ int main(int argc, char* argv[])
 
   for (int algorithm = 0; algorithm < 4; ++algorithm)
   {
-    // full, sparse, sparse + bounds hint, sparse + strong (canonical) hint
-    for (int mode = 0; mode < 4; ++mode)
+    // full, sparse, sparse + bounds hint, sparse + strong (canonical) hint,
+    // sparse without a hint with the bounded result (CompositeOptions::
+    // BoundedResult: rank 0's composite carries its rectangle, the outside is
+    // the background by definition)
+    for (int mode = 0; mode < 5; ++mode)
     {
       const int sparse = mode > 0 ? 1 : 0;
-      const bool hint = mode >= 2;
-      const char* modeName =
-        mode == 0 ? "full" : mode == 1 ? "sparse" : mode == 2 ? "sparse+hint" : "sparse+canon";
+      const bool hint = mode == 2 || mode == 3;
+      const bool bounded = mode == 4;
+      const char* modeName = mode == 0 ? "full"
+        : mode == 1                    ? "sparse"
+        : mode == 2                    ? "sparse+hint"
+        : mode == 3                    ? "sparse+canon"
+                                       : "sparse+bounded";
       if (!only.empty())
       {
         const std::string full = std::string(names[algorithm]) + ":" + modeName;
@@ -405,6 +412,7 @@ int main(int argc, char* argv[])
       const sortlast::ImageRGBAZ& source = mode == 3 ? canonical : hint ? hinted : mine;
       comp->SetAlgorithm(algorithm);
       comp->SetSparse(sparse != 0);
+      comp->SetBoundedResult(bounded);
       // Warm-up frame: also gives the bytes the limit moves.
       sortlast::ImageRGBAZ im = source;
       bool ok = comp->Composite(im);
@@ -467,7 +475,7 @@ int main(int argc, char* argv[])
           scan = Timed([&] { sink = mine.CountActivePixels(); }).Ms;
           (void)sink;
         }
-        if (sparse && !hint)
+        if (mode == 1)
         {
           const double root = Timed([&] {
             if (rank == 0)
@@ -500,6 +508,7 @@ int main(int argc, char* argv[])
       bool identical = true;
       if (rank == 0)
       {
+        im.FillOutsideBounds(); // the bounded result, made real (outside the timed frames)
         const std::uint64_t h = Hash(im);
         if (algorithm == 0 && sparse == 0)
         {
@@ -512,7 +521,7 @@ int main(int argc, char* argv[])
       const double limit = Median(xms) + Median(zms);
       if (rank == 0)
       {
-        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, \"inside_canonical\": %s, "
+        std::printf("{\"scene\": \"%s\", \"size\": %d, \"P\": %d, \"method\": \"%s\", \"sparse\": %s, \"bounds_hint\": %s, \"inside_canonical\": %s, \"bounded_result\": %s, "
                     "\"ms\": %.3f, \"ms_min\": %.3f, \"bytes_max_rank\": %lld, \"bytes_total\": %lld, "
                     "\"msgs_max_rank\": %lld, \"own_bytes_sent_max_rank\": %lld, \"limit_bytes\": %lld, "
                     "\"limit_exchange_ms\": %.3f, \"limit_oneway_exchange_ms\": %.3f, \"ratio_vs_oneway_limit\": %.3f, \"limit_zmin_ms\": %.3f, \"limit_ms\": %.3f, \"depth_scan_ms\": %.3f, "
@@ -522,7 +531,7 @@ int main(int argc, char* argv[])
                     "\"identical_to_first\": %s, \"ok\": %s, \"rank_active_fraction_mean\": %.4f, "
                     "\"composite_active_fraction\": %.4f}\n",
           scene.c_str(), size, P, names[algorithm], sparse ? "true" : "false", hint ? "true" : "false",
-          mode == 3 && source.Bounds.InsideCanonical ? "true" : "false", Median(ms),
+          mode == 3 && source.Bounds.InsideCanonical ? "true" : "false", bounded ? "true" : "false", Median(ms),
           *std::min_element(ms.begin(), ms.end()), last.Bytes, last.TotalBytes, last.Msgs,
           ownMax[0], B, Median(xms), Median(x1ms), Median(ratio1), Median(zms), limit, scanMs, Median(ratio), Median(ratioScan),
           *std::min_element(ms.begin(), ms.end()) / std::max(1e-6, *std::min_element(lims.begin(), lims.end())),

@@ -91,7 +91,11 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
           " gets as its bounds; a renderer may fill it, nothing requires it), sparse+canon (that hint"
           " plus ImageBounds::InsideCanonical: the inactive pixels inside the rectangle are the"
           " background too, so no rank canonicalises anything; true of these images, checked by"
-          " ComputeBounds). Same output bytes.\n"
+          " ComputeBounds), sparse+bounded (no hint, like sparse, but with the opt-in result contract"
+          " CompositeOptions::BoundedResult: rank 0's composite carries its rectangle and the pixels"
+          " outside are the background by definition, so rank 0 canonicalises only inside it; a"
+          " consumer that reads the whole image calls FillOutsideBounds first, as the hash here"
+          " does, outside the timing). Same output bytes.\n"
           "- IceT: libIceTCore/IceTMPI of Debian's ParaView 5.11 (-O0), icetCompositeImage on the"
           " same buffers, strategy SEQUENTIAL + single-image AUTOMATIC, RGBA_UBYTE + FLOAT depth,"
           " COMPOSITE_ONE_BUFFER off, FLOATING_VIEWPORT on, per-rank bounds = the rank's active"
@@ -101,10 +105,12 @@ md.append("- bytes / msgs = the busiest rank's bytes and messages SENT inside th
 def mode_of(r):
     if not r["sparse"]:
         return "full"
+    if r.get("bounded_result"):
+        return "sparse+bounded"
     if r.get("inside_canonical"):
         return "sparse+canon"
     return "sparse+hint" if r.get("bounds_hint") else "sparse"
-MODES = ("full", "sparse", "sparse+hint", "sparse+canon")
+MODES = ("full", "sparse", "sparse+hint", "sparse+canon", "sparse+bounded")
 for (scene, size, P) in configs:
     rs = [r for r in rows if (r["scene"], r["size"], r["P"]) == (scene, size, P)]
     icet = next((r for r in rs if r["method"] == "icet"), None)

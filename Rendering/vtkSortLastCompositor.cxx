@@ -43,6 +43,7 @@ bool vtkSortLastCompositor::Composite(sortlast::ImageRGBAZ& image)
   vtkSortLastControllerCommunicator comm(single ? nullptr : this->Controller);
   sortlast::CompositeOptions options;
   options.Sparse = this->Sparse;
+  options.BoundedResult = this->BoundedResult;
   for (int i = 0; i < 4; ++i)
   {
     options.Background[i] = this->BackgroundColor[i];
@@ -97,6 +98,7 @@ void vtkSortLastCompositor::PrintSelf(ostream& os, vtkIndent indent)
   static const char* names[] = { "PAIRWISE_TREE", "BINARY_SWAP", "DYNAMIC_PAIRING", "DIRECT_SEND" };
   os << indent << "Algorithm: " << names[this->Algorithm] << "\n";
   os << indent << "Sparse: " << (this->Sparse ? "on" : "off") << "\n";
+  os << indent << "BoundedResult: " << (this->BoundedResult ? "on" : "off") << "\n";
   os << indent << "BackgroundColor: " << int(this->BackgroundColor[0]) << " "
      << int(this->BackgroundColor[1]) << " " << int(this->BackgroundColor[2]) << " "
      << int(this->BackgroundColor[3]) << "\n";

@@ -97,6 +97,21 @@ public:
   ///@}
 
   ///@{
+  /// Sparse only, opt-in (default false): rank 0's composite then carries
+  /// image.Bounds (Core/slCompositor.h CompositeOptions::BoundedResult): a
+  /// rectangle holding every active pixel, the composite bit for bit inside;
+  /// outside, the background, in memory unless Bounds.OutsideImplied (rank 0's
+  /// own image had no bounds hint: its own inactive values stay there, depth
+  /// >= 1; image.FillOutsideBounds() writes the background). Saves rank 0 the
+  /// pass over its whole image that makes every inactive pixel the
+  /// background. A caller that reads the whole image must fill it first.
+  /// Every rank must use the same setting in a given frame.
+  vtkSetMacro(BoundedResult, bool);
+  vtkGetMacro(BoundedResult, bool);
+  vtkBooleanMacro(BoundedResult, bool);
+  ///@}
+
+  ///@{
   /// RGBA written where no rank drew anything (default 0, 0, 0, 0).
   vtkSetVector4Macro(BackgroundColor, unsigned char);
   vtkGetVector4Macro(BackgroundColor, unsigned char);
@@ -135,6 +150,7 @@ protected:
   vtkMultiProcessController* Controller = nullptr;
   int Algorithm = PAIRWISE_TREE;
   bool Sparse = false;
+  bool BoundedResult = false;
   unsigned char BackgroundColor[4] = { 0, 0, 0, 0 };
 
   vtkTypeInt64 BytesSent = 0;

@@ -51,7 +51,10 @@ bool Compositor::Composite(
     this->HintKnown = false;
     this->OutsideCanonical = false;
     this->OwnCanonical = false;
+    this->ImpliedOutside = false;
+    this->ReceivedRect = PixelRect();
     this->HintRect = PixelRect();
+    const bool bounded = options.Sparse && options.BoundedResult;
     if (this->ImageValid && image.Bounds.Known)
     {
       const ImageBounds& b = image.Bounds;
@@ -62,7 +65,8 @@ bool Compositor::Composite(
       r.Y1 = std::min(b.Y1, this->Height);
       this->HintRect = r.Empty() ? PixelRect() : r;
       this->HintKnown = true;
-      this->OutsideCanonical = std::memcmp(b.ClearColor, options.Background, 4) == 0;
+      this->OutsideCanonical =
+        std::memcmp(b.ClearColor, options.Background, 4) == 0 && !b.OutsideImplied;
       // The strong hint: every inactive pixel is the background already, and
       // sparse merges write only active pixels, full ones never replace a
       // pixel by an inactive one (all inactive keys are equal): the image
@@ -70,6 +74,20 @@ bool Compositor::Composite(
       this->OwnCanonical = this->OutsideCanonical && b.InsideCanonical;
     }
     image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
+    if (bounded && this->ImageValid && comm.Rank() == 0 && !this->OutsideCanonical)
+    {
+      // Rank 0's pixels outside its own active rectangle are inactive: the
+      // result defines them as the background, so nothing of them is read
+      // again or canonicalised (the rectangle: the hint's, else one scan).
+      if (!this->HintKnown)
+      {
+        StageTimer t(this->Stats.LoadMs);
+        this->HintRect = ActiveRect(this->Depth, this->Width, this->Height);
+        this->HintKnown = true;
+      }
+      this->OutsideCanonical = true;
+      this->ImpliedOutside = true;
+    }
 
     if (comm.Size() <= 1)
     {
@@ -91,12 +109,63 @@ bool Compositor::Composite(
       this->Rect = this->HintRect;
       ok = ok && this->Run();
     }
+    if (ok && bounded && comm.Rank() == 0)
+    {
+      this->FinishBounds(image);
+    }
   }
   if (stats)
   {
     *stats = this->Stats;
   }
   return ok;
+}
+
+void Compositor::FinishBounds(ImageRGBAZ& image)
+{
+  // Every active pixel of the composite is rank 0's own (inside HintRect) or
+  // came in a sparse span (inside ReceivedRect).
+  const PixelRect f = UnionRect(this->HintRect, this->ReceivedRect);
+  if (this->ImpliedOutside && !f.Empty())
+  {
+    // Inside HintRect the final merges canonicalised; the rest of the result
+    // rectangle holds rank 0's own inactive pixels (not yet canonical) and
+    // received active ones: canonicalise it, as up to four rectangles.
+    StageTimer t(this->Stats.MergeMs);
+    const PixelRect& h = this->HintRect;
+    PixelRect parts[4];
+    int count = 0;
+    if (h.Empty())
+    {
+      parts[count++] = f;
+    }
+    else
+    {
+      const int ya = std::max(f.Y0, h.Y0), yb = std::min(f.Y1, h.Y1);
+      parts[count++] = PixelRect{ f.X0, f.Y0, f.X1, std::min(f.Y1, h.Y0) };   // below
+      parts[count++] = PixelRect{ f.X0, std::max(f.Y0, h.Y1), f.X1, f.Y1 };   // above
+      parts[count++] = PixelRect{ f.X0, ya, std::min(f.X1, h.X0), yb };       // left
+      parts[count++] = PixelRect{ std::max(f.X0, h.X1), ya, f.X1, yb };       // right
+    }
+    for (int k = 0; k < count; ++k)
+    {
+      if (!parts[k].Empty())
+      {
+        CanonicalizeRange(this->Color, this->Depth, this->Width, 0, this->N,
+          this->Options->Background, &parts[k]);
+      }
+    }
+  }
+  ImageBounds& b = image.Bounds;
+  b = ImageBounds();
+  b.Known = true;
+  b.X0 = f.X0;
+  b.Y0 = f.Y0;
+  b.X1 = f.X1;
+  b.Y1 = f.Y1;
+  std::memcpy(b.ClearColor, this->Options->Background, 4);
+  b.InsideCanonical = true;
+  b.OutsideImplied = this->ImpliedOutside;
 }
 
 void Compositor::CanonicalizeOwn()
@@ -391,6 +460,10 @@ bool Compositor::Decode(
   if (ok && this->RectKnown)
   {
     this->Rect = UnionRect(this->Rect, r);
+  }
+  if (ok)
+  {
+    this->ReceivedRect = UnionRect(this->ReceivedRect, r);
   }
   return ok;
 }

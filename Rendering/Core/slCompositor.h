@@ -36,7 +36,8 @@
 // and direct send merge the gathered spans on rank 0 (SparseDecode::
 // MergeFinal) instead of overwriting them: no background fill, rank 0's own
 // inactive pixels are only read (and rewritten where not canonical). On
-// return every rank's image has Bounds reset to not known.
+// return every rank's image has Bounds reset to not known, except rank 0's
+// with CompositeOptions::BoundedResult (see there).
 //
 // Statistics (this rank, last frame): bytes and messages sent / received
 // (every message counts, including the small control messages of the size
@@ -72,6 +73,20 @@ struct CompositeOptions
 {
   bool Sparse = false;
   std::uint8_t Background[4] = { 0, 0, 0, 0 };
+  /// Sparse mode only, opt-in (default false: the whole image is the
+  /// composite in memory). On success rank 0's image then carries Bounds:
+  /// Known, a rectangle holding every active pixel of the composite,
+  /// ClearColor = Background, InsideCanonical true (inside, the arrays are
+  /// the composite bit for bit), and OutsideImplied when rank 0's own image
+  /// had no hint with this background: outside, the pixels are the
+  /// background by definition and the arrays keep rank 0's own inactive
+  /// values (depth >= 1; ImageRGBAZ::FillOutsideBounds() makes them real).
+  /// Rank 0 then finds its own active rectangle (one depth pass outside it)
+  /// and canonicalises only inside the result's rectangle instead of reading
+  /// 8 bytes per pixel of its whole image. Every rank must use the same
+  /// setting in a given frame. An input image whose Bounds say
+  /// OutsideImplied is taken as having a hint whose outside is not canonical.
+  bool BoundedResult = false;
 };
 
 struct CompositeStats
@@ -150,6 +165,9 @@ protected:
   /// would delay it (a send blocks until the receive), so MergeFinal
   /// canonicalises chunk by chunk instead. Idempotent within a frame.
   void CanonicalizeOwn();
+  /// Rank 0, BoundedResult: canonicalises what of the result's rectangle is
+  /// not canonical yet and writes the result's Bounds into image.
+  void FinishBounds(ImageRGBAZ& image);
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
   bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
@@ -180,6 +198,12 @@ protected:
   PixelRect HintRect;
   /// Set by CanonicalizeOwn(): every inactive pixel is already canonical.
   bool OwnCanonical = false;
+  /// BoundedResult on rank 0 without a usable hint: HintRect is rank 0's own
+  /// active rectangle and its pixels outside it count as the background
+  /// (OutsideCanonical) by the result's definition, not in memory.
+  bool ImpliedOutside = false;
+  /// Union of the rectangles of every sparse span this rank decoded.
+  PixelRect ReceivedRect;
   /// Sparse spans only: when set, span indices are virtual (slSparseImage.h
   /// rowMap: virtual row v = real row RowMap[v]); null = real pixel indices.
   const std::int32_t* RowMap = nullptr;

@@ -75,6 +75,42 @@ void ImageRGBAZ::ComputeBounds(const std::uint8_t clear[4])
   this->Bounds = b;
 }
 
+void ImageRGBAZ::FillOutsideBounds()
+{
+  const std::size_t n = this->NumberOfPixels();
+  if (!this->Bounds.Known || this->Color.size() != 4 * n || this->Depth.size() != n)
+  {
+    return;
+  }
+  const int x0 = std::min(std::max(this->Bounds.X0, 0), this->Width);
+  const int x1 = std::min(std::max(this->Bounds.X1, x0), this->Width);
+  const int y0 = std::min(std::max(this->Bounds.Y0, 0), this->Height);
+  const int y1 = std::min(std::max(this->Bounds.Y1, y0), this->Height);
+  const bool empty = x0 >= x1 || y0 >= y1;
+  const std::size_t w = static_cast<std::size_t>(this->Width);
+  auto fill = [this](std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i)
+    {
+      std::memcpy(&this->Color[4 * i], this->Bounds.ClearColor, 4);
+      this->Depth[i] = 1.0f;
+    }
+  };
+  for (int y = 0; y < this->Height; ++y)
+  {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    if (empty || y < y0 || y >= y1)
+    {
+      fill(row, row + w);
+    }
+    else
+    {
+      fill(row, row + static_cast<std::size_t>(x0));
+      fill(row + static_cast<std::size_t>(x1), row + w);
+    }
+  }
+  this->Bounds.OutsideImplied = false;
+}
+
 std::size_t ImageRGBAZ::CountActivePixels() const
 {
   return static_cast<std::size_t>(

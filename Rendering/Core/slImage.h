@@ -41,6 +41,14 @@ struct ImageBounds
   /// this image. Wrongly set: inactive pixels keep their wrong colour or
   /// depth in the composite.
   bool InsideCanonical = false;
+  /// Weaker outside (default false): the pixels outside the rectangle are
+  /// (ClearColor, 1.0f) BY DEFINITION, whatever the arrays hold there
+  /// (inactive values: depth >= 1, maybe another colour or depth). What the
+  /// compositor returns with CompositeOptions::BoundedResult when rank 0's
+  /// own image had no hint. A consumer reads only inside the rectangle (the
+  /// depths outside stay inactive, so an active-pixel scan is still right),
+  /// or calls ImageRGBAZ::FillOutsideBounds() first.
+  bool OutsideImplied = false;
 };
 
 struct ImageRGBAZ
@@ -52,7 +60,8 @@ struct ImageRGBAZ
 
   /// Optional, filled by whoever drew the image (the rasterizer may; nothing
   /// requires it): when Bounds.Known, every pixel outside the rectangle is
-  /// exactly (Bounds.ClearColor, 1.0f). The compositor then neither scans nor
+  /// exactly (Bounds.ClearColor, 1.0f) (with Bounds.OutsideImplied: is
+  /// defined to be, and inactive in the arrays). The compositor then neither scans nor
   /// canonicalises the outside (with ClearColor equal to its background).
   /// A wrong hint (an active pixel outside) gives a wrong composite. Resize()
   /// and Clear() reset it to not known; code that writes pixels outside the
@@ -75,6 +84,11 @@ struct ImageRGBAZ
   /// checked every pixel); otherwise leaves Bounds not known.
   /// Reads the whole image (for tests and tools; a renderer knows its bounds).
   void ComputeBounds(const std::uint8_t clear[4]);
+
+  /// When Bounds.Known, writes (Bounds.ClearColor, 1.0f) into every pixel
+  /// outside the rectangle and clears Bounds.OutsideImplied: the arrays then
+  /// hold what the bounds define. Nothing when Bounds is not known.
+  void FillOutsideBounds();
 
   /// Pixels whose depth is below 1 (something was drawn there).
   std::size_t CountActivePixels() const;

@@ -171,16 +171,49 @@ void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
   for (CompositeAlgorithm a : Algorithms)
   {
     auto comps = MakeCompositors(a, P);
-    for (int variant = 0; variant < 10; ++variant)
+    for (int variant = 0; variant < 15; ++variant)
     {
-      const int sparse = variant % 2;
+      // 10..14: sparse with CompositeOptions::BoundedResult
+      const bool bounded = variant >= 10;
+      const int sparse = bounded ? 1 : variant % 2;
       // 0 none, 1 hint with clear = background, 2 other clear, 3 and 4 the
       // same with the strong hint (inactive pixels inside canonical too)
-      const int hint = variant / 2;
+      const int hint = bounded ? variant - 10 : variant / 2;
       CompositeOptions o;
       o.Sparse = sparse != 0;
+      o.BoundedResult = bounded;
       std::memcpy(o.Background, bg, 4);
       Frame f = RunFrame(hint ? hinted[hint - 1] : c.Inputs, comps, o);
+      if (bounded)
+      {
+        // The result's bounds: known, the background, canonical inside; the
+        // outside implied exactly when rank 0 had no hint with this
+        // background (then the arrays there are its own inactive pixels:
+        // depth >= 1). Filled in, the image is the reference bit for bit.
+        const ImageBounds& b = f.Result.Bounds;
+        const bool implied = hint == 0 || hint == 2 || hint == 4;
+        SL_CHECK(b.Known && b.InsideCanonical && std::memcmp(b.ClearColor, bg, 4) == 0);
+        SL_CHECK(b.OutsideImplied == implied);
+        bool outsideInactive = true;
+        for (int y = 0; y < f.Result.Height; ++y)
+        {
+          for (int x = 0; x < f.Result.Width; ++x)
+          {
+            if (!(x >= b.X0 && x < b.X1 && y >= b.Y0 && y < b.Y1))
+            {
+              outsideInactive = outsideInactive &&
+                !DepthIsActive(f.Result.Depth[static_cast<std::size_t>(y) * f.Result.Width + x]);
+            }
+          }
+        }
+        SL_CHECK(outsideInactive);
+        if (!implied)
+        {
+          SL_CHECK(test::SameBytes(f.Result, c.Reference)); // exact in memory already
+        }
+        f.Result.FillOutsideBounds();
+        SL_CHECK(!f.Result.Bounds.OutsideImplied);
+      }
       const bool same = test::SameBytes(f.Result, c.Reference);
       const bool allTrue = std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; });
       SL_CHECK(same);
@@ -189,9 +222,10 @@ void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
       if ((!same || !allTrue || f.Pending) && failuresReported++ < 20)
       {
         std::printf("  case %s P=%d %s %s hint %d: same=%d allTrue=%d pending=%zu\n", what, P,
-          CompositeAlgorithmName(a), sparse ? "sparse" : "full", hint, same, allTrue, f.Pending);
+          CompositeAlgorithmName(a), bounded ? "sparse bounded" : sparse ? "sparse" : "full", hint,
+          same, allTrue, f.Pending);
       }
-      if (f.Result.Bounds.Known)
+      if (f.Result.Bounds.Known && !bounded)
       {
         SL_CHECK(!"the composite's bounds hint must be reset");
       }

@@ -82,10 +82,12 @@ int TestSortLastCompositor(int argc, char* argv[])
 
       for (int algorithm = 0; algorithm < 4; ++algorithm)
       {
-        for (int sparse = 0; sparse < 3; ++sparse) // full, sparse, sparse + bounds hint
+        // full, sparse, sparse + bounds hint, sparse with BoundedResult (no hint)
+        for (int sparse = 0; sparse < 4; ++sparse)
         {
           compositor->SetAlgorithm(algorithm);
           compositor->SetSparse(sparse != 0);
+          compositor->SetBoundedResult(sparse == 3);
           sortlast::ImageRGBAZ mine = all[static_cast<std::size_t>(rank)];
           if (sparse == 2)
           {
@@ -113,6 +115,26 @@ int TestSortLastCompositor(int argc, char* argv[])
           std::snprintf(what, sizeof(what), "%dx%d scenario %d algorithm %d sparse %d: returned true",
             wh[0], wh[1], scenario, algorithm, sparse);
           Check(ok, what, rank);
+          if (rank == 0 && sparse == 3)
+          {
+            // The result's rectangle: every pixel outside it inactive (the
+            // background by definition); filled in, the reference.
+            Check(mine.Bounds.Known && mine.Bounds.InsideCanonical, "bounded result carries bounds", rank);
+            bool outside = true;
+            for (int y = 0; y < mine.Height; ++y)
+            {
+              for (int x = 0; x < mine.Width; ++x)
+              {
+                if (x < mine.Bounds.X0 || x >= mine.Bounds.X1 || y < mine.Bounds.Y0 || y >= mine.Bounds.Y1)
+                {
+                  outside = outside &&
+                    !sortlast::DepthIsActive(mine.Depth[static_cast<std::size_t>(y) * mine.Width + x]);
+                }
+              }
+            }
+            Check(outside, "bounded result: nothing active outside its rectangle", rank);
+            mine.FillOutsideBounds();
+          }
           if (rank == 0)
           {
             std::snprintf(what, sizeof(what), "%dx%d scenario %d algorithm %d sparse %d: bit-exact",
