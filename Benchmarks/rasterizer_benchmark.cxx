@@ -4,7 +4,7 @@
 // lights) at size x size, side by side in this process. Prints one JSON
 // object.
 //
-//   rasterizer_benchmark --scene molecules|isosurface --threads N [--frames F] [--size S]
+//   rasterizer_benchmark --scene molecules|isosurface --threads N [--frames F] [--size S] [--split 0|1|2]
 //
 // molecules: the demo scene's atoms (sortlast::GenerateDemoAtoms, 2232 atoms,
 //   seed 1, packing 0.3) as UV spheres of 224 triangles (vtkSphereSource's
@@ -190,7 +190,7 @@ vtkSmartPointer<vtkPolyData> Isosurface(int n)
 int main(int argc, char* argv[])
 {
   std::string scene = "molecules";
-  int threads = 1, frames = 10, size = 1024, grid = 220;
+  int threads = 1, frames = 10, size = 1024, grid = 220, split = 0;
   for (int i = 1; i + 1 < argc; i += 2)
   {
     const std::string a = argv[i];
@@ -204,6 +204,8 @@ int main(int argc, char* argv[])
       size = std::atoi(argv[i + 1]);
     else if (a == "--grid")
       grid = std::atoi(argv[i + 1]);
+    else if (a == "--split") // 0 auto (default), 1 ranges, 2 bands: for A/B runs
+      split = std::atoi(argv[i + 1]);
   }
   const auto tb = Clock::now();
   vtkSmartPointer<vtkPolyData> pd = scene == "isosurface" ? Isosurface(grid) : Molecules();
@@ -254,6 +256,7 @@ int main(int argc, char* argv[])
 
   vtkNew<vtkSortLastRasterizer> r;
   r->SetNumberOfThreads(threads);
+  r->SetThreadSplit(split);
   sortlast::ImageRGBAZ im;
   t0 = Clock::now();
   r->Render(ren, size, size, im);

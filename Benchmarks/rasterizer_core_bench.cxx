@@ -7,6 +7,7 @@
 //     Benchmarks/rasterizer_core_bench.cxx <build>/lib/libSortLast{Rendering,Filters}Core.a -lpthread
 //   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus] [zoom, 1.2]
 #include "slDemoScene.h"
+#include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
 
 #include "TestRasterCommon.h" // rtest::LookAt
@@ -133,6 +134,14 @@ int main(int argc, char** argv)
     m.Bounds[2 * k] = lo[k];
     m.Bounds[2 * k + 1] = hi[k];
   }
+  // chunk bounds too, as vtkSortLastRasterizer caches them with the mesh
+  // (SORTLAST_NO_CHUNK_BOUNDS=1: without, for A/B runs)
+  std::vector<double> chunkBounds;
+  if (!std::getenv("SORTLAST_NO_CHUNK_BOUNDS"))
+  {
+    ComputeChunkBounds(m, chunkBounds);
+    m.ChunkBounds = chunkBounds.data();
+  }
   scene.Meshes.push_back(m);
   const double c[3] = { (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2 };
   const double r = 0.5 * std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
@@ -164,6 +173,8 @@ int main(int argc, char** argv)
     RasterOptions o;
     o.NumberOfThreads = threads;
     o.Shading = sh;
+    if (const char* split = std::getenv("SORTLAST_SPLIT")) // 1 ranges, 2 bands (default: auto)
+      o.ThreadSplit = static_cast<RasterOptions::Split>(std::atoi(split));
     ImageRGBAZ im;
     RasterStats best;
     double bestCpu = 0; // process CPU time of the frame (less sensitive to a loaded machine)

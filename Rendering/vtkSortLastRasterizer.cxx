@@ -1,5 +1,6 @@
 #include "vtkSortLastRasterizer.h"
 
+#include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
 
 #include "vtkActor.h"
@@ -72,6 +73,7 @@ struct Converted
   std::vector<float> ColorCoordinates; // InterpolateScalarsBeforeMapping: table coordinate per point
   std::vector<std::uint8_t> ColorTable;
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
+  std::vector<double> ChunkBounds; // sortlast::RasterMesh::ChunkBounds, with the conversion
 };
 
 template <typename T>
@@ -263,6 +265,15 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
   const vtkIdType npolys = pd->GetNumberOfPolys();
   AppendCellArray(pd->GetPolys(), false, nverts + nlines, c);
   AppendCellArray(pd->GetStrips(), true, nverts + nlines + npolys, c);
+  {
+    sortlast::RasterMesh tm;
+    tm.PointsFloat = c.PointsFloat;
+    tm.PointsDouble = c.PointsDouble;
+    tm.NumberOfPoints = c.NumberOfPoints;
+    tm.Triangles = c.Triangles.data();
+    tm.NumberOfTriangles = c.Triangles.size() / 3;
+    sortlast::ComputeChunkBounds(tm, c.ChunkBounds);
+  }
 
   // Colours through the mapper (its LUT, scalar mode, colour mode).
   bool cellColors = false;
@@ -621,6 +632,11 @@ bool vtkSortLastRasterizer::BuildScene(
       m.Material = mat;
       m.HasBounds = true;
       std::copy(c.Bounds, c.Bounds + 6, m.Bounds);
+      if (c.ChunkBounds.size() == 6 * ((m.NumberOfTriangles + sortlast::RasterChunkTriangles - 1) /
+                                      sortlast::RasterChunkTriangles))
+      {
+        m.ChunkBounds = c.ChunkBounds.data();
+      }
       m.BackfaceCulling = p->GetBackfaceCulling() != 0;
       m.FrontfaceCulling = p->GetFrontfaceCulling() != 0;
       m.Lighting = p->GetLighting();
@@ -656,6 +672,7 @@ bool vtkSortLastRasterizer::RenderScene(
   options.Shading = static_cast<sortlast::RasterShading>(this->ShadingMode);
   options.NumberOfThreads = this->NumberOfThreads;
   options.MeasureSetup = this->MeasureSetup;
+  options.ThreadSplit = static_cast<sortlast::RasterOptions::Split>(this->ThreadSplit);
   sortlast::RasterStats st;
   std::string error;
   if (!in.Rasterizer.Render(scene, options, image, &st, &error))
@@ -684,6 +701,7 @@ void vtkSortLastRasterizer::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "ComputePointNormals: " << this->ComputePointNormals << "\n";
   os << indent << "MeasureSetup: " << this->MeasureSetup << "\n";
+  os << indent << "ThreadSplit: " << this->ThreadSplit << "\n";
   os << indent << "NumberOfTriangles: " << this->NumberOfTriangles << "\n";
   os << indent << "NumberOfRasterizedTriangles: " << this->NumberOfRasterizedTriangles << "\n";
   os << indent << "NumberOfHiddenTriangles: " << this->NumberOfHiddenTriangles << "\n";

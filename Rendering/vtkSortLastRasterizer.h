@@ -38,7 +38,8 @@
  *   a light kit's), each as a directional light with intensity and colour.
  *   No light at all and AutomaticLightCreation on: one headlight, as VTK.
  *
- * Converted geometry (triangle indices, colours, normals) is cached per actor
+ * Converted geometry (triangle indices, colours, normals, the points' bounds
+ * and per-chunk bounds: sortlast::RasterMesh::ChunkBounds) is cached per actor
  * and leaf, keyed on the MTimes of the data, the mapper, its lookup table and
  * the property, so repeated frames only transform and rasterize. Entries of
  * actors no longer rendered are dropped.
@@ -104,6 +105,14 @@ public:
   vtkGetMacro(MeasureSetup, bool);
   ///@}
 
+  ///@{
+  /// How several threads share the setup + raster (sortlast::RasterOptions::
+  /// ThreadSplit; the image is the same): 0 automatic (default), 1 triangle
+  /// ranges merged per pixel, 2 bands of rows. Benchmarks and tests.
+  vtkSetClampMacro(ThreadSplit, int, 0, 2);
+  vtkGetMacro(ThreadSplit, int);
+  ///@}
+
   /// Rasterizes the visible opaque actors of `ren` with its active camera at
   /// aspect width/height and its lights into `image`, resized to width x
   /// height. Uncovered pixels: RGBA 0,0,0,0, depth 1. Width or height <= 0
@@ -163,6 +172,7 @@ protected:
   int NumberOfThreads = 0;
   bool ComputePointNormals = false;
   bool MeasureSetup = false;
+  int ThreadSplit = 0;
 
   vtkIdType NumberOfTriangles = 0;
   vtkIdType NumberOfRejectedTriangles = 0;

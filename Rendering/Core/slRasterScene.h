@@ -52,6 +52,9 @@ struct RasterMaterial
   double Opacity = 1.0;
 };
 
+// Triangles per chunk of RasterMesh::ChunkBounds.
+constexpr std::size_t RasterChunkTriangles = 64;
+
 struct RasterMesh
 {
   // Points: exactly one of PointsFloat / PointsDouble, 3 values per point.
@@ -83,6 +86,14 @@ struct RasterMesh
   // ymax, zmin, zmax) for the trivial frustum reject; HasBounds false = none.
   bool HasBounds = false;
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
+  // Optional bounds per chunk of RasterChunkTriangles consecutive triangles
+  // (the last chunk may be shorter), 6 doubles per chunk as Bounds, in model
+  // coordinates, of the finite points its triangles index (ComputeChunkBounds
+  // in slRasterTransform.h fills them; a caller caches them with the mesh).
+  // With several threads drawing bands, a chunk whose rows all lie in one
+  // band is walked by that band's thread only (the others would draw nothing
+  // of it). Same image either way; wrong bounds give a wrong image.
+  const double* ChunkBounds = nullptr;
   bool BackfaceCulling = false;
   bool FrontfaceCulling = false;
   // vtkProperty::Lighting: false draws ambient + diffuse colour, unlit.

@@ -134,6 +134,93 @@ void ClipToWindow(double x, double y, double z, double w, int width, int height,
   invW = static_cast<float>(iw);
 }
 
+void ComputeChunkBounds(const RasterMesh& mesh, std::vector<double>& out)
+{
+  const std::size_t nt = mesh.NumberOfTriangles, np = mesh.NumberOfPoints;
+  const std::size_t nc = (nt + RasterChunkTriangles - 1) / RasterChunkTriangles;
+  out.assign(6 * nc, 0.0);
+  for (std::size_t c = 0; c < nc; ++c)
+  {
+    double lo[3] = { HUGE_VAL, HUGE_VAL, HUGE_VAL }, hi[3] = { -HUGE_VAL, -HUGE_VAL, -HUGE_VAL };
+    const std::size_t t1 = std::min(nt, (c + 1) * RasterChunkTriangles);
+    for (std::size_t t = c * RasterChunkTriangles; t < t1; ++t)
+    {
+      const std::uint32_t* ix = mesh.Triangles + 3 * t;
+      if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
+      {
+        continue;
+      }
+      for (int k = 0; k < 3; ++k)
+      {
+        double p[3];
+        for (int j = 0; j < 3; ++j)
+        {
+          p[j] = mesh.PointsDouble ? mesh.PointsDouble[3 * ix[k] + j]
+                                   : static_cast<double>(mesh.PointsFloat[3 * ix[k] + j]);
+        }
+        if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+        {
+          continue; // its triangles are dropped (outcode NaN)
+        }
+        for (int j = 0; j < 3; ++j)
+        {
+          lo[j] = std::min(lo[j], p[j]);
+          hi[j] = std::max(hi[j], p[j]);
+        }
+      }
+    }
+    for (int j = 0; j < 3; ++j)
+    {
+      out[6 * c + 2 * j] = lo[j];
+      out[6 * c + 2 * j + 1] = hi[j];
+    }
+  }
+}
+
+bool ChunkRows(const RasterMeshFrame& frame, const double b[6], int height, int& row0, int& row1)
+{
+  // The box's y and w in clip space as intervals (centre +- |row| extent;
+  // both are affine in the point). With w > 0 on the whole box, window y =
+  // (y / w + 1) h / 2 lies between the quotients of the intervals' ends; the
+  // drawn rows (pixel centres inside snapped triangles, clipped pieces
+  // inside the box's image too) within a pixel of that (snapping is 1/512).
+  const double* C = frame.ClipMatrix;
+  const double c[3] = { 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]) };
+  const double e[3] = { 0.5 * (b[1] - b[0]), 0.5 * (b[3] - b[2]), 0.5 * (b[5] - b[4]) };
+  if (!(e[0] >= 0 && e[1] >= 0 && e[2] >= 0))
+  {
+    return false;
+  }
+  const double yc = C[4] * c[0] + C[5] * c[1] + C[6] * c[2] + C[7];
+  const double yr = std::fabs(C[4]) * e[0] + std::fabs(C[5]) * e[1] + std::fabs(C[6]) * e[2];
+  const double wc = C[12] * c[0] + C[13] * c[1] + C[14] * c[2] + C[15];
+  const double wr = std::fabs(C[12]) * e[0] + std::fabs(C[13]) * e[1] + std::fabs(C[14]) * e[2];
+  // (a relative 2^-40 of slack on every term for the roundings)
+  const double slack = 0x1p-40 * (std::fabs(yc) + yr + std::fabs(wc) + wr);
+  const double wlo = wc - wr - slack, whi = wc + wr + slack;
+  const double ylo = yc - yr - slack, yhi = yc + yr + slack;
+  const double big = 1e300;
+  if (!(wlo > 0) || !(whi < big) || !(ylo > -big) || !(yhi < big))
+  {
+    return false; // (NaN fails every comparison)
+  }
+  // the smallest y / w: ylo over the largest w if ylo >= 0, else over the
+  // smallest; the largest likewise
+  const double qlo = std::min(ylo / wlo, ylo / whi), qhi = std::max(yhi / wlo, yhi / whi);
+  // rows, clamped to [-4, height + 4] before the integer conversion (which
+  // truncates: the 2-row margins below also cover that rounding)
+  const double lim = height + 4.0;
+  const double y0 = std::max(-4.0, std::min(lim, (qlo * 0.5 + 0.5) * height));
+  const double y1 = std::max(-4.0, std::min(lim, (qhi * 0.5 + 0.5) * height));
+  if (!(y0 <= y1))
+  {
+    return false; // NaN
+  }
+  row0 = std::max(-1, std::min(height, static_cast<int>(y0) - 3));
+  row1 = std::max(-1, std::min(height, static_cast<int>(y1) + 3));
+  return true;
+}
+
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame)
 {
   // ModelView = View * Model, with the translation formed relative to the eye:

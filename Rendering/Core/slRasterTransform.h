@@ -100,6 +100,17 @@ void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::s
 void ClipToWindow(double x, double y, double z, double w, int width, int height,
   std::int32_t& fx, std::int32_t& fy, float& wz, float& invW);
 
+/// RasterMesh::ChunkBounds of mesh (its points and triangles): 6 doubles per
+/// chunk of RasterChunkTriangles triangles, over the finite points of its
+/// triangles with all three indices in range (the others are never drawn);
+/// a chunk with none gets xmin > xmax. Reads every triangle once.
+void ComputeChunkBounds(const RasterMesh& mesh, std::vector<double>& out);
+
+/// Conservative pixel rows [row0, row1] of everything mesh chunk c (bounds
+/// b, 6 doubles) can draw in a viewport of the given height: false when not
+/// known (a corner of the box at or behind w = 0, or not finite).
+bool ChunkRows(const RasterMeshFrame& frame, const double b[6], int height, int& row0, int& row1);
+
 /// Outcode of a clip-space point for a width x height viewport.
 std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height);
 

@@ -1136,6 +1136,12 @@ struct Rasterizer::Internals
   // stored (binning by value cost a write and a read of ~80 bytes per
   // triangle, and the stores stalled on forwarding).
   int RasterThreads = 1, RasterBandHeight = 32;
+  // Bands: per mesh with RasterMesh::ChunkBounds, per chunk the one thread
+  // whose band holds every row the chunk can draw (ChunkRows), -1 if several
+  // or not known. Only that thread walks the chunk (and counts it); the
+  // others skip it: it draws nothing in their rows. Empty: every thread
+  // walks every triangle.
+  std::vector<std::vector<int>> ChunkOwner;
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
   // Draw the triangles last to first with GL_LESS (RasterOptions::DrawOrder):
   // every target's depth is then cleared to 2 (a fragment at depth 1 must
@@ -1344,9 +1350,15 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     const float* cu = (this->Shading == RasterShading::Phong && mesh.ColorTable && mesh.ColorTableSize > 0)
       ? mesh.ColorCoordinates
       : nullptr;
+    // a chunk only this thread walks (ChunkOwner): every statistic is its
+    // own, and the shared round robin (rr) is left alone
+    bool ownChunk = false;
     auto one = [&](std::size_t ti) {
-      const bool mine = nrt == 1 || rr == t;
-      rr = rr + 1 == nrt ? 0 : rr + 1;
+      const bool mine = ownChunk || nrt == 1 || rr == t;
+      if (!ownChunk)
+      {
+        rr = rr + 1 == nrt ? 0 : rr + 1;
+      }
       const std::uint32_t* ix = mesh.Triangles + 3 * ti;
       if (ix[0] >= np || ix[1] >= np || ix[2] >= np)
       {
@@ -1520,8 +1532,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         this->EmitTriangle(t, mi, fx, fy, z, iw, cc, nn, pp, cu ? uu : nullptr, mine);
       }
     };
-    std::size_t ti = b - mb;
-    std::size_t tEnd = e - mb;
+    // triangles [ti, tEnd) of the mesh, in drawing order
+    auto segment = [&](std::size_t ti, std::size_t tEnd) {
 #if SL_RASTER_AVX2
     if (this->UseAvx512 && np < (1u << 30))
     {
@@ -1552,7 +1564,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // the 16-triangle classification and set-up statistics are thread
       // 0's; the rest (path below) are counted by one thread each (mine).
       std::size_t sink[3] = { 0, 0, 0 };
-      const bool counts = nrt == 1 || t == 0;
+      const bool counts = ownChunk || nrt == 1 || t == 0;
       std::size_t& culled = counts ? td.Culled : sink[0];
       std::size_t& rejected = counts ? td.Rejected : sink[1];
       std::size_t& emptied = counts ? td.Empty : sink[2];
@@ -1630,6 +1642,30 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       {
         one(ti);
       }
+    }
+    };
+    const std::vector<int>* owners =
+      nrt > 1 && mi < this->ChunkOwner.size() && !this->ChunkOwner[mi].empty() ? &this->ChunkOwner[mi] : nullptr;
+    if (!owners)
+    {
+      segment(b - mb, e - mb);
+      continue;
+    }
+    // chunk by chunk, in drawing order: the ones another thread owns are
+    // skipped (nothing of them in this band; the owner counts them)
+    const std::size_t lo = b - mb, hi = e - mb, C = RasterChunkTriangles;
+    const std::size_t c0 = lo / C, c1 = (hi - 1) / C;
+    for (std::size_t k = 0; k <= c1 - c0; ++k)
+    {
+      const std::size_t c = reverse ? c1 - k : c0 + k;
+      const int owner = (*owners)[c];
+      if (owner >= 0 && owner != t)
+      {
+        continue;
+      }
+      ownChunk = owner == t;
+      segment(std::max(lo, c * C), std::min(hi, (c + 1) * C));
+      ownChunk = false;
     }
   }
 }
@@ -2407,11 +2443,65 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   // a few thousand triangles per thread at least: each costs a buffer clear
   const int splits = static_cast<int>(std::max<std::size_t>(1,
     std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
-  const bool bands = splits > 1 && I.UseAvx512 &&
-    (options.ThreadSplit == RasterOptions::Split::Bands ||
-      (options.ThreadSplit == RasterOptions::Split::Auto && ntri <= npix));
+  // Bands: per chunk with bounds (RasterMesh::ChunkBounds), the one thread
+  // whose band holds all the rows it can draw (-1: several or not known)
+  const bool bandsPossible = splits > 1 && I.UseAvx512 && options.ThreadSplit != RasterOptions::Split::Ranges;
+  const int bandHeight = 8 * ((scene.Height + 8 * splits - 1) / (8 * splits));
+  std::size_t ownedTriangles = 0;
+  I.ChunkOwner.resize(nm);
+  for (std::size_t m = 0; m < nm; ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    std::vector<int>& own = I.ChunkOwner[m];
+    own.clear();
+    if (!bandsPossible || !mesh.ChunkBounds || I.Frames[m].Rejected)
+    {
+      continue;
+    }
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    own.resize(nc);
+    // (~20 ns a chunk: in parallel for large meshes)
+    const int parts = nc >= 4096 ? splits : 1;
+    std::vector<std::size_t> owned(parts, 0);
+    RunThreads(parts, [&](int t) {
+      for (std::size_t c = nc * t / parts, c1 = nc * (t + 1) / parts; c < c1; ++c)
+      {
+        int r0 = 0, r1 = 0;
+        own[c] = -1;
+        if (ChunkRows(I.Frames[m], mesh.ChunkBounds + 6 * c, scene.Height, r0, r1))
+        {
+          // rows outside the image: nothing drawn, thread 0 counts it
+          r0 = std::max(0, std::min(r0, scene.Height - 1));
+          r1 = std::max(0, std::min(r1, scene.Height - 1));
+          const int b0 = r0 / bandHeight, b1 = r1 / bandHeight;
+          own[c] = b0 == b1 ? b0 : -1;
+          owned[t] += own[c] >= 0
+            ? std::min(RasterChunkTriangles, mesh.NumberOfTriangles - c * RasterChunkTriangles)
+            : 0;
+        }
+      }
+    });
+    for (std::size_t n : owned)
+    {
+      ownedTriangles += n;
+    }
+  }
+  // Auto: bands when there are at most as many triangles as pixels, or when
+  // at least half the triangles lie in chunks one band holds (the setup is
+  // then mostly not duplicated: isosurface of 2.15M triangles, 1024^2, 2
+  // threads, CPU ms 73-74 against ranges' 87-114 under load; bands also keep
+  // one thread's HiZ hiding)
+  const bool bands = bandsPossible &&
+    (options.ThreadSplit == RasterOptions::Split::Bands || ntri <= npix || 2 * ownedTriangles >= ntri);
+  if (!bands)
+  {
+    for (auto& own : I.ChunkOwner)
+    {
+      own.clear();
+    }
+  }
   I.RasterThreads = bands ? splits : 1;
-  I.RasterBandHeight = bands ? 8 * ((scene.Height + 8 * splits - 1) / (8 * splits)) : std::max(1, scene.Height);
+  I.RasterBandHeight = bands ? bandHeight : std::max(1, scene.Height);
   I.Threads.resize(nt);
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)

@@ -95,7 +95,10 @@ struct RasterOptions
   // thread every triangle, drawing the rows of its band; Auto: Bands when
   // there are at most as many triangles as pixels (the duplicated setup
   // then costs less than the buffer clear and merge; measured at 677k
-  // triangles, 1024^2: bands ~10% faster, at 2.15M: about equal), else Ranges.
+  // triangles, 1024^2: bands ~10% faster, at 2.15M: about equal), or when
+  // at least half the triangles lie in chunks (RasterMesh::ChunkBounds)
+  // whose rows one band holds (only that band's thread walks those), else
+  // Ranges.
   enum class Split : int
   {
     Auto = 0,

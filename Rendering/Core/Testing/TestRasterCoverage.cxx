@@ -12,6 +12,7 @@
 #include "TestRasterCommon.h"
 #include "slCheck.h"
 #include "slRasterShade.h"
+#include "slRasterTransform.h"
 
 #include <algorithm>
 #include <cmath>
@@ -1301,6 +1302,148 @@ void TestInsideCanonical()
   std::printf("InsideCanonical: %d renders, %d not canonical\n", cases, notCanonical);
 }
 
+// RasterMesh::ChunkBounds: with bands, a chunk of 256 triangles whose rows
+// all lie in one band is walked only by that band's thread. Blobs of 256
+// small triangles (one per chunk, some straddling band borders, some off
+// screen, across the near plane, with bad indices or NaN points, repeated
+// at equal depths for ties) under a perspective camera and a model matrix:
+// 2, 3 and 4 threads as bands with chunk bounds give the bytes, coverage
+// counts and statistics of 1 thread without them, both orders, every shading.
+void TestChunkBands()
+{
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int w = 160, h = 128, blobs = 90;
+  std::vector<double> pts;
+  std::vector<float> nrm;
+  std::vector<std::uint8_t> col;
+  std::vector<std::uint32_t> tri;
+  for (int bl = 0; bl < blobs; ++bl)
+  {
+    // blob centre in [-1.3, 1.3] x [-1, 1] x [-1, 1] (model), radius 0.04-0.25
+    double c[3] = { 1.3 * U(rng), U(rng), U(rng) };
+    const double r = 0.145 + 0.105 * U(rng);
+    if (bl % 11 == 5)
+    {
+      c[2] = 3.2; // crosses the near plane (the camera at z 4, near 0.5)
+    }
+    if (bl % 13 == 7)
+    {
+      c[1] = 9.0; // above the view
+    }
+    const bool repeat = bl % 9 == 8; // the previous blob's points again (ties)
+    const std::size_t base = pts.size() / 3;
+    for (int t = 0; t < 256; ++t)
+    {
+      const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
+      for (int k = 0; k < 3; ++k)
+      {
+        if (repeat)
+        {
+          const std::size_t q = base - 768 + 3 * t + k;
+          pts.insert(pts.end(), { pts[3 * q], pts[3 * q + 1], pts[3 * q + 2] });
+        }
+        else
+        {
+          pts.insert(pts.end(), { c[0] + r * U(rng), c[1] + r * U(rng), c[2] + r * U(rng) });
+        }
+        const double nx = U(rng), ny = U(rng), nz = 1.5;
+        const double nl = std::sqrt(nx * nx + ny * ny + nz * nz);
+        nrm.insert(nrm.end(), { float(nx / nl), float(ny / nl), float(nz / nl) });
+        col.insert(col.end(), { cr, cg, std::uint8_t(bl), 255 });
+        tri.push_back(static_cast<std::uint32_t>(tri.size()));
+      }
+    }
+    if (bl % 17 == 3)
+    {
+      tri[tri.size() - 5] = 0xffffffffu; // a bad index
+    }
+    if (bl % 19 == 4)
+    {
+      pts[pts.size() - 7] = std::nan(""); // a NaN point
+    }
+  }
+  tri.resize(tri.size() - 3 * 40); // a short last chunk
+  RasterScene s;
+  s.Width = w;
+  s.Height = h;
+  const double eye[3] = { 0.2, -0.3, 4.0 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+  rtest::LookAt(eye, at, up, s.Camera.View);
+  std::copy(eye, eye + 3, s.Camera.Position);
+  rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
+  RasterMesh m;
+  m.PointsDouble = pts.data();
+  m.NumberOfPoints = pts.size() / 3;
+  m.Triangles = tri.data();
+  m.NumberOfTriangles = tri.size() / 3;
+  m.Normals = nrm.data();
+  m.Colors = col.data();
+  // a model matrix: a rotation about z and a shift
+  const double a = 0.3;
+  const double mm[16] = { std::cos(a), -std::sin(a), 0, 0.1, std::sin(a), std::cos(a), 0, -0.05, 0, 0, 1, 0.2, 0, 0, 0, 1 };
+  std::copy(mm, mm + 16, m.Matrix);
+  s.Meshes.push_back(m);
+  s.Lights.push_back(RasterLight());
+  std::vector<double> cb;
+  ComputeChunkBounds(s.Meshes[0], cb);
+  SL_CHECK(cb.size() == 6 * ((m.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles));
+  int differ = 0, renders = 0;
+  for (RasterShading shading : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+  {
+    for (RasterOptions::Order order : { RasterOptions::Order::Forward, RasterOptions::Order::Reverse })
+    {
+      for (bool counter : { true, false })
+      {
+        RasterScene s1 = s;
+        RasterOptions o;
+        o.Shading = shading;
+        o.DrawOrder = order;
+        o.NumberOfThreads = 1;
+        std::vector<std::uint32_t> refCount(static_cast<std::size_t>(w) * h, 0);
+        o.CoverageCounter = counter ? refCount.data() : nullptr;
+        Rasterizer r;
+        ImageRGBAZ ref;
+        RasterStats refStats;
+        SL_CHECK(r.Render(s1, o, ref, &refStats));
+        for (int threads : { 2, 3, 4 })
+        {
+          RasterScene sc = s;
+          sc.Meshes[0].ChunkBounds = cb.data();
+          RasterOptions oc = o;
+          oc.NumberOfThreads = threads;
+          oc.ThreadSplit = RasterOptions::Split::Bands;
+          std::vector<std::uint32_t> count(refCount.size(), 0);
+          oc.CoverageCounter = counter ? count.data() : nullptr;
+          ImageRGBAZ im;
+          RasterStats st;
+          SL_CHECK(r.Render(sc, oc, im, &st));
+          const std::size_t d = DifferingPixels(im, ref);
+          differ += d ? 1 : 0;
+          ++renders;
+          SL_CHECK(d == 0 && count == refCount);
+          SL_CHECK(im.Bounds.Known && im.Bounds.X0 == ref.Bounds.X0 && im.Bounds.X1 == ref.Bounds.X1 &&
+            im.Bounds.Y0 == ref.Bounds.Y0 && im.Bounds.Y1 == ref.Bounds.Y1 &&
+            im.Bounds.InsideCanonical == ref.Bounds.InsideCanonical);
+          SL_CHECK(st.TrianglesRasterized == refStats.TrianglesRasterized &&
+            st.TrianglesEmpty == refStats.TrianglesEmpty && st.TrianglesCulled == refStats.TrianglesCulled &&
+            st.TrianglesRejected == refStats.TrianglesRejected && st.TrianglesClipped == refStats.TrianglesClipped);
+          SL_CHECK(st.Threads == threads);
+        }
+      }
+    }
+  }
+  std::size_t active = 0;
+  {
+    RasterOptions o;
+    Rasterizer r;
+    ImageRGBAZ im;
+    SL_CHECK(r.Render(s, o, im));
+    active = im.CountActivePixels();
+  }
+  std::printf("chunk bands: %d renders, %d differ from 1 thread; %zu of %d pixels drawn\n", renders, differ, active, w * h);
+  SL_CHECK(active > static_cast<std::size_t>(w * h) / 4);
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1315,5 +1458,6 @@ int main()
   TestHiZ();
   TestDrawOrder();
   TestInsideCanonical();
+  TestChunkBands();
   return sortlast::test::Result();
 }
