@@ -637,8 +637,9 @@ bool vtkSortLastRasterizer::BuildScene(
       {
         m.ChunkBounds = c.ChunkBounds.data();
       }
+      // as vtkOpenGLProperty: with both set, only back faces are culled
       m.BackfaceCulling = p->GetBackfaceCulling() != 0;
-      m.FrontfaceCulling = p->GetFrontfaceCulling() != 0;
+      m.FrontfaceCulling = p->GetFrontfaceCulling() != 0 && !m.BackfaceCulling;
       m.Lighting = p->GetLighting();
       scene.Meshes.push_back(m);
     }

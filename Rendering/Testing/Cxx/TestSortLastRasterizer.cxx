@@ -7,7 +7,11 @@
 //   colours and through VTK's colour texture, cell scalars; lookup tables) and a
 //   composite (multiblock) input, with
 //   the automatic headlight and with a vtkLightKit, perspective and parallel,
-//   and a variant whose coarse cone is coloured through VTK's texture.
+//   and a variant whose coarse cone is coloured through VTK's texture, and one
+//   with vtkProperty front- and back-face culling set actor by actor (checked
+//   to change VTK's depth in > 5000 px; with both set VTK culls back faces
+//   only; there Phong, coverage and depth are asserted, the other modes'
+//   colours reported: the spheres' concave insides).
 //   VTK renders it; the rasterizer renders the same vtkRenderer; per shading
 //   mode the per-pixel RGB difference over pixels both cover (mean, 99th
 //   percentile, max, in 8-bit levels), coverage disagreement and depth
@@ -25,6 +29,7 @@
 
 #include "vtkActor.h"
 #include "vtkActor2D.h"
+#include "vtkActorCollection.h"
 #include "vtkCamera.h"
 #include "vtkCellData.h"
 #include "vtkCompositePolyDataMapper2.h"
@@ -275,10 +280,12 @@ int TestCompare(const std::string& temp)
     bool LightKit;
     bool Parallel;
     bool TextureCone;
+    bool Culling; // vtkProperty Backface/FrontfaceCulling, actor by actor
   };
-  const Variant variants[] = { { "headlight", false, false, false },
-    { "lightkit", true, false, false }, { "lightkit-parallel", true, true, false },
-    { "texture-cone", false, false, true } };
+  const Variant variants[] = { { "headlight", false, false, false, false },
+    { "lightkit", true, false, false, false }, { "lightkit-parallel", true, true, false, false },
+    { "texture-cone", false, false, true, false }, { "culling", false, false, false, true } };
+  std::vector<float> headlightZ; // OpenGL's depth of the headlight variant (same scene, no culling)
   for (const Variant& v : variants)
   {
     vtkNew<vtkRenderer> ren;
@@ -289,6 +296,20 @@ int TestCompare(const std::string& temp)
     win->SetSize(W, H);
     win->AddRenderer(ren);
     BuildScene(ren, v.TextureCone);
+    if (v.Culling)
+    {
+      // front faces culled on the first actor, back faces on the second,
+      // both on the third, and so on (VTK then shows the spheres' insides,
+      // and drops the planes and open surfaces seen from behind)
+      vtkActorCollection* actors = ren->GetActors();
+      actors->InitTraversal();
+      int k = 0;
+      for (vtkActor* a = actors->GetNextActor(); a; a = actors->GetNextActor(), ++k)
+      {
+        a->GetProperty()->SetFrontfaceCulling(k % 3 != 1);
+        a->GetProperty()->SetBackfaceCulling(k % 3 != 0);
+      }
+    }
     if (v.LightKit)
     {
       vtkNew<vtkLightKit> kit;
@@ -310,6 +331,21 @@ int TestCompare(const std::string& temp)
       std::copy(px->GetPointer(0), px->GetPointer(0) + 4 * W * H, gl.begin());
     }
     win->GetZbufferData(0, 0, W - 1, H - 1, glz.data());
+    if (!v.Culling && !v.LightKit && !v.TextureCone)
+    {
+      headlightZ = glz;
+    }
+    if (v.Culling)
+    {
+      // the culling changes VTK's image (else this variant would test nothing)
+      std::size_t changed = 0;
+      for (std::size_t i = 0; i < glz.size() && i < headlightZ.size(); ++i)
+      {
+        changed += std::fabs(glz[i] - headlightZ[i]) > 1e-3f ? 1 : 0;
+      }
+      std::printf("culling: OpenGL's depth differs from the unculled scene in %zu px\n", changed);
+      CHECK(changed > 5000);
+    }
     {
       sortlast::ImageRGBAZ glim;
       glim.Resize(W, H);
@@ -330,7 +366,7 @@ int TestCompare(const std::string& temp)
                   "disagrees on %.3f%% of %zu px; depth p99 %.2g; %lld triangles, %.2f ms\n",
         v.Name, names[mode], d.Mean, d.P99, d.Max, 100 * d.CoverageDisagree, d.Covered, d.DepthP99,
         static_cast<long long>(r->GetNumberOfTriangles()), r->GetTotalTime());
-      CHECK(d.Covered > 20000);
+      CHECK(d.Covered > (v.Culling ? 15000u : 20000u));
       CHECK(d.CoverageDisagree <= 0.015);
       CHECK(d.DepthP99 <= 1e-4);
       if (mode == 2)
@@ -340,11 +376,14 @@ int TestCompare(const std::string& temp)
       // texture-cone: VTK interpolates the cone's scalar between apex and base
       // through its colour texture; only Phong does that per pixel, Gouraud and
       // flat interpolate colours (reported, not asserted).
-      if (mode == 1 && !v.TextureCone)
+      // culling: the spheres' insides (back faces, lit two-sided) are concave,
+      // their highlights fall between vertices: only Phong's colours are
+      // asserted there
+      if (mode == 1 && !v.TextureCone && !v.Culling)
       {
         CHECK(d.Mean <= 3 && d.P99 <= 60);
       }
-      if (mode == 0 && !v.TextureCone)
+      if (mode == 0 && !v.TextureCone && !v.Culling)
       {
         CHECK(d.Mean <= 10);
       }
