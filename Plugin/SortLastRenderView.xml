@@ -83,6 +83,19 @@
           on the machine where the ranks run. Empty: nothing is written.
         </Documentation>
       </StringVectorProperty>
+      <IntVectorProperty name="StencilCapable" command="SetStencilCapable" override="1"
+        number_of_elements="1" default_values="0" panel_visibility="never">
+        <BooleanDomain name="bool"/>
+        <Documentation>
+          Whether the view's window has a stencil buffer. Off here (the stock
+          view's default is on): the composite is drawn in software, and
+          without a stencil the window's depth is 32-bit normalized, which
+          OpenGL takes as it is, while its 24-bit depth + stencil must be
+          converted pixel by pixel (0.8-0.9 ms against 0.3 ms for a 470x474
+          composite). Turn it on for OpenGL props drawn over the composite
+          that need a stencil.
+        </Documentation>
+      </IntVectorProperty>
       <StringVectorProperty name="FrameStatistics" command="GetFrameStatistics"
         information_only="1" panel_visibility="never">
         <SimpleStringInformationHelper/>

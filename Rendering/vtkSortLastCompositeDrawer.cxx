@@ -84,25 +84,29 @@ enum class DepthKind
 };
 
 // UPLOAD's merge of one row: the covered pixels' colour (depth bits below
-// 1.0f's, slZMerge.h's DepthIsActive) over the read-back one in `out`;
-// `depth` gets their depth clamped to >= 0 and 1 (the cleared depth)
+// 1.0f's, slZMerge.h's DepthIsActive) over the background: with Solid the
+// one colour `background` (nothing is read from `out`), else the read-back
+// one already in `out`; `depth` gets their depth clamped to >= 0 and 1 (the cleared depth)
 // elsewhere, as the target stores it. Fixed-point depth
 // as OpenGL converts it, round(z (2^b - 1)): 24 bits as GL_UNSIGNED_INT_24_8
 // with stencil 0 (the cleared stencil) or, without stencil, as a normalized
 // 32-bit value that converts back to them exactly. Integer selects only: a
 // float compare would stop GCC vectorizing the loop.
-template <DepthKind Kind, typename Depth>
-inline __attribute__((always_inline)) void MergeRow(
-  const float* z, const unsigned char* color, unsigned char* out, Depth* depth, int w)
+template <DepthKind Kind, bool Solid, typename Depth>
+inline __attribute__((always_inline)) void MergeRow(const float* z, const unsigned char* color,
+  unsigned char* out, Depth* depth, int w, std::uint32_t background)
 {
   for (int x = 0; x < w; ++x)
   {
     std::int32_t bits;
     std::memcpy(&bits, z + x, 4);
     const std::uint32_t keep = bits < 0x3f800000 ? 0u : ~0u; // uncovered: keep the background
-    std::uint32_t c, o;
+    std::uint32_t c, o = background;
     std::memcpy(&c, color + 4 * x, 4);
-    std::memcpy(&o, out + 4 * x, 4);
+    if constexpr (!Solid)
+    {
+      std::memcpy(&o, out + 4 * x, 4);
+    }
     o = (o & keep) | (c & ~keep);
     std::memcpy(out + 4 * x, &o, 4);
     const std::int32_t clamped = bits < 0 ? 0 : bits; // negative depth: 0
@@ -127,12 +131,55 @@ inline __attribute__((always_inline)) void MergeRow(
   }
 }
 
-// The row merge for VTK's render framebuffer (24-bit depth + 8-bit stencil),
-// the one met every frame: an AVX2 clone where the CPU has it.
-__attribute__((target_clones("avx2", "default"))) void MergeRowD24S8(
-  const float* z, const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w)
+// The row merges for the render framebuffers met every frame: VTK's with a
+// stencil (24-bit depth + 8 stencil bits) and without (32-bit normalized
+// depth, the SortLast view's default), with AVX2 and AVX-512 clones where the
+// CPU has them (only AVX-512 converts doubles to unsigned 32-bit in vectors).
+// `background` null: over the colour already in `out`.
+template <DepthKind Kind, typename Depth>
+inline __attribute__((always_inline)) void MergeRowAny(const float* z,
+  const unsigned char* color, unsigned char* out, Depth* depth, int w,
+  const std::uint32_t* background)
 {
-  MergeRow<DepthKind::D24S8>(z, color, out, depth, w);
+  if (background)
+  {
+    MergeRow<Kind, true>(z, color, out, depth, w, *background);
+  }
+  else
+  {
+    MergeRow<Kind, false>(z, color, out, depth, w, 0u);
+  }
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default"))) void MergeRowD24S8(const float* z,
+  const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w,
+  const std::uint32_t* background)
+{
+  MergeRowAny<DepthKind::D24S8>(z, color, out, depth, w, background);
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default"))) void MergeRowD32(const float* z,
+  const unsigned char* color, unsigned char* out, std::uint32_t* depth, int w,
+  const std::uint32_t* background)
+{
+  MergeRowAny<DepthKind::D32>(z, color, out, depth, w, background);
+}
+
+const char* DepthKindName(DepthKind kind)
+{
+  switch (kind)
+  {
+    case DepthKind::D24S8:
+      return "d24s8";
+    case DepthKind::D24:
+      return "d24";
+    case DepthKind::D32:
+      return "d32";
+    case DepthKind::D32F:
+      return "d32f";
+    default:
+      return "";
+  }
 }
 
 GLint AttachmentParameter(GLenum attachment, GLenum name)
@@ -283,14 +330,10 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
   ostate->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, drawFbo);
   ostate->vtkglReadBuffer(drawBuffer);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  std::uint32_t background = 0;
   if (solidBackground)
   {
-    std::uint32_t background = 0;
     glReadPixels(x0 + r.X0, y0 + r.Y0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, &background);
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      std::memcpy(this->Color.data() + 4 * i, &background, 4);
-    }
   }
   else
   {
@@ -307,19 +350,20 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
     const float* z = image.Depth.data() + src;
     const unsigned char* c = image.Color.data() + 4 * src;
     unsigned char* oc = this->Color.data() + 4 * dst;
+    const std::uint32_t* solid = solidBackground ? &background : nullptr;
     switch (kind)
     {
       case DepthKind::D24S8:
-        MergeRowD24S8(z, c, oc, this->Packed.data() + dst, w);
-        break;
-      case DepthKind::D24:
-        MergeRow<DepthKind::D24>(z, c, oc, this->Packed.data() + dst, w);
+        MergeRowD24S8(z, c, oc, this->Packed.data() + dst, w, solid);
         break;
       case DepthKind::D32:
-        MergeRow<DepthKind::D32>(z, c, oc, this->Packed.data() + dst, w);
+        MergeRowD32(z, c, oc, this->Packed.data() + dst, w, solid);
+        break;
+      case DepthKind::D24:
+        MergeRowAny<DepthKind::D24>(z, c, oc, this->Packed.data() + dst, w, solid);
         break;
       default:
-        MergeRow<DepthKind::D32F>(z, c, oc, this->Depth.data() + dst, w);
+        MergeRowAny<DepthKind::D32F>(z, c, oc, this->Depth.data() + dst, w, solid);
         break;
     }
   }
@@ -441,6 +485,7 @@ bool vtkSortLastCompositeDrawer::Draw(vtkRenderer* ren, int x0, int y0,
   const sortlast::ImageRGBAZ& image, const sortlast::PixelRect& active, bool keepDepthOutside)
 {
   this->LastMethod = NONE;
+  this->LastDepthFormat = "";
   auto* win = ren ? vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()) : nullptr;
   sortlast::PixelRect r = active;
   r.X0 = std::max(r.X0, 0);
@@ -467,6 +512,7 @@ bool vtkSortLastCompositeDrawer::Draw(vtkRenderer* ren, int x0, int y0,
             win, x0, y0, image, r, kind, static_cast<GLint>(drawFbo), drawBuffer, solid))
       {
         this->LastMethod = UPLOAD;
+        this->LastDepthFormat = DepthKindName(kind);
         return true;
       }
       in.UploadRefused = true;
@@ -492,4 +538,5 @@ void vtkSortLastCompositeDrawer::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "Method: " << GetMethodName(this->Method) << "\n";
   os << indent << "LastMethod: " << GetMethodName(this->LastMethod) << "\n";
+  os << indent << "LastDepthFormat: " << this->LastDepthFormat << "\n";
 }

@@ -71,6 +71,11 @@ public:
   vtkGetMacro(LastMethod, int);
   static const char* GetMethodName(int method);
 
+  /// The depth buffer the last UPLOAD wrote: "d24s8" (24-bit depth +
+  /// stencil: converted by OpenGL pixel by pixel), "d24", "d32" (normalized
+  /// 32-bit), "d32f" (float); "" after SHADER or nothing drawn.
+  const char* GetLastDepthFormat() const { return this->LastDepthFormat; }
+
   /**
    * Draws `image`'s pixels with depth < 1 inside `active` (image pixel
    * coordinates) into the framebuffer currently bound for drawing, the
@@ -89,6 +94,7 @@ protected:
 
   int Method = AUTOMATIC;
   int LastMethod = NONE;
+  const char* LastDepthFormat = "";
 
 private:
   vtkSortLastCompositeDrawer(const vtkSortLastCompositeDrawer&) = delete;

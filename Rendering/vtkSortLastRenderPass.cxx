@@ -310,6 +310,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   const auto tp = std::chrono::steady_clock::now();
   sortlast::PixelRect active;
   int pushMethod = vtkSortLastCompositeDrawer::NONE;
+  const char* pushDepth = "";
   if (rank == 0 && composited && width > 0 && height > 0)
   {
     if (!this->RankImageDirectory.empty())
@@ -322,6 +323,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
       vtkErrorMacro("Could not build the shader that draws the composite.");
     }
     pushMethod = in.Drawer->GetLastMethod();
+    pushDepth = in.Drawer->GetLastDepthFormat();
   }
   const double pushMs = MillisecondsSince(tp);
 
@@ -342,7 +344,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
      << ", \"total_ms\": " << MillisecondsSince(frameStart) << ", \"push_ms\": " << pushMs
      << ", \"push_method\": \""
      << vtkSortLastCompositeDrawer::GetMethodName(pushMethod)
-     << "\""
+     << "\", \"push_depth\": \"" << pushDepth << "\""
      << ", \"active_rect\": [" << active.X0 << ", " << active.Y0 << ", "
      << active.X1 - active.X0 << ", " << active.Y1 - active.Y0 << "]";
   js << ", \"load_balancing\": " << (this->LoadBalancing ? "true" : "false");

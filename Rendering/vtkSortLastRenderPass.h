@@ -42,8 +42,10 @@
  * (rank 0 handing the composite to OpenGL, vtkSortLastCompositeDrawer:
  * read-back of the background, upload, copy or draw call; a deferred OpenGL
  * such as llvmpipe may execute part of it later, at the window's flush),
- * push_method ("blit", "shader" or "none") and active_rect [x, y, w, h] (the part of the composite drawn: the
- * bounding box of its pixels with depth < 1; only that part is uploaded).
+ * push_method ("upload", "shader" or "none"), push_depth (the depth buffer
+ * an upload wrote: "d24s8", "d24", "d32", "d32f"; "" otherwise) and
+ * active_rect [x, y, w, h] (the part of the composite drawn: the bounding box
+ * of its pixels with depth < 1; only that part is uploaded).
  */
 #ifndef vtkSortLastRenderPass_h
 #define vtkSortLastRenderPass_h

@@ -16,6 +16,8 @@ sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 4 SUFFIX emptyroot
 # The composite into OpenGL: UPLOAD against SHADER, gradient background.
 sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 2 SUFFIX drawmethods
   ARGS --draw-methods LABELS mpi)
+sortlast_add_cxx_test(NAME TestSortLastRenderPass NP 2 SUFFIX drawmethods.stencil
+  ARGS --draw-methods --stencil LABELS mpi)
 
 # vtkSortLastCompositor over MPI against the serial reference (no display needed).
 foreach (np 1 2 3 4 7)

@@ -8,13 +8,15 @@
 // also shows the image does not change with the rank count.
 //
 // Arguments (from sortlast_add_cxx_test): -D <data> -T <temp> -V <baseline dir>
-//   [--sparse 0|1] [--algorithm 0|1|2] [--empty-root] [--draw-methods]
+//   [--sparse 0|1] [--algorithm 0|1|2] [--empty-root] [--draw-methods [--stencil]]
 //
 // --draw-methods: over a gradient and over a solid background, the composite
 // drawn into the framebuffer by vtkSortLastCompositeDrawer's UPLOAD (the
 // default here) must give the same colour bytes as its SHADER method (the
 // reference: a quad that discards uncovered pixels), depth within 2^-24, and
-// the gradient must survive where nothing was drawn.
+// the gradient must survive where nothing was drawn. The window has 32-bit
+// depth, or with --stencil 24-bit depth + stencil (the upload's two packings;
+// FrameStatistics' push_depth must name the one expected).
 #include "vtkActor.h"
 #include "vtkCamera.h"
 #include "vtkCameraPass.h"
@@ -44,7 +46,7 @@
 // --draw-methods: renders (collectively) with UPLOAD, then SHADER, over a
 // gradient and over a solid background; 0 on rank 0 if they agree.
 int CheckDrawMethods(vtkRenderWindow* window, vtkRenderer* renderer,
-  vtkSortLastRenderPass* pass, int rank)
+  vtkSortLastRenderPass* pass, int rank, const std::string& depthFormat)
 {
   int result = 0;
   // Every rank renders (collective); rank 0 owns the framebuffer checked.
@@ -83,10 +85,12 @@ int CheckDrawMethods(vtkRenderWindow* window, vtkRenderer* renderer,
       continue;
     }
     const std::string shaderStatistics = pass->GetFrameStatistics();
-    if (statistics.find("\"push_method\": \"upload\"") == std::string::npos ||
-      shaderStatistics.find("\"push_method\": \"shader\"") == std::string::npos)
+    if (statistics.find("\"push_method\": \"upload\", \"push_depth\": \"" + depthFormat + "\"") ==
+        std::string::npos ||
+      shaderStatistics.find("\"push_method\": \"shader\", \"push_depth\": \"\"") == std::string::npos)
     {
-      std::cout << "FAIL: expected the upload, then the shader method: " << statistics << "\n"
+      std::cout << "FAIL: expected the upload into depth " << depthFormat
+                << ", then the shader method: " << statistics << "\n"
                 << shaderStatistics << std::endl;
       result = 1;
     }
@@ -126,7 +130,7 @@ int main(int argc, char* argv[])
 
   std::string dataDir, tempDir, baselineDir;
   int algorithm = 0, sparse = 1;
-  bool emptyRoot = false, drawMethods = false;
+  bool emptyRoot = false, drawMethods = false, stencil = false;
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -144,6 +148,8 @@ int main(int argc, char* argv[])
       emptyRoot = true;
     else if (a == "--draw-methods")
       drawMethods = true;
+    else if (a == "--stencil")
+      stencil = true;
   }
 
   vtkNew<vtkRenderer> renderer;
@@ -151,6 +157,7 @@ int main(int argc, char* argv[])
   vtkNew<vtkRenderWindow> window;
   window->SetOffScreenRendering(1);
   window->SetMultiSamples(0);
+  window->SetStencilCapable(stencil ? 1 : 0); // 24-bit depth + stencil, else 32-bit depth
   window->SetSize(300, 240);
   window->AddRenderer(renderer);
 
@@ -204,7 +211,7 @@ int main(int argc, char* argv[])
   int result = 1;
   if (drawMethods)
   {
-    result = CheckDrawMethods(window, renderer, pass, rank);
+    result = CheckDrawMethods(window, renderer, pass, rank, stencil ? "d24s8" : "d32");
   }
   else if (rank == 0)
   {

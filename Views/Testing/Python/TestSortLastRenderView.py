@@ -120,6 +120,11 @@ for algorithm in ("Pairwise Tree", "Binary Swap", "Dynamic Pairing"):
         slt.check(st["presented"] == [0] * ranks, "presented %s" % st["presented"])
         slt.check(st.get("push_method") in ("upload", "shader"),
                   "push_method %r: the composite was not drawn" % st.get("push_method"))
+        # the view's window has no stencil (StencilCapable 0): 32-bit depth,
+        # which the upload writes without a per-pixel conversion in OpenGL
+        slt.check(st["push_method"] != "upload" or st.get("push_depth") == "d32",
+                  "push_depth %r, expected d32 (StencilCapable %s)" %
+                  (st.get("push_depth"), view.StencilCapable))
         slt.check(sum(st["triangles"]) == triangles, "ranks rasterized %d triangles of %d" %
                   (sum(st["triangles"]), triangles))
         slt.check(st["sparse"] == bool(sparse), "FrameStatistics sparse flag")
