@@ -31,24 +31,29 @@
 namespace
 {
 // The part of the composite to draw: the bounding rectangle of its pixels
-// with depth < 1 (the compositor core's scan); empty if none. Only the rows
-// of the image's bounds hint are scanned when it has one (one rank: the
-// rasterizer's own image, nothing active outside its drawn boxes).
+// with depth < 1 (the compositor core's scan); empty if none. Only the
+// image's bounds hint is scanned when it has one (nothing is active outside
+// it; with ImageBounds::OutsideImplied the pixels there are not even read).
 sortlast::PixelRect ActiveRect(const sortlast::ImageRGBAZ& image)
 {
   if (!image.Bounds.Known)
   {
     return sortlast::ActiveRect(image.Depth.data(), image.Width, image.Height);
   }
+  const int x0 = std::max(image.Bounds.X0, 0), x1 = std::min(image.Bounds.X1, image.Width);
   const int y0 = std::max(image.Bounds.Y0, 0), y1 = std::min(image.Bounds.Y1, image.Height);
-  if (y0 >= y1 || image.Bounds.X0 >= image.Bounds.X1)
+  sortlast::PixelRect r;
+  for (int y = y0; x0 < x1 && y < y1; ++y)
   {
-    return sortlast::PixelRect();
+    // one row of the hint at a time: the core scans whole rows of its width
+    sortlast::PixelRect row = sortlast::ActiveRect(
+      image.Depth.data() + static_cast<std::size_t>(y) * image.Width + x0, x1 - x0, 1);
+    if (!row.Empty())
+    {
+      row = { x0 + row.X0, y, x0 + row.X1, y + 1 };
+      r = sortlast::UnionRect(r, row);
+    }
   }
-  sortlast::PixelRect r = sortlast::ActiveRect(
-    image.Depth.data() + static_cast<std::size_t>(y0) * image.Width, image.Width, y1 - y0);
-  r.Y0 += y0;
-  r.Y1 += y0;
   return r;
 }
 
