@@ -74,11 +74,12 @@ bool Compositor::Composite(
       this->OwnCanonical = this->OutsideCanonical && b.InsideCanonical;
     }
     image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
-    if (bounded && this->ImageValid && comm.Rank() == 0 && !this->OutsideCanonical)
-    {
-      // Rank 0's pixels outside its own active rectangle are inactive: the
-      // result defines them as the background, so nothing of them is read
-      // again or canonicalised (the rectangle: the hint's, else one scan).
+    // Rank 0's pixels outside its own active rectangle are inactive: the
+    // bounded result defines them as the background, so nothing of them is
+    // read again or canonicalised (the rectangle: the hint's, else one scan,
+    // made after the size check so that the other ranks start meanwhile).
+    const bool ownRect = bounded && this->ImageValid && comm.Rank() == 0 && !this->OutsideCanonical;
+    auto findOwnRect = [&] {
       if (!this->HintKnown)
       {
         StageTimer t(this->Stats.LoadMs);
@@ -87,13 +88,17 @@ bool Compositor::Composite(
       }
       this->OutsideCanonical = true;
       this->ImpliedOutside = true;
-    }
+    };
 
     if (comm.Size() <= 1)
     {
       ok = this->ImageValid;
       if (ok)
       {
+        if (ownRect)
+        {
+          findOwnRect();
+        }
         this->CanonicalizeOwn();
       }
     }
@@ -104,6 +109,10 @@ bool Compositor::Composite(
       {
         StageTimer t(this->Stats.CheckMs);
         ok = this->AgreeOnSize();
+      }
+      if (ok && ownRect)
+      {
+        findOwnRect();
       }
       this->RectKnown = this->HintKnown;
       this->Rect = this->HintRect;
