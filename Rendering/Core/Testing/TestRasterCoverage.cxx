@@ -1331,6 +1331,14 @@ void TestChunkBands()
     {
       c[1] = 9.0; // above the view
     }
+    // long along the view direction (its rows depend on w: near points
+    // spread wider) in one blob of 3, near the heights of band borders
+    const double rz = bl % 3 == 2 ? 1.6 : r;
+    if (bl % 3 == 2)
+    {
+      c[1] = 0.6 * U(rng);
+      c[2] = 1.0;
+    }
     const bool repeat = bl % 9 == 8; // the previous blob's points again (ties)
     const std::size_t base = pts.size() / 3;
     for (int t = 0; t < 256; ++t)
@@ -1345,7 +1353,7 @@ void TestChunkBands()
         }
         else
         {
-          pts.insert(pts.end(), { c[0] + r * U(rng), c[1] + r * U(rng), c[2] + r * U(rng) });
+          pts.insert(pts.end(), { c[0] + r * U(rng), c[1] + r * U(rng), c[2] + rz * U(rng) });
         }
         const double nx = U(rng), ny = U(rng), nz = 1.5;
         const double nl = std::sqrt(nx * nx + ny * ny + nz * nz);
