@@ -83,12 +83,16 @@ struct CompositeOptions
   /// values (depth >= 1; ImageRGBAZ::FillOutsideBounds() makes them real).
   /// Rank 0 then finds its own active rectangle (one depth pass outside it)
   /// and canonicalises only inside the result's rectangle instead of reading
-  /// 8 bytes per pixel of its whole image (measured at one rank on the
-  /// benchmark's molecule: 2048^2 3.0 -> 2.5 ms, 1024^2 0.29 -> 0.26 ms: the
-  /// depth pass alone costs most of what the 8-byte pass did). With a hint
-  /// of this background on rank 0 (a renderer's) it costs nothing and the
-  /// result is exact in memory: a consumer then scans only the rectangle's
-  /// rows for the active pixels. Every rank must use the same
+  /// 8 bytes per pixel of its whole image. Measured (benchmark molecule,
+  /// no hint): rank 0's own work at one rank 2048^2 3.0 -> 2.5 ms, 1024^2
+  /// 0.29 -> 0.26 ms (the depth pass alone costs most of what the 8-byte
+  /// pass did); at P = 2 binary swap / direct send 2048^2 about 10% faster,
+  /// 1024^2 no change, pairwise / dynamic pairing SLOWER (+0.15 ms at 1024^2,
+  /// +0.4..0.9 ms at 2048^2: rank 0's scan comes before its first receive,
+  /// and the sender's own full scan is as long as rank 0's merges anyway).
+  /// With a hint of this background on rank 0 (a renderer's) it costs
+  /// nothing and the result is exact in memory: a consumer then scans only
+  /// the rectangle's rows for the active pixels. Every rank must use the same
   /// setting in a given frame. An input image whose Bounds say
   /// OutsideImplied is taken as having a hint whose outside is not canonical.
   bool BoundedResult = false;
