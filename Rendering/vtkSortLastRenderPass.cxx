@@ -272,8 +272,11 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     WritePNG(in.Image, this->RankImageDirectory + "/rank" + std::to_string(rank) + ".png");
   }
 
-  // 2. Composite (collective on every rank, every frame).
+  // 2. Composite (collective on every rank, every frame). Bounded (sparse
+  //    only): rank 0's composite comes with its rectangle, so the hand-over
+  //    below scans only that; with the rasterizer's hint it costs nothing.
   in.Compositor->SetController(controller);
+  in.Compositor->SetBoundedResult(true);
   const bool composited = in.Compositor->Composite(in.Image);
   if (!composited)
   {
@@ -320,6 +323,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   {
     if (!this->RankImageDirectory.empty())
     {
+      in.Image.FillOutsideBounds(); // the whole image is written (bounded result)
       WritePNG(in.Image, this->RankImageDirectory + "/composite.png");
     }
     active = ActiveRect(in.Image);
@@ -430,6 +434,7 @@ void vtkSortLastRenderPass::CompositeSelectionFramebuffer(vtkRenderer* ren, bool
     }
   }
   in.Compositor->SetController(controller);
+  in.Compositor->SetBoundedResult(false); // the selector reads the whole buffers
   this->SelectionComposited = true;
   if (!in.Compositor->Composite(in.Image))
   {
