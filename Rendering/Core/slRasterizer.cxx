@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -154,6 +155,7 @@ struct SmallArgs
   float InvA, IW[3];
   float C0[4], D1[4], D2[4]; // colour + 0.5, differences
   std::uint32_t Rgba0, Vis;
+  std::uint32_t* Tie; // set to 1 when a fragment ties the stored depth (GL_LEQUAL only)
 };
 
 // Less: the depth test is GL_LESS (reverse drawing order), else GL_LEQUAL.
@@ -191,6 +193,7 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
     d1[c] = _mm256_set1_ps(args.D1[c]);
     d2[c] = _mm256_set1_ps(args.D2[c]);
   }
+  int tie = 0;
   for (int y = Y0; y <= Y1; ++y)
   {
     const std::int32_t r = y - Y0;
@@ -221,6 +224,10 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
       z = _mm256_min_ps(_mm256_max_ps(z, zero), one);
       const __m256 d = _mm256_maskload_ps(depth + i, cov);
       const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ)), cov);
+      if (!Less)
+      {
+        tie |= _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(z, d, _CMP_EQ_OQ), _mm256_castsi256_ps(cov)));
+      }
       _mm256_maskstore_ps(depth + i, pass, z);
       int* cp = reinterpret_cast<int*>(color + 4 * i);
       if (Mode != 2 && phongFrame)
@@ -264,6 +271,10 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
           _mm256_permute2f128_ps(lo, hi, 0x31));
       }
     }
+  }
+  if (!Less && tie)
+  {
+    *args.Tie = 1;
   }
 }
 
@@ -321,7 +332,7 @@ template <int Mode, bool Count, bool Less, int LW, class A>
 SL_AVX512 inline bool RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
-  __mmask16 anyPass = 0;
+  __mmask16 anyPass = 0, anyTie = 0;
   std::uint8_t* const __restrict color = args.Color();
   float* const __restrict depth = args.Depth();
   std::uint32_t* const __restrict visibility = args.Visibility();
@@ -390,6 +401,10 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
       StoreBlock<LW>(depth + i, W, pass, z);
       anyPass |= pass;
+      if (!Less)
+      {
+        anyTie |= _mm512_mask_cmp_ps_mask(pass, z, d, _CMP_EQ_OQ);
+      }
       if (!pass)
       {
         // most blocks of an overdrawn scene lose the depth test everywhere
@@ -428,6 +443,10 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed));
     }
   }
+  if (!Less && anyTie)
+  {
+    *args.Tie() = 1;
+  }
   return anyPass != 0;
 }
 
@@ -459,6 +478,7 @@ struct SmallView
   float D1(int c) const { return S.D1[c]; }
   float D2(int c) const { return S.D2[c]; }
   std::uint32_t Rgba0() const { return S.Rgba0; }
+  std::uint32_t* Tie() const { return S.Tie; }
 };
 
 template <int Mode, bool Count, bool Less, int LW>
@@ -617,6 +637,7 @@ struct BatchTarget
   std::uint8_t* Dirty;
   std::uint32_t* DirtyList;
   std::size_t* DirtyCount;
+  std::uint32_t* Tie; // SmallArgs::Tie
 };
 
 static_assert(sizeof(std::atomic<float>) == sizeof(float) && alignof(std::atomic<float>) == alignof(float),
@@ -676,6 +697,7 @@ struct BatchView
   float D1(int c) const { return B.D1[c][J]; }
   float D2(int c) const { return B.D2[c][J]; }
   std::uint32_t Rgba0() const { return B.Rgba0[J]; }
+  std::uint32_t* Tie() const { return T.Tie; }
 };
 
 // Draws lane j of b; returns whether a fragment passed the depth test.
@@ -702,6 +724,10 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
     if (Less ? !(z < target.Depth[i]) : !(z <= target.Depth[i]))
     {
       return false;
+    }
+    if (!Less && z == target.Depth[i])
+    {
+      *target.Tie = 1;
     }
     target.Depth[i] = z;
     if ((b.Flat >> j) & 1u)
@@ -1121,6 +1147,9 @@ struct Rasterizer::Internals
     // bound of its fragment depths is not below 1): then Render checks the
     // image before it sets ImageBounds::InsideCanonical
     bool MaybeFar = false;
+    // a fragment passed GL_LEQUAL at exactly the stored depth (a tie: who
+    // wins depends on the drawing order); only Sorted frames look at it
+    std::uint32_t Tie = 0;
   };
   std::vector<ThreadData> Threads;
   std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
@@ -1147,6 +1176,11 @@ struct Rasterizer::Internals
   // every target's depth is then cleared to 2 (a fragment at depth 1 must
   // pass), set back to 1 after drawing (FinishReverse).
   bool Reverse = false;
+  // Sorted (RasterOptions::Order::Sorted): each mesh's chunks drawn in
+  // ChunkOrder[mesh] (front to back), triangles within a chunk first to
+  // last, GL_LEQUAL; empty ChunkOrder: the mesh in submission order.
+  bool Sorted = false;
+  std::vector<std::vector<std::uint32_t>> ChunkOrder;
   // Where thread t draws. Thread 0 draws into the output image; with more
   // threads, thread t takes the t-th contiguous range of triangles (in
   // submission order) and draws it into its own buffers (Extras), cleared to
@@ -1196,6 +1230,8 @@ struct Rasterizer::Internals
   void ClearTarget(int t, int y0, int y1);
   void FinishReverse(int y0, int y1);
   bool ChooseReverse(std::size_t ntri) const;
+  bool ChooseSorted(const RasterOptions& options) const;
+  void SortChunks();
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
@@ -1549,7 +1585,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       std::size_t dirtyCount = 0;
       const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width,
         (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
-        this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount };
+        this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount,
+        &td.Tie };
       alignas(64) Batch16 setup;
       // triangle ranges: the HiZ test also reads a neighbour's tiles
       const std::atomic<float>* otherMax = nullptr;
@@ -1646,19 +1683,23 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     };
     const std::vector<int>* owners =
       nrt > 1 && mi < this->ChunkOwner.size() && !this->ChunkOwner[mi].empty() ? &this->ChunkOwner[mi] : nullptr;
-    if (!owners)
+    const std::vector<std::uint32_t>* sorted =
+      this->Sorted && mi < this->ChunkOrder.size() && !this->ChunkOrder[mi].empty() ? &this->ChunkOrder[mi]
+                                                                                   : nullptr;
+    if (!owners && !sorted)
     {
       segment(b - mb, e - mb);
       continue;
     }
-    // chunk by chunk, in drawing order: the ones another thread owns are
+    // chunk by chunk, in drawing order (sorted: every chunk of the mesh, the
+    // range being the whole mesh then): the ones another thread owns are
     // skipped (nothing of them in this band; the owner counts them)
     const std::size_t lo = b - mb, hi = e - mb, C = RasterChunkTriangles;
     const std::size_t c0 = lo / C, c1 = (hi - 1) / C;
     for (std::size_t k = 0; k <= c1 - c0; ++k)
     {
-      const std::size_t c = reverse ? c1 - k : c0 + k;
-      const int owner = (*owners)[c];
+      const std::size_t c = sorted ? (*sorted)[c0 + k] : reverse ? c1 - k : c0 + k;
+      const int owner = owners ? (*owners)[c] : -1;
       if (owner >= 0 && owner != t)
       {
         continue;
@@ -1691,6 +1732,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     {
       SmallArgs a;
       const Target& target = this->Targets[t];
+      a.Tie = &this->Threads[t].Tie;
       a.Color = target.Color;
       a.Depth = target.Depth;
       a.Visibility = target.Visibility;
@@ -1833,6 +1875,10 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     if (less ? !(z < depth[i]) : !(z <= depth[i]))
     {
       return;
+    }
+    if (!less && z == depth[i])
+    {
+      this->Threads[t].Tie = 1;
     }
     depth[i] = z;
     if (Mode != 2 && phongFrame)
@@ -2024,6 +2070,70 @@ void Rasterizer::Internals::FinishReverse(int y0, int y1)
   for (std::size_t i = a; i < b; ++i)
   {
     d[i] = d[i] > 1.0f ? 1.0f : d[i];
+  }
+}
+
+bool Rasterizer::Internals::ChooseSorted(const RasterOptions& options) const
+{
+  if ((options.DrawOrder != RasterOptions::Order::Sorted && options.DrawOrder != RasterOptions::Order::Auto) ||
+    options.CoverageCounter)
+  {
+    return false; // (a counter counts every fragment: a second draw would count twice)
+  }
+  // worth it when a mesh drawn has several chunks with bounds
+  const RasterScene& scene = *this->Scene;
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    if (mesh.ChunkBounds && !this->Frames[m].Rejected && mesh.NumberOfTriangles > RasterChunkTriangles)
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
+void Rasterizer::Internals::SortChunks()
+{
+  // Per mesh with chunk bounds, its chunks by the eye-space distance of
+  // their boxes' centres, nearest first (only the speed depends on this
+  // order: a Sorted frame with a tie is drawn again in submission order).
+  const RasterScene& scene = *this->Scene;
+  this->ChunkOrder.resize(scene.Meshes.size());
+  std::vector<std::uint64_t> keys;
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    std::vector<std::uint32_t>& order = this->ChunkOrder[m];
+    order.clear();
+    if (!mesh.ChunkBounds || this->Frames[m].Rejected || mesh.NumberOfTriangles <= RasterChunkTriangles)
+    {
+      continue;
+    }
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    const double* mv = this->Frames[m].ModelView + 8; // eye z row (the camera looks down -z)
+    keys.resize(nc);
+    for (std::size_t c = 0; c < nc; ++c)
+    {
+      const double* b = mesh.ChunkBounds + 6 * c;
+      const double cx = 0.5 * (b[0] + b[1]), cy = 0.5 * (b[2] + b[3]), cz = 0.5 * (b[4] + b[5]);
+      float d = static_cast<float>(-(mv[0] * cx + mv[1] * cy + mv[2] * cz + mv[3]));
+      if (!(d == d))
+      {
+        d = std::numeric_limits<float>::infinity(); // NaN bounds: last
+      }
+      // float bits made to sort as unsigned integers (negative: flipped)
+      std::uint32_t u;
+      std::memcpy(&u, &d, 4);
+      u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+      keys[c] = (static_cast<std::uint64_t>(u) << 32) | static_cast<std::uint32_t>(c);
+    }
+    std::sort(keys.begin(), keys.end());
+    order.resize(nc);
+    for (std::size_t c = 0; c < nc; ++c)
+    {
+      order[c] = static_cast<std::uint32_t>(keys[c]);
+    }
   }
 }
 
@@ -2503,6 +2613,19 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   I.RasterThreads = bands ? splits : 1;
   I.RasterBandHeight = bands ? bandHeight : std::max(1, scene.Height);
   I.Threads.resize(nt);
+  // Sorted: chunks front to back (one thread or bands: every thread walks
+  // the one sequence; not with triangle ranges, whose merge breaks ties by
+  // thread). Exact only when no fragment ties a stored depth (then every
+  // pixel holds its unique nearest fragment, whatever the order); the
+  // kernels flag any tie and the frame is then drawn again in submission
+  // order (see below).
+  const bool sortable = (splits == 1 || bands) && I.ChooseSorted(options);
+  I.Sorted = sortable;
+  if (I.Sorted)
+  {
+    I.Reverse = false;
+    I.SortChunks();
+  }
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
     {
@@ -2510,6 +2633,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       td.Phong.clear();
       td.Rejected = td.Clipped = td.Culled = td.Empty = td.Hidden = 0;
       td.MaybeFar = false;
+      td.Tie = 0;
       td.BoxX0 = td.BoxY0 = 0;
       td.BoxX1 = td.BoxY1 = -1;
     }
@@ -2569,49 +2693,70 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     st.SetupMs = Ms(t2, tEnd);
     tSetup = tEnd;
   }
-  if (I.UseAvx512)
-  {
-    // every HiZ tile array before any thread draws (with triangle ranges a
-    // thread reads its neighbour's): depth 2 where the buffer starts at 2
-    const std::size_t tiles = static_cast<std::size_t>(scene.Width / 8) * (scene.Height / 8);
-    for (int t = 0; t < splits; ++t)
+  auto draw = [&]() {
+    if (I.UseAvx512)
     {
-      I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.Reverse ? 2.0f : 1.0f);
-    }
-  }
-  RunThreads(splits, [&](int t) {
-    if (bands)
-    {
-      const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
-      I.ClearTarget(t, std::min(y0, y1), y1);
-      I.SetupRange(t, 0, ntri);
-      if (I.Reverse)
+      // every HiZ tile array before any thread draws (with triangle ranges a
+      // thread reads its neighbour's): depth 2 where the buffer starts at 2
+      const std::size_t tiles = static_cast<std::size_t>(scene.Width / 8) * (scene.Height / 8);
+      for (int t = 0; t < splits; ++t)
       {
-        I.FinishReverse(std::min(y0, y1), y1);
+        I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.Reverse ? 2.0f : 1.0f);
       }
     }
-    else
-    {
-      I.ClearTarget(t, 0, scene.Height);
-      I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
-      if (I.Reverse && splits == 1)
-      {
-        I.FinishReverse(0, scene.Height);
-      }
-    }
-  });
-  if (splits > 1 && !bands)
-  {
-    // (each range drawn in reverse with GL_LESS equals it drawn forward, so
-    // the merge is the same either way)
     RunThreads(splits, [&](int t) {
-      I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);
-      if (I.Reverse)
+      if (bands)
       {
-        I.FinishReverse(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+        const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
+        I.ClearTarget(t, std::min(y0, y1), y1);
+        I.SetupRange(t, 0, ntri);
+        if (I.Reverse)
+        {
+          I.FinishReverse(std::min(y0, y1), y1);
+        }
+      }
+      else
+      {
+        I.ClearTarget(t, 0, scene.Height);
+        I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
+        if (I.Reverse && splits == 1)
+        {
+          I.FinishReverse(0, scene.Height);
+        }
       }
     });
+    if (splits > 1 && !bands)
+    {
+      // (each range drawn in reverse with GL_LESS equals it drawn forward, so
+      // the merge is the same either way)
+      RunThreads(splits, [&](int t) {
+        I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+        if (I.Reverse)
+        {
+          I.FinishReverse(scene.Height * t / splits, scene.Height * (t + 1) / splits);
+        }
+      });
+    }
+  };
+  draw();
+  bool tie = false;
+  for (int t = 0; t < splits; ++t)
+  {
+    tie = tie || I.Threads[t].Tie != 0;
   }
+  st.Sorted = I.Sorted;
+  if (I.Sorted && tie)
+  {
+    // a tie: its winner would depend on the sorted order; again in
+    // submission order (or its exact reverse), as without Sorted
+    I.Sorted = false;
+    I.Reverse = options.DrawOrder == RasterOptions::Order::Auto && I.ChooseReverse(ntri);
+    resetThreads();
+    draw();
+    st.Sorted = false;
+    st.SortFallback = true;
+  }
+  st.Reversed = I.Reverse;
   const auto t4 = Clock::now();
   st.RasterMs = std::max(0.0, Ms(tSetup, t4) - st.SetupMs);
   // The bounds hint for the compositor: every pixel outside the union of

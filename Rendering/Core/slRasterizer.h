@@ -113,11 +113,19 @@ struct RasterOptions
   // half of the sequence lies nearer the camera than the first (a sample of
   // 256 triangles' vertex depths), so the HiZ test hides more (isosurfaces
   // swept away from the camera).
+  // Sorted: each mesh's chunks of RasterChunkTriangles (with
+  // RasterMesh::ChunkBounds) nearest first, so the HiZ test and the depth
+  // test reject more; the same image as Forward, because a frame in which a
+  // fragment ties a stored depth (whose winner depends on the order) is
+  // drawn again in submission order (RasterStats::SortFallback). Not with
+  // triangle ranges (ThreadSplit). Auto: Sorted when a mesh has chunk
+  // bounds, else Forward or Reverse as above.
   enum class Order : int
   {
     Auto = 0,
     Forward = 1,
-    Reverse = 2
+    Reverse = 2,
+    Sorted = 3
   };
   Order DrawOrder = Order::Auto;
 };
@@ -137,6 +145,8 @@ struct RasterStats
   std::size_t TrianglesHidden = 0;
   int Threads = 0;
   bool Reversed = false; // drawn last to first (RasterOptions::DrawOrder)
+  bool Sorted = false;   // drawn chunk by chunk nearest first (Order::Sorted)
+  bool SortFallback = false; // sorted first, drawn again for a tie
 };
 
 class Rasterizer

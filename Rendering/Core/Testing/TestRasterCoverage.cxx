@@ -1452,6 +1452,132 @@ void TestChunkBands()
   SL_CHECK(active > static_cast<std::size_t>(w * h) / 4);
 }
 
+// Order::Sorted (chunks nearest first) against Forward, submission order:
+// the same bytes and coverage counts at every shading, SIMD level and band
+// count; without ties the frame is really drawn sorted (no fallback), with
+// a tie across chunks (a blob drawn twice in other colours, far apart in
+// the sequence) it is drawn again in submission order (SortFallback), so
+// the later copy still wins the tied pixels as with GL_LEQUAL.
+void TestSortedOrder()
+{
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int w = 150, h = 118, blobs = 70;
+  for (bool ties : { false, true })
+  {
+    std::vector<double> pts;
+    std::vector<float> nrm;
+    std::vector<std::uint8_t> col;
+    std::vector<std::uint32_t> tri;
+    for (int bl = 0; bl < blobs; ++bl)
+    {
+      const double c[3] = { 1.2 * U(rng), U(rng), 1.5 * U(rng) }, r = 0.12 + 0.08 * U(rng);
+      const bool repeat = ties && bl == blobs - 1; // blob 3's triangles again, 66 chunks later
+      // (all but the last, see below)
+      for (int t = 0; t < 64; ++t)
+      {
+        const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
+        for (int k = 0; k < 3; ++k)
+        {
+          if (repeat && t == 63)
+          {
+            // one small triangle near the camera, off to the side: the
+            // copy's chunk box (and its sort key) comes nearer than the
+            // original's, so Sorted draws the copy first
+            pts.insert(pts.end(), { 1.4 + 0.02 * k, 1.0 + 0.03 * (k == 2), 3.0 });
+          }
+          else if (repeat)
+          {
+            const std::size_t q = 3 * 64 * 3 + 3 * t + k;
+            pts.insert(pts.end(), { pts[3 * q], pts[3 * q + 1], pts[3 * q + 2] });
+          }
+          else
+          {
+            pts.insert(pts.end(), { c[0] + r * U(rng), c[1] + r * U(rng), c[2] + r * U(rng) });
+          }
+          const double nx = U(rng), ny = U(rng), nz = 1.5, nl = std::sqrt(nx * nx + ny * ny + nz * nz);
+          nrm.insert(nrm.end(), { float(nx / nl), float(ny / nl), float(nz / nl) });
+          col.insert(col.end(), { cr, cg, std::uint8_t(bl), 255 });
+          tri.push_back(static_cast<std::uint32_t>(tri.size()));
+        }
+      }
+    }
+    RasterScene s;
+    s.Width = w;
+    s.Height = h;
+    const double eye[3] = { 0.3, 0.2, 4.5 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+    rtest::LookAt(eye, at, up, s.Camera.View);
+    std::copy(eye, eye + 3, s.Camera.Position);
+    rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
+    RasterMesh m;
+    m.PointsDouble = pts.data();
+    m.NumberOfPoints = pts.size() / 3;
+    m.Triangles = tri.data();
+    m.NumberOfTriangles = tri.size() / 3;
+    m.Normals = nrm.data();
+    m.Colors = col.data();
+    s.Meshes.push_back(m);
+    s.Lights.push_back(RasterLight());
+    std::vector<double> cb;
+    ComputeChunkBounds(s.Meshes[0], cb);
+    s.Meshes[0].ChunkBounds = cb.data();
+    int renders = 0, differ = 0, sorted = 0, fallbacks = 0;
+    for (RasterShading shading : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
+    {
+      for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::Best })
+      {
+        RasterOptions o;
+        o.Shading = shading;
+        o.Simd = level;
+        o.NumberOfThreads = 1;
+        o.DrawOrder = RasterOptions::Order::Forward;
+        std::vector<std::uint32_t> refCount(static_cast<std::size_t>(w) * h, 0);
+        o.CoverageCounter = refCount.data();
+        Rasterizer r;
+        ImageRGBAZ ref, plain;
+        SL_CHECK(r.Render(s, o, ref));
+        o.CoverageCounter = nullptr;
+        SL_CHECK(r.Render(s, o, plain)); // the same without the counter (HiZ on)
+        for (int threads : { 1, 2, 3 })
+        {
+          for (bool counter : { false, true })
+          {
+            RasterOptions os = o;
+            os.DrawOrder = threads == 3 ? RasterOptions::Order::Auto : RasterOptions::Order::Sorted;
+            os.NumberOfThreads = threads;
+            os.ThreadSplit = RasterOptions::Split::Bands;
+            std::vector<std::uint32_t> count(refCount.size(), 0);
+            os.CoverageCounter = counter ? count.data() : nullptr;
+            ImageRGBAZ im;
+            RasterStats st;
+            SL_CHECK(r.Render(s, os, im, &st));
+            const std::size_t d = DifferingPixels(im, ref) + DifferingPixels(im, plain);
+            ++renders;
+            differ += d ? 1 : 0;
+            SL_CHECK(d == 0);
+            SL_CHECK(!counter || count == refCount);
+            // bands need AVX-512; one thread always may sort; never with a
+            // coverage counter (a second draw would count twice)
+            const bool canSort = (threads == 1 || level == RasterSimd::Best) && !counter;
+            SL_CHECK(!canSort || st.Sorted || st.SortFallback);
+            SL_CHECK(st.Sorted != st.SortFallback || !canSort);
+            SL_CHECK(!st.Sorted || !st.Reversed); // (Auto's fallback may draw in reverse)
+            sorted += st.Sorted;
+            fallbacks += st.SortFallback;
+            // no tie in the scene without the repeated blob: drawn sorted
+            SL_CHECK(ties || !canSort || st.Sorted);
+            // the repeated blob ties: never left sorted
+            SL_CHECK(!ties || !st.Sorted);
+          }
+        }
+      }
+    }
+    std::printf("sorted order, %s: %d renders, %d differ from forward; %d drawn sorted, %d drawn again "
+                "for a tie\n", ties ? "a blob drawn twice" : "no ties", renders, differ, sorted, fallbacks);
+    SL_CHECK(ties ? fallbacks > 0 : sorted > 0);
+  }
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1467,5 +1593,6 @@ int main()
   TestDrawOrder();
   TestInsideCanonical();
   TestChunkBands();
+  TestSortedOrder();
   return sortlast::test::Result();
 }
