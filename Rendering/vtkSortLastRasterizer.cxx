@@ -204,6 +204,7 @@ struct vtkSortLastRasterizer::vtkInternals
 {
   sortlast::Rasterizer Rasterizer;
   std::map<std::pair<vtkActor*, vtkPolyData*>, Converted> Cache;
+  int Conversions = 0; // cache misses of the BuildScene running
 
   bool Convert(vtkActor* actor, vtkMapper* mapper, vtkPolyData* pd, bool composite,
     bool computeNormals, Converted& c);
@@ -221,6 +222,7 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
   {
     return true;
   }
+  ++this->Conversions;
   c = Converted();
   c.Actor = actor;
   c.Data = pd;
@@ -465,6 +467,7 @@ bool vtkSortLastRasterizer::BuildScene(
   const auto t0 = Clock::now();
   this->NumberOfSkippedProps = 0;
   this->ConvertTime = 0;
+  this->Internals->Conversions = 0;
   scene = sortlast::RasterScene();
   if (width <= 0 || height <= 0)
   {
@@ -649,6 +652,7 @@ bool vtkSortLastRasterizer::BuildScene(
     it = it->second.Seen ? std::next(it) : in.Cache.erase(it);
   }
   this->ConvertTime = Ms(t0, Clock::now());
+  this->NumberOfConvertedMeshes = this->Internals->Conversions;
   return true;
 }
 
@@ -661,6 +665,8 @@ bool vtkSortLastRasterizer::RenderScene(
   this->NumberOfRasterizedTriangles = 0;
   this->NumberOfHiddenTriangles = 0;
   this->DrawnInReverse = false;
+  this->DrawnSorted = false;
+  this->NumberOfTiePixels = 0;
   this->TransformTime = this->SetupTime = this->RasterTime = 0;
   this->ShadeTime = this->TotalTime = 0;
   if (scene.Width <= 0 || scene.Height <= 0)
@@ -687,6 +693,8 @@ bool vtkSortLastRasterizer::RenderScene(
   this->NumberOfRasterizedTriangles = static_cast<vtkIdType>(st.TrianglesRasterized);
   this->NumberOfHiddenTriangles = static_cast<vtkIdType>(st.TrianglesHidden);
   this->DrawnInReverse = st.Reversed;
+  this->DrawnSorted = st.Sorted;
+  this->NumberOfTiePixels = static_cast<vtkIdType>(st.TiePixels);
   this->TransformTime = st.TransformMs;
   this->SetupTime = st.SetupMs;
   this->RasterTime = st.RasterMs;

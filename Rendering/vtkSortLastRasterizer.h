@@ -145,6 +145,14 @@ public:
   /// the same image; chosen when the sequence runs away from the camera, so
   /// the early depth test hides more), see sortlast::RasterOptions::DrawOrder.
   vtkGetMacro(DrawnInReverse, bool);
+  /// Whether the last Render drew its chunks nearest first (Order::Sorted,
+  /// chosen for sequences far from depth order: same image) and at how many
+  /// pixels it then redrew a depth tie in submission order.
+  vtkGetMacro(DrawnSorted, bool);
+  vtkGetMacro(NumberOfTiePixels, vtkIdType);
+  /// Meshes the last BuildScene / Render converted from VTK (the others came
+  /// from the cache: unchanged actor, data, mapper, lookup table, property).
+  vtkGetMacro(NumberOfConvertedMeshes, int);
   /// Props of the last Render that were not drawn (translucent, 2D, volumes,
   /// non-surface representations, mappers without polygonal input).
   vtkGetMacro(NumberOfSkippedProps, int);
@@ -180,6 +188,9 @@ protected:
   vtkIdType NumberOfRasterizedTriangles = 0;
   vtkIdType NumberOfHiddenTriangles = 0;
   bool DrawnInReverse = false;
+  bool DrawnSorted = false;
+  vtkIdType NumberOfTiePixels = 0;
+  int NumberOfConvertedMeshes = 0;
   int NumberOfSkippedProps = 0;
   double ConvertTime = 0;
   double TransformTime = 0;

@@ -284,7 +284,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   }
 
   // 3. Statistics, gathered to rank 0 (also collective).
-  constexpr int NumberOfStats = 18;
+  constexpr int NumberOfStats = 20;
   vtkRenderWindow* window = ren->GetRenderWindow();
   const double mine[NumberOfStats] = { triangles, rasterMs, in.Compositor->GetCompositeTime(),
     static_cast<double>(in.Compositor->GetBytesSent()),
@@ -297,7 +297,8 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
     in.Rasterizer->GetDrawnInReverse() ? 1.0 : 0.0, in.Rasterizer->GetConvertTime(),
     in.Rasterizer->GetTransformTime(), in.Rasterizer->GetShadeTime(),
     in.Rasterizer->GetRasterTime(), window && window->GetSwapBuffers() ? 1.0 : 0.0,
-    startEpochMs };
+    in.Rasterizer->GetDrawnSorted() ? 1.0 : 0.0,
+    static_cast<double>(in.Rasterizer->GetNumberOfTiePixels()), startEpochMs };
   std::vector<double> all(NumberOfStats * ranks, 0.0);
   if (controller && ranks > 1)
   {
@@ -341,7 +342,7 @@ void vtkSortLastRenderPass::Render(const vtkRenderState* s)
   const char* names[NumberOfStats] = { "triangles", "raster_ms", "composite_ms", "bytes_sent",
     "bytes_received", "messages", "triangles_before", "balance_ms", "balance_bytes_sent",
     "skipped_props", "hidden_triangles", "reversed", "convert_ms", "transform_ms", "shade_ms",
-    "fill_ms", "presented", "start_offset_ms" };
+    "fill_ms", "presented", "sorted", "tie_pixels", "start_offset_ms" };
   js << "{\"ranks\": " << ranks << ", \"rank\": " << rank
      << ", \"algorithm\": " << in.Compositor->GetAlgorithm()
      << ", \"algorithm_name\": \""

@@ -33,7 +33,9 @@
  * lists (triangles, raster_ms, composite_ms, bytes_sent, bytes_received,
  * messages, skipped_props: props not drawn, e.g. translucent ones;
  * hidden_triangles: dropped by the rasterizer's hierarchical z test;
- * reversed: 1 where the rasterizer drew in reverse order; convert_ms,
+ * reversed: 1 where the rasterizer drew in reverse order; sorted: 1 where
+ * it drew its chunks nearest first, tie_pixels: the depth ties it then
+ * redrew in submission order (vtkSortLastRasterizer::GetDrawnSorted); convert_ms,
  * transform_ms, shade_ms, fill_ms: the rasterizer's stages (see
  * vtkSortLastRasterizer: ConvertTime, TransformTime, ShadeTime, RasterTime);
  * presented: 1 where the rank's window swaps (presents) its frames;

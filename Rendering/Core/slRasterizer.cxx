@@ -138,6 +138,29 @@ inline std::uint32_t FlatInputs(const float* const p[3], const std::uint32_t rgb
 // 8 pixels of a row per step in AVX2 lanes. Same arithmetic, in the same
 // order and without FMA, as the scalar fragment loop in RasterTriangle, so the
 // bytes written are identical (tested: TestRasterCoverage "simd").
+// Pixels where a fragment passed GL_LEQUAL at exactly the stored depth (a
+// tie: its winner depends on the drawing order), as image pixel indices; a
+// few per frame at most in practice (intersecting surfaces), so a fixed
+// array; more than fit: Overflow.
+struct TieList
+{
+  static constexpr std::uint32_t Capacity = 256;
+  std::uint32_t N = 0;
+  bool Overflow = false;
+  std::uint32_t Pixel[Capacity];
+  void Add(std::size_t i)
+  {
+    if (this->N < Capacity)
+    {
+      this->Pixel[this->N++] = static_cast<std::uint32_t>(i);
+    }
+    else
+    {
+      this->Overflow = true;
+    }
+  }
+};
+
 struct SmallArgs
 {
   std::uint8_t* Color;
@@ -155,7 +178,7 @@ struct SmallArgs
   float InvA, IW[3];
   float C0[4], D1[4], D2[4]; // colour + 0.5, differences
   std::uint32_t Rgba0, Vis;
-  std::uint32_t* Tie; // set to 1 when a fragment ties the stored depth (GL_LEQUAL only)
+  TieList* Ties; // where a fragment tied the stored depth (GL_LEQUAL only)
 };
 
 // Less: the depth test is GL_LESS (reverse drawing order), else GL_LEQUAL.
@@ -193,7 +216,6 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
     d1[c] = _mm256_set1_ps(args.D1[c]);
     d2[c] = _mm256_set1_ps(args.D2[c]);
   }
-  int tie = 0;
   for (int y = Y0; y <= Y1; ++y)
   {
     const std::int32_t r = y - Y0;
@@ -226,7 +248,11 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
       const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ)), cov);
       if (!Less)
       {
-        tie |= _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(z, d, _CMP_EQ_OQ), _mm256_castsi256_ps(cov)));
+        for (int m = _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(z, d, _CMP_EQ_OQ), _mm256_castsi256_ps(cov)));
+             m; m &= m - 1)
+        {
+          args.Ties->Add(i + __builtin_ctz(static_cast<unsigned>(m)));
+        }
       }
       _mm256_maskstore_ps(depth + i, pass, z);
       int* cp = reinterpret_cast<int*>(color + 4 * i);
@@ -271,10 +297,6 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
           _mm256_permute2f128_ps(lo, hi, 0x31));
       }
     }
-  }
-  if (!Less && tie)
-  {
-    *args.Tie = 1;
   }
 }
 
@@ -332,7 +354,7 @@ template <int Mode, bool Count, bool Less, int LW, class A>
 SL_AVX512 inline bool RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
-  __mmask16 anyPass = 0, anyTie = 0;
+  __mmask16 anyPass = 0;
   std::uint8_t* const __restrict color = args.Color();
   float* const __restrict depth = args.Depth();
   std::uint32_t* const __restrict visibility = args.Visibility();
@@ -403,7 +425,11 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       anyPass |= pass;
       if (!Less)
       {
-        anyTie |= _mm512_mask_cmp_ps_mask(pass, z, d, _CMP_EQ_OQ);
+        for (unsigned m = _mm512_mask_cmp_ps_mask(pass, z, d, _CMP_EQ_OQ); m; m &= m - 1)
+        {
+          const int j = __builtin_ctz(m);
+          args.Ties()->Add(i + static_cast<std::size_t>(j / LW) * W + (j % LW));
+        }
       }
       if (!pass)
       {
@@ -443,10 +469,6 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed));
     }
   }
-  if (!Less && anyTie)
-  {
-    *args.Tie() = 1;
-  }
   return anyPass != 0;
 }
 
@@ -478,7 +500,7 @@ struct SmallView
   float D1(int c) const { return S.D1[c]; }
   float D2(int c) const { return S.D2[c]; }
   std::uint32_t Rgba0() const { return S.Rgba0; }
-  std::uint32_t* Tie() const { return S.Tie; }
+  TieList* Ties() const { return S.Ties; }
 };
 
 template <int Mode, bool Count, bool Less, int LW>
@@ -637,7 +659,7 @@ struct BatchTarget
   std::uint8_t* Dirty;
   std::uint32_t* DirtyList;
   std::size_t* DirtyCount;
-  std::uint32_t* Tie; // SmallArgs::Tie
+  TieList* Ties; // SmallArgs::Ties
 };
 
 static_assert(sizeof(std::atomic<float>) == sizeof(float) && alignof(std::atomic<float>) == alignof(float),
@@ -697,7 +719,7 @@ struct BatchView
   float D1(int c) const { return B.D1[c][J]; }
   float D2(int c) const { return B.D2[c][J]; }
   std::uint32_t Rgba0() const { return B.Rgba0[J]; }
-  std::uint32_t* Tie() const { return T.Tie; }
+  TieList* Ties() const { return T.Ties; }
 };
 
 // Draws lane j of b; returns whether a fragment passed the depth test.
@@ -727,7 +749,7 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
     }
     if (!Less && z == target.Depth[i])
     {
-      *target.Tie = 1;
+      target.Ties->Add(i);
     }
     target.Depth[i] = z;
     if ((b.Flat >> j) & 1u)
@@ -1147,9 +1169,9 @@ struct Rasterizer::Internals
     // bound of its fragment depths is not below 1): then Render checks the
     // image before it sets ImageBounds::InsideCanonical
     bool MaybeFar = false;
-    // a fragment passed GL_LEQUAL at exactly the stored depth (a tie: who
-    // wins depends on the drawing order); only Sorted frames look at it
-    std::uint32_t Tie = 0;
+    // where a fragment passed GL_LEQUAL at exactly the stored depth (a tie:
+    // who wins depends on the drawing order); only Sorted frames look at it
+    TieList Ties;
   };
   std::vector<ThreadData> Threads;
   std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
@@ -1181,6 +1203,9 @@ struct Rasterizer::Internals
   // last, GL_LEQUAL; empty ChunkOrder: the mesh in submission order.
   bool Sorted = false;
   std::vector<std::vector<std::uint32_t>> ChunkOrder;
+  // Reverse and Sorted clear depth to 2: a fragment at exactly 1 is then no
+  // tie with the clear (Sorted flags ties; GL_LESS must let it pass)
+  bool ClearsTo2() const { return this->Reverse || this->Sorted; }
   // Where thread t draws. Thread 0 draws into the output image; with more
   // threads, thread t takes the t-th contiguous range of triangles (in
   // submission order) and draws it into its own buffers (Extras), cleared to
@@ -1231,7 +1256,8 @@ struct Rasterizer::Internals
   void FinishReverse(int y0, int y1);
   bool ChooseReverse(std::size_t ntri) const;
   bool ChooseSorted(const RasterOptions& options) const;
-  void SortChunks();
+  double SortChunks();
+  std::size_t FixTies(std::vector<std::uint32_t>& pixels);
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
   ImageRGBAZ* Image = nullptr;
@@ -1586,7 +1612,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width,
         (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
         this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount,
-        &td.Tie };
+        &td.Ties };
       alignas(64) Batch16 setup;
       // triangle ranges: the HiZ test also reads a neighbour's tiles
       const std::atomic<float>* otherMax = nullptr;
@@ -1699,6 +1725,41 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     for (std::size_t k = 0; k <= c1 - c0; ++k)
     {
       const std::size_t c = sorted ? (*sorted)[c0 + k] : reverse ? c1 - k : c0 + k;
+      if (sorted)
+      {
+        // sorted chunks lie anywhere in memory: fetch ahead the indices of
+        // the chunk after next, and the vertices near the first index of the
+        // next (its indices fetched one chunk ago; a chunk's vertices are
+        // mostly within a few dozen of each other)
+        if (c0 + k + 2 <= c1)
+        {
+          const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * C * (*sorted)[c0 + k + 2]);
+          for (int l = 0; l < 12; ++l)
+          {
+            __builtin_prefetch(ip + 64 * l);
+          }
+        }
+        if (c0 + k + 1 <= c1)
+        {
+          const std::uint32_t v0 = mesh.Triangles[3 * C * (*sorted)[c0 + k + 1]];
+          if (v0 < np)
+          {
+            const std::size_t v = vb + v0;
+            for (int l = 0; l < 6; ++l)
+            {
+              __builtin_prefetch(reinterpret_cast<const char*>(V.Fixed.data() + 2 * v) + 64 * l);
+            }
+            for (int l = 0; l < 3; ++l)
+            {
+              __builtin_prefetch(reinterpret_cast<const char*>(V.WindowZ.data() + v) + 64 * l);
+              __builtin_prefetch(reinterpret_cast<const char*>(V.InvW.data() + v) + 64 * l);
+              __builtin_prefetch(reinterpret_cast<const char*>((useLit ? V.Lit : V.Rgba).data() + v) + 64 * l);
+            }
+            __builtin_prefetch(reinterpret_cast<const char*>(V.Outcode.data() + v));
+            __builtin_prefetch(reinterpret_cast<const char*>(V.Outcode.data() + v) + 64);
+          }
+        }
+      }
       const int owner = owners ? (*owners)[c] : -1;
       if (owner >= 0 && owner != t)
       {
@@ -1732,7 +1793,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     {
       SmallArgs a;
       const Target& target = this->Targets[t];
-      a.Tie = &this->Threads[t].Tie;
+      a.Ties = &this->Threads[t].Ties;
       a.Color = target.Color;
       a.Depth = target.Depth;
       a.Visibility = target.Visibility;
@@ -1878,7 +1939,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
     }
     if (!less && z == depth[i])
     {
-      this->Threads[t].Tie = 1;
+      this->Threads[t].Ties.Add(i);
     }
     depth[i] = z;
     if (Mode != 2 && phongFrame)
@@ -2039,7 +2100,7 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
   // rows [y0, y1); a thread's own buffers (t > 0 without bands) are cleared
   // to depth 2 (no fragment) and their coverage counts to 0
   const Target& g = this->Targets[t];
-  const bool own = (t > 0 && this->RasterThreads == 1) || this->Reverse;
+  const bool own = (t > 0 && this->RasterThreads == 1) || this->ClearsTo2();
   const std::size_t a = static_cast<std::size_t>(this->Width) * y0;
   const std::size_t n = static_cast<std::size_t>(this->Width) * (y1 - y0);
   std::memset(g.Color + 4 * a, 0, 4 * n);
@@ -2073,6 +2134,9 @@ void Rasterizer::Internals::FinishReverse(int y0, int y1)
   }
 }
 
+// Auto: at most this rank correlation of submission and depth order to sort
+constexpr double RasterSortedMaxOrder = 0.5;
+
 bool Rasterizer::Internals::ChooseSorted(const RasterOptions& options) const
 {
   if ((options.DrawOrder != RasterOptions::Order::Sorted && options.DrawOrder != RasterOptions::Order::Auto) ||
@@ -2080,27 +2144,109 @@ bool Rasterizer::Internals::ChooseSorted(const RasterOptions& options) const
   {
     return false; // (a counter counts every fragment: a second draw would count twice)
   }
-  // worth it when a mesh drawn has several chunks with bounds
+  if (options.Shading == RasterShading::Phong)
+  {
+    return false; // (its visibility records are per thread and draw)
+  }
+  // every mesh drawn with chunk bounds (FixTies redraws chunks by their
+  // boxes), and one of them with several chunks
   const RasterScene& scene = *this->Scene;
+  bool several = false;
   for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
   {
     const RasterMesh& mesh = scene.Meshes[m];
-    if (mesh.ChunkBounds && !this->Frames[m].Rejected && mesh.NumberOfTriangles > RasterChunkTriangles)
+    if (this->Frames[m].Rejected || mesh.NumberOfTriangles == 0)
     {
-      return true;
+      continue;
     }
+    if (!mesh.ChunkBounds)
+    {
+      return false;
+    }
+    several = several || mesh.NumberOfTriangles > RasterChunkTriangles;
   }
-  return false;
+  return several;
 }
 
-void Rasterizer::Internals::SortChunks()
+std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
+{
+  // Sorted drew every pixel's nearest depth (a minimum: order free) and,
+  // where no fragment tied, its one fragment of that depth. At the tied
+  // pixels GL_LEQUAL in submission order keeps the last of the fragments of
+  // the nearest depth: every chunk whose box covers one is drawn again, in
+  // submission order, over the finished image. Its fragments of the nearest
+  // depth pass GL_LEQUAL again, the last one stays; elsewhere nothing
+  // changes (the nearest fragment is unique there and drawn again with the
+  // same bits). Statistics and boxes are kept from the first draw.
+  std::sort(pixels.begin(), pixels.end());
+  pixels.erase(std::unique(pixels.begin(), pixels.end()), pixels.end());
+  const RasterScene& scene = *this->Scene;
+  const int W = this->Width, H = this->Height;
+  const std::vector<ThreadData> saved = this->Threads;
+  const int savedThreads = this->RasterThreads, savedBand = this->RasterBandHeight;
+  this->Sorted = false;
+  this->RasterThreads = 1;
+  this->RasterBandHeight = std::max(1, H);
+  for (auto& own : this->ChunkOwner)
+  {
+    own.clear();
+  }
+  if (this->UseAvx512)
+  {
+    // no HiZ rejection: the cleared pixels are above the tiles' maxima
+    for (auto& tiles : this->TileMax)
+    {
+      tiles.assign(tiles.N, 2.0f);
+    }
+  }
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    const RasterMeshFrame& fr = this->Frames[m];
+    if (fr.Rejected || mesh.NumberOfTriangles == 0)
+    {
+      continue;
+    }
+    // the box's columns: ChunkRows on a frame whose y row is the x row
+    RasterMeshFrame cols = fr;
+    std::copy(fr.ClipMatrix, fr.ClipMatrix + 4, cols.ClipMatrix + 4);
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    for (std::size_t c = 0; c < nc; ++c)
+    {
+      const double* b = mesh.ChunkBounds + 6 * c;
+      int r0 = -1, r1 = H, c0 = -1, c1 = W;
+      const bool known = ChunkRows(fr, b, H, r0, r1) && ChunkRows(cols, b, W, c0, c1);
+      bool covers = !known;
+      for (std::size_t k = 0; known && k < pixels.size() && !covers; ++k)
+      {
+        const int x = static_cast<int>(pixels[k] % static_cast<std::uint32_t>(W));
+        const int y = static_cast<int>(pixels[k] / static_cast<std::uint32_t>(W));
+        covers = x >= c0 && x <= c1 && y >= r0 && y <= r1;
+      }
+      if (covers)
+      {
+        const std::size_t gb = fr.TriangleBase + c * RasterChunkTriangles;
+        this->SetupRange(0, gb, std::min(gb + RasterChunkTriangles, fr.TriangleBase + mesh.NumberOfTriangles));
+      }
+    }
+  }
+  this->Threads = saved;
+  this->RasterThreads = savedThreads;
+  this->RasterBandHeight = savedBand;
+  return pixels.size();
+}
+
+double Rasterizer::Internals::SortChunks()
 {
   // Per mesh with chunk bounds, its chunks by the eye-space distance of
   // their boxes' centres, nearest first (only the speed depends on this
   // order: a Sorted frame with a tie is drawn again in submission order).
+  // Returns how ordered the submission already was: the rank correlation
+  // (Spearman) of chunk index and sorted place, |rho| weighted by chunks.
   const RasterScene& scene = *this->Scene;
   this->ChunkOrder.resize(scene.Meshes.size());
   std::vector<std::uint64_t> keys;
+  double rhoSum = 0, weight = 0;
   for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
   {
     const RasterMesh& mesh = scene.Meshes[m];
@@ -2130,11 +2276,18 @@ void Rasterizer::Internals::SortChunks()
     }
     std::sort(keys.begin(), keys.end());
     order.resize(nc);
+    double d2 = 0;
     for (std::size_t c = 0; c < nc; ++c)
     {
       order[c] = static_cast<std::uint32_t>(keys[c]);
+      const double d = static_cast<double>(c) - static_cast<double>(order[c]);
+      d2 += d * d;
     }
+    const double n = static_cast<double>(nc);
+    rhoSum += n * std::fabs(1.0 - 6.0 * d2 / (n * (n * n - 1.0)));
+    weight += n;
   }
+  return weight > 0 ? rhoSum / weight : 1.0;
 }
 
 bool Rasterizer::Internals::ChooseReverse(std::size_t ntri) const
@@ -2619,12 +2772,22 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   // pixel holds its unique nearest fragment, whatever the order); the
   // kernels flag any tie and the frame is then drawn again in submission
   // order (see below).
-  const bool sortable = (splits == 1 || bands) && I.ChooseSorted(options);
-  I.Sorted = sortable;
+  I.Sorted = (splits == 1 || bands) && I.ChooseSorted(options);
   if (I.Sorted)
   {
-    I.Reverse = false;
-    I.SortChunks();
+    // Auto sorts only a sequence far from depth order (molecules in chain
+    // order: |rho| ~0); one close to it (isosurface slabs seen along them)
+    // keeps its memory order, forward or reverse: reading the chunks out of
+    // order costs more than the few more hidden triangles gain
+    const double rho = I.SortChunks();
+    if (options.DrawOrder == RasterOptions::Order::Auto && rho > RasterSortedMaxOrder)
+    {
+      I.Sorted = false;
+    }
+    else
+    {
+      I.Reverse = false;
+    }
   }
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
@@ -2633,7 +2796,8 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       td.Phong.clear();
       td.Rejected = td.Clipped = td.Culled = td.Empty = td.Hidden = 0;
       td.MaybeFar = false;
-      td.Tie = 0;
+      td.Ties.N = 0;
+      td.Ties.Overflow = false;
       td.BoxX0 = td.BoxY0 = 0;
       td.BoxX1 = td.BoxY1 = -1;
     }
@@ -2701,7 +2865,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       const std::size_t tiles = static_cast<std::size_t>(scene.Width / 8) * (scene.Height / 8);
       for (int t = 0; t < splits; ++t)
       {
-        I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.Reverse ? 2.0f : 1.0f);
+        I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.ClearsTo2() ? 2.0f : 1.0f);
       }
     }
     RunThreads(splits, [&](int t) {
@@ -2710,7 +2874,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
         const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
         I.ClearTarget(t, std::min(y0, y1), y1);
         I.SetupRange(t, 0, ntri);
-        if (I.Reverse)
+        if (I.ClearsTo2())
         {
           I.FinishReverse(std::min(y0, y1), y1);
         }
@@ -2719,7 +2883,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       {
         I.ClearTarget(t, 0, scene.Height);
         I.SetupRange(t, ntri * t / splits, ntri * (t + 1) / splits);
-        if (I.Reverse && splits == 1)
+        if (I.ClearsTo2() && splits == 1)
         {
           I.FinishReverse(0, scene.Height);
         }
@@ -2739,13 +2903,21 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     }
   };
   draw();
-  bool tie = false;
+  std::vector<std::uint32_t> ties;
+  bool tieOverflow = false;
   for (int t = 0; t < splits; ++t)
   {
-    tie = tie || I.Threads[t].Tie != 0;
+    const TieList& tl = I.Threads[t].Ties;
+    ties.insert(ties.end(), tl.Pixel, tl.Pixel + tl.N);
+    tieOverflow = tieOverflow || tl.Overflow;
   }
   st.Sorted = I.Sorted;
-  if (I.Sorted && tie)
+  if (I.Sorted && !ties.empty() && !tieOverflow)
+  {
+    // a few ties: those pixels again, in submission order (FixTies)
+    st.TiePixels = I.FixTies(ties);
+  }
+  else if (I.Sorted && tieOverflow)
   {
     // a tie: its winner would depend on the sorted order; again in
     // submission order (or its exact reverse), as without Sorted

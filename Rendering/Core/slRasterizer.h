@@ -146,7 +146,8 @@ struct RasterStats
   int Threads = 0;
   bool Reversed = false; // drawn last to first (RasterOptions::DrawOrder)
   bool Sorted = false;   // drawn chunk by chunk nearest first (Order::Sorted)
-  bool SortFallback = false; // sorted first, drawn again for a tie
+  bool SortFallback = false; // sorted, then all drawn again (too many ties to fix)
+  std::size_t TiePixels = 0;  // sorted: pixels with a tie, drawn again in submission order
 };
 
 class Rasterizer

@@ -1454,17 +1454,20 @@ void TestChunkBands()
 
 // Order::Sorted (chunks nearest first) against Forward, submission order:
 // the same bytes and coverage counts at every shading, SIMD level and band
-// count; without ties the frame is really drawn sorted (no fallback), with
+// count. Without ties the frame is drawn sorted and nothing is fixed; with
 // a tie across chunks (a blob drawn twice in other colours, far apart in
-// the sequence) it is drawn again in submission order (SortFallback), so
-// the later copy still wins the tied pixels as with GL_LEQUAL.
+// the sequence, its copy sorted first) the tied pixels are drawn again in
+// submission order (TiePixels), so the later copy still wins them as with
+// GL_LEQUAL; with more ties than the list holds (every blob twice) the whole
+// frame is drawn again (SortFallback).
 void TestSortedOrder()
 {
   std::mt19937 rng(41);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   const int w = 150, h = 118, blobs = 70;
-  for (bool ties : { false, true })
+  for (int variant : { 0, 1, 2 })
   {
+    const bool ties = variant > 0;
     std::vector<double> pts;
     std::vector<float> nrm;
     std::vector<std::uint8_t> col;
@@ -1472,14 +1475,16 @@ void TestSortedOrder()
     for (int bl = 0; bl < blobs; ++bl)
     {
       const double c[3] = { 1.2 * U(rng), U(rng), 1.5 * U(rng) }, r = 0.12 + 0.08 * U(rng);
-      const bool repeat = ties && bl == blobs - 1; // blob 3's triangles again, 66 chunks later
-      // (all but the last, see below)
+      // variant 1: blob 3's triangles again, 66 chunks later (all but the
+      // last, see below); variant 2: every odd blob repeats the one before
+      const bool repeat = (variant == 1 && bl == blobs - 1) || (variant == 2 && bl % 2 == 1);
+      const std::size_t from = variant == 1 ? 3 : static_cast<std::size_t>(bl - 1);
       for (int t = 0; t < 64; ++t)
       {
         const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
         for (int k = 0; k < 3; ++k)
         {
-          if (repeat && t == 63)
+          if (repeat && variant == 1 && t == 63)
           {
             // one small triangle near the camera, off to the side: the
             // copy's chunk box (and its sort key) comes nearer than the
@@ -1488,7 +1493,7 @@ void TestSortedOrder()
           }
           else if (repeat)
           {
-            const std::size_t q = 3 * 64 * 3 + 3 * t + k;
+            const std::size_t q = from * 64 * 3 + 3 * t + k;
             pts.insert(pts.end(), { pts[3 * q], pts[3 * q + 1], pts[3 * q + 2] });
           }
           else
@@ -1522,6 +1527,7 @@ void TestSortedOrder()
     ComputeChunkBounds(s.Meshes[0], cb);
     s.Meshes[0].ChunkBounds = cb.data();
     int renders = 0, differ = 0, sorted = 0, fallbacks = 0;
+    std::size_t fixedPixels = 0;
     for (RasterShading shading : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
     {
       for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::AVX2, RasterSimd::Best })
@@ -1557,24 +1563,29 @@ void TestSortedOrder()
             SL_CHECK(d == 0);
             SL_CHECK(!counter || count == refCount);
             // bands need AVX-512; one thread always may sort; never with a
-            // coverage counter (a second draw would count twice)
-            const bool canSort = (threads == 1 || level == RasterSimd::Best) && !counter;
+            // coverage counter (a second draw would count twice) nor Phong
+            const bool canSort = (threads == 1 || level == RasterSimd::Best) && !counter &&
+              shading != RasterShading::Phong;
             SL_CHECK(!canSort || st.Sorted || st.SortFallback);
             SL_CHECK(st.Sorted != st.SortFallback || !canSort);
             SL_CHECK(!st.Sorted || !st.Reversed); // (Auto's fallback may draw in reverse)
             sorted += st.Sorted;
             fallbacks += st.SortFallback;
-            // no tie in the scene without the repeated blob: drawn sorted
-            SL_CHECK(ties || !canSort || st.Sorted);
-            // the repeated blob ties: never left sorted
-            SL_CHECK(!ties || !st.Sorted);
+            fixedPixels += st.TiePixels;
+            // variant 0: no tie, drawn sorted, nothing fixed; 1: a few tied
+            // pixels fixed, still sorted; 2: too many, drawn again
+            SL_CHECK(!canSort || st.Sorted == (variant < 2));
+            SL_CHECK(!canSort || (st.TiePixels > 0) == (variant == 1));
           }
         }
       }
     }
-    std::printf("sorted order, %s: %d renders, %d differ from forward; %d drawn sorted, %d drawn again "
-                "for a tie\n", ties ? "a blob drawn twice" : "no ties", renders, differ, sorted, fallbacks);
-    SL_CHECK(ties ? fallbacks > 0 : sorted > 0);
+    std::printf("sorted order, %s: %d renders, %d differ from forward; %d drawn sorted (%zu tied pixels "
+                "drawn again), %d drawn again whole\n",
+      variant == 0 ? "no ties" : variant == 1 ? "a blob drawn twice" : "every other blob twice", renders,
+      differ, sorted, fixedPixels, fallbacks);
+    SL_CHECK(variant == 2 ? fallbacks > 0 : sorted > 0);
+    SL_CHECK((fixedPixels > 0) == (variant == 1));
   }
 }
 

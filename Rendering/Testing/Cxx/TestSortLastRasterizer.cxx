@@ -495,6 +495,8 @@ int TestApi()
   CHECK(r->Render(ren, 1, 1, im)); // converts everything
   CHECK(im.Width == 1 && im.Height == 1);
   const double firstConvert = r->GetConvertTime();
+  const int converted = r->GetNumberOfConvertedMeshes();
+  CHECK(converted > 0);
   CHECK(r->Render(ren, W, H, im));
   std::printf("api: %lld triangles, %lld culled, %d props skipped, convert %.2f ms\n",
     static_cast<long long>(r->GetNumberOfTriangles()),
@@ -503,15 +505,20 @@ int TestApi()
   CHECK(r->GetNumberOfSkippedProps() == 2);
   CHECK(r->GetNumberOfCulledTriangles() >= 2);
   const std::vector<unsigned char> first = im.Color;
-  // cached: same image, conversion much cheaper
+  // cached: same image, nothing converted again (the times are printed
+  // only: a timing comparison fails at random on a loaded machine)
+  CHECK(r->GetNumberOfConvertedMeshes() == 0); // the second render of the same scene
   CHECK(r->Render(ren, W, H, im));
-  std::printf("api: cached convert %.3f ms (first %.3f ms)\n", r->GetConvertTime(), firstConvert);
+  std::printf("api: cached convert %.3f ms (first %.3f ms, %d meshes converted)\n",
+    r->GetConvertTime(), firstConvert, converted);
   CHECK(im.Color == first);
-  CHECK(r->GetConvertTime() < firstConvert);
-  // invalidation: move a point of the NaN mesh into view -> the image changes
+  CHECK(r->GetNumberOfConvertedMeshes() == 0);
+  // invalidation: move a point of the NaN mesh into view -> that mesh is
+  // converted again and the image changes
   pts->SetPoint(0, -0.5, -0.5, 2.0);
   pts->Modified();
   CHECK(r->Render(ren, W, H, im));
+  CHECK(r->GetNumberOfConvertedMeshes() == 1);
   CHECK(im.Color != first);
   // shading mode clamp
   r->SetShadingMode(7);
