@@ -115,11 +115,15 @@ struct RasterOptions
   // swept away from the camera).
   // Sorted: each mesh's chunks of RasterChunkTriangles (with
   // RasterMesh::ChunkBounds) nearest first, so the HiZ test and the depth
-  // test reject more; the same image as Forward, because a frame in which a
-  // fragment ties a stored depth (whose winner depends on the order) is
-  // drawn again in submission order (RasterStats::SortFallback). Not with
-  // triangle ranges (ThreadSplit). Auto: Sorted when a mesh has chunk
-  // bounds, else Forward or Reverse as above.
+  // test reject more; the same image as Forward: where a fragment tied a
+  // stored depth (its winner depends on the order) the chunks covering the
+  // pixel are drawn again in submission order (RasterStats::TiePixels; with
+  // more than 256 such pixels per thread the whole frame, SortFallback).
+  // Every mesh needs chunk bounds; not with triangle ranges (ThreadSplit),
+  // a CoverageCounter or Phong. Auto: Sorted when that holds and the
+  // submission order is far from depth order (rank correlation of chunk
+  // index and depth order at most 0.5: atoms in chain order, not isosurface
+  // slabs), else Forward or Reverse as above.
   enum class Order : int
   {
     Auto = 0,
