@@ -1309,6 +1309,30 @@ void TestInsideCanonical()
 // at equal depths for ties) under a perspective camera and a model matrix:
 // 2, 3 and 4 threads as bands with chunk bounds give the bytes, coverage
 // counts and statistics of 1 thread without them, both orders, every shading.
+// One mesh of double points (with normals and colours) looked at from eye
+// towards the origin, 40 degrees, near 0.5, far 10: the blob tests' scene.
+RasterScene BlobScene(int w, int h, const double eye[3], const std::vector<double>& pts,
+  const std::vector<std::uint32_t>& tri, const std::vector<float>& nrm, const std::vector<std::uint8_t>& col)
+{
+  RasterScene s;
+  s.Width = w;
+  s.Height = h;
+  const double at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+  rtest::LookAt(eye, at, up, s.Camera.View);
+  std::copy(eye, eye + 3, s.Camera.Position);
+  rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
+  RasterMesh m;
+  m.PointsDouble = pts.data();
+  m.NumberOfPoints = pts.size() / 3;
+  m.Triangles = tri.data();
+  m.NumberOfTriangles = tri.size() / 3;
+  m.Normals = nrm.data();
+  m.Colors = col.data();
+  s.Meshes.push_back(m);
+  s.Lights.push_back(RasterLight());
+  return s;
+}
+
 void TestChunkBands()
 {
   std::mt19937 rng(31);
@@ -1372,26 +1396,13 @@ void TestChunkBands()
     }
   }
   tri.resize(tri.size() - 3 * 40); // a short last chunk
-  RasterScene s;
-  s.Width = w;
-  s.Height = h;
-  const double eye[3] = { 0.2, -0.3, 4.0 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
-  rtest::LookAt(eye, at, up, s.Camera.View);
-  std::copy(eye, eye + 3, s.Camera.Position);
-  rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
-  RasterMesh m;
-  m.PointsDouble = pts.data();
-  m.NumberOfPoints = pts.size() / 3;
-  m.Triangles = tri.data();
-  m.NumberOfTriangles = tri.size() / 3;
-  m.Normals = nrm.data();
-  m.Colors = col.data();
+  const double eye[3] = { 0.2, -0.3, 4.0 };
+  RasterScene s = BlobScene(w, h, eye, pts, tri, nrm, col);
+  RasterMesh& m = s.Meshes[0];
   // a model matrix: a rotation about z and a shift
   const double a = 0.3;
   const double mm[16] = { std::cos(a), -std::sin(a), 0, 0.1, std::sin(a), std::cos(a), 0, -0.05, 0, 0, 1, 0.2, 0, 0, 0, 1 };
   std::copy(mm, mm + 16, m.Matrix);
-  s.Meshes.push_back(m);
-  s.Lights.push_back(RasterLight());
   std::vector<double> cb;
   ComputeChunkBounds(s.Meshes[0], cb);
   SL_CHECK(cb.size() == 6 * ((m.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles));
@@ -1507,22 +1518,8 @@ void TestSortedOrder()
         }
       }
     }
-    RasterScene s;
-    s.Width = w;
-    s.Height = h;
-    const double eye[3] = { 0.3, 0.2, 4.5 }, at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
-    rtest::LookAt(eye, at, up, s.Camera.View);
-    std::copy(eye, eye + 3, s.Camera.Position);
-    rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
-    RasterMesh m;
-    m.PointsDouble = pts.data();
-    m.NumberOfPoints = pts.size() / 3;
-    m.Triangles = tri.data();
-    m.NumberOfTriangles = tri.size() / 3;
-    m.Normals = nrm.data();
-    m.Colors = col.data();
-    s.Meshes.push_back(m);
-    s.Lights.push_back(RasterLight());
+    const double eye[3] = { 0.3, 0.2, 4.5 };
+    RasterScene s = BlobScene(w, h, eye, pts, tri, nrm, col);
     std::vector<double> cb;
     ComputeChunkBounds(s.Meshes[0], cb);
     s.Meshes[0].ChunkBounds = cb.data();
