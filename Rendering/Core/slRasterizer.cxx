@@ -132,12 +132,6 @@ inline std::uint32_t FlatInputs(const float* const p[3], const std::uint32_t rgb
     (static_cast<std::uint32_t>(a[2] / 3 + 0.5f) << 16) | (static_cast<std::uint32_t>(a[3] / 3 + 0.5f) << 24);
 }
 
-#if SL_RASTER_AVX2
-// The pixel loop of a small triangle (vertices within 64 pixels of each
-// other, so every edge value over the box and 8 pixels past it fits 30 bits),
-// 8 pixels of a row per step in AVX2 lanes. Same arithmetic, in the same
-// order and without FMA, as the scalar fragment loop in RasterTriangle, so the
-// bytes written are identical (tested: TestRasterCoverage "simd").
 // Pixels where a fragment passed GL_LEQUAL at exactly the stored depth (a
 // tie: its winner depends on the drawing order), as image pixel indices; a
 // few per frame at most in practice (intersecting surfaces), so a fixed
@@ -161,6 +155,12 @@ struct TieList
   }
 };
 
+#if SL_RASTER_AVX2
+// The pixel loop of a small triangle (vertices within 64 pixels of each
+// other, so every edge value over the box and 8 pixels past it fits 30 bits),
+// 8 pixels of a row per step in AVX2 lanes. Same arithmetic, in the same
+// order and without FMA, as the scalar fragment loop in RasterTriangle, so the
+// bytes written are identical (tested: TestRasterCoverage "simd").
 struct SmallArgs
 {
   std::uint8_t* Color;
@@ -2193,7 +2193,8 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
   }
   if (this->UseAvx512)
   {
-    // no HiZ rejection: the cleared pixels are above the tiles' maxima
+    // no HiZ rejection in this pass: its tests assume the first draw's
+    // thread layout (a neighbour's tiles with triangle ranges)
     for (auto& tiles : this->TileMax)
     {
       tiles.assign(tiles.N, 2.0f);
@@ -2240,7 +2241,7 @@ double Rasterizer::Internals::SortChunks()
 {
   // Per mesh with chunk bounds, its chunks by the eye-space distance of
   // their boxes' centres, nearest first (only the speed depends on this
-  // order: a Sorted frame with a tie is drawn again in submission order).
+  // order: the tied pixels of a Sorted frame are drawn again, FixTies).
   // Returns how ordered the submission already was: the rank correlation
   // (Spearman) of chunk index and sorted place, |rho| weighted by chunks.
   const RasterScene& scene = *this->Scene;
@@ -2693,7 +2694,6 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   // to back may be chosen (more of the HiZ test's hiding; same bytes).
   I.Reverse = options.DrawOrder == RasterOptions::Order::Reverse ||
     (options.DrawOrder == RasterOptions::Order::Auto && I.ChooseReverse(ntri));
-  st.Reversed = I.Reverse;
 
   // ---- setup + raster, fused. Several threads: with AVX-512 (the
   // 16-triangle setup is cheap) each thread walks every triangle and draws
@@ -2768,10 +2768,9 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   I.Threads.resize(nt);
   // Sorted: chunks front to back (one thread or bands: every thread walks
   // the one sequence; not with triangle ranges, whose merge breaks ties by
-  // thread). Exact only when no fragment ties a stored depth (then every
-  // pixel holds its unique nearest fragment, whatever the order); the
-  // kernels flag any tie and the frame is then drawn again in submission
-  // order (see below).
+  // thread). Where no fragment ties a stored depth every pixel holds its
+  // unique nearest fragment, whatever the order; the kernels list the tied
+  // pixels and FixTies draws them again in submission order (see below).
   I.Sorted = (splits == 1 || bands) && I.ChooseSorted(options);
   if (I.Sorted)
   {
@@ -2905,7 +2904,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   draw();
   std::vector<std::uint32_t> ties;
   bool tieOverflow = false;
-  for (int t = 0; t < splits; ++t)
+  for (int t = 0; I.Sorted && t < splits; ++t)
   {
     const TieList& tl = I.Threads[t].Ties;
     ties.insert(ties.end(), tl.Pixel, tl.Pixel + tl.N);
@@ -2919,7 +2918,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   }
   else if (I.Sorted && tieOverflow)
   {
-    // a tie: its winner would depend on the sorted order; again in
+    // more tied pixels than the lists hold: the whole frame again in
     // submission order (or its exact reverse), as without Sorted
     I.Sorted = false;
     I.Reverse = options.DrawOrder == RasterOptions::Order::Auto && I.ChooseReverse(ntri);
