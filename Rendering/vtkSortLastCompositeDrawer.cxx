@@ -86,8 +86,8 @@ enum class DepthKind
 // UPLOAD's merge of one row: the covered pixels' colour (depth bits below
 // 1.0f's, slZMerge.h's DepthIsActive) over the background: with Solid the
 // one colour `background` (nothing is read from `out`), else the read-back
-// one already in `out`; `depth` gets their depth clamped to >= 0 and 1 (the cleared depth)
-// elsewhere, as the target stores it. Fixed-point depth
+// one already in `out`; `depth` gets their depth clamped to >= 0 and 1 (the
+// cleared depth) elsewhere, as the target stores it. Fixed-point depth
 // as OpenGL converts it, round(z (2^b - 1)): 24 bits as GL_UNSIGNED_INT_24_8
 // with stencil 0 (the cleared stencil) or, without stencil, as a normalized
 // 32-bit value that converts back to them exactly. Integer selects only: a
@@ -343,6 +343,7 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
   ostate->PopReadFramebufferBinding();
 
   // 2. The composite's covered pixels over it (MergeRow).
+  const std::uint32_t* solid = solidBackground ? &background : nullptr;
   for (int y = 0; y < h; ++y)
   {
     const std::size_t src = static_cast<std::size_t>(r.Y0 + y) * image.Width + r.X0;
@@ -350,7 +351,6 @@ bool vtkSortLastCompositeDrawer::vtkInternals::Upload(vtkOpenGLRenderWindow* win
     const float* z = image.Depth.data() + src;
     const unsigned char* c = image.Color.data() + 4 * src;
     unsigned char* oc = this->Color.data() + 4 * dst;
-    const std::uint32_t* solid = solidBackground ? &background : nullptr;
     switch (kind)
     {
       case DepthKind::D24S8:
