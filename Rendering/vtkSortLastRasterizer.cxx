@@ -74,6 +74,18 @@ struct Converted
   std::vector<std::uint8_t> ColorTable;
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
   std::vector<double> ChunkBounds; // sortlast::RasterMesh::ChunkBounds, with the conversion
+
+  // A mesh of this conversion's points and triangles (nothing else set).
+  sortlast::RasterMesh Geometry() const
+  {
+    sortlast::RasterMesh m;
+    m.PointsFloat = this->PointsFloat;
+    m.PointsDouble = this->PointsDouble;
+    m.NumberOfPoints = this->NumberOfPoints;
+    m.Triangles = this->Triangles.data();
+    m.NumberOfTriangles = this->Triangles.size() / 3;
+    return m;
+  }
 };
 
 template <typename T>
@@ -267,15 +279,7 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
   const vtkIdType npolys = pd->GetNumberOfPolys();
   AppendCellArray(pd->GetPolys(), false, nverts + nlines, c);
   AppendCellArray(pd->GetStrips(), true, nverts + nlines + npolys, c);
-  {
-    sortlast::RasterMesh tm;
-    tm.PointsFloat = c.PointsFloat;
-    tm.PointsDouble = c.PointsDouble;
-    tm.NumberOfPoints = c.NumberOfPoints;
-    tm.Triangles = c.Triangles.data();
-    tm.NumberOfTriangles = c.Triangles.size() / 3;
-    sortlast::ComputeChunkBounds(tm, c.ChunkBounds);
-  }
+  sortlast::ComputeChunkBounds(c.Geometry(), c.ChunkBounds);
 
   // Colours through the mapper (its LUT, scalar mode, colour mode).
   bool cellColors = false;
@@ -617,12 +621,7 @@ bool vtkSortLastRasterizer::BuildScene(
       {
         continue;
       }
-      sortlast::RasterMesh m;
-      m.PointsFloat = c.PointsFloat;
-      m.PointsDouble = c.PointsDouble;
-      m.NumberOfPoints = c.NumberOfPoints;
-      m.Triangles = c.Triangles.data();
-      m.NumberOfTriangles = c.Triangles.size() / 3;
+      sortlast::RasterMesh m = c.Geometry();
       m.Normals = c.Normals;
       m.Colors = c.Colors;
       if (!c.ColorCoordinates.empty() && c.ColorCoordinates.size() == c.NumberOfPoints)
