@@ -18,6 +18,7 @@ Every child runs in its own process group, which is killed on exit.
 
 import argparse
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -76,27 +77,36 @@ class Children:
                 p.wait()
 
 
-def free_display():
-    for n in range(200, 400):
-        if not os.path.exists("/tmp/.X%d-lock" % n) and not os.path.exists(
-                "/tmp/.X11-unix/X%d" % n):
-            return n
-    raise RuntimeError("no free X display number in :200-:399")
-
-
 def start_xvfb(children):
-    for _attempt in range(5):
-        n = free_display()
-        p = children.start(["Xvfb", ":%d" % n, "-screen", "0", "1920x1200x24", "-nolisten", "tcp",
-                            "-noreset"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        sock = "/tmp/.X11-unix/X%d" % n
-        for _ in range(100):
-            if os.path.exists(sock):
-                return ":%d" % n
-            if p.poll() is not None:
-                break  # lost a race for that display number; try the next one
-            time.sleep(0.05)
-    raise RuntimeError("Xvfb did not start")
+    """Start Xvfb on a display number it picks itself (-displayfd) and return
+    ":N" once it accepts connections. Xvfb takes the number under its own lock
+    file, so two tests starting at once cannot end up sharing one server (with
+    a number chosen here first, the loser of that race saw the winner's socket,
+    went on with the winner's server and lost its X connection when the
+    winner's test ended)."""
+    r, w = os.pipe()
+    try:
+        p = children.start(["Xvfb", "-displayfd", str(w), "-screen", "0", "1920x1200x24",
+                            "-nolisten", "tcp", "-noreset"], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, pass_fds=(w,))
+    finally:
+        os.close(w)
+    try:
+        data = b""
+        deadline = time.time() + 30
+        while not data.endswith(b"\n") and time.time() < deadline:
+            ready, _, _ = select.select([r], [], [], max(0.0, deadline - time.time()))
+            if not ready:
+                break
+            chunk = os.read(r, 16)
+            if not chunk:
+                break  # Xvfb exited without a display
+            data += chunk
+    finally:
+        os.close(r)
+    if not data.strip().isdigit() or p.poll() is not None:
+        raise RuntimeError("Xvfb did not start (it reported %r)" % data)
+    return ":%d" % int(data)
 
 
 def free_port():
