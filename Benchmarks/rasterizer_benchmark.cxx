@@ -5,6 +5,11 @@
 // object.
 //
 //   rasterizer_benchmark --scene molecules|isosurface --threads N [--frames F] [--size S] [--split 0|1|2]
+//     [--dump-scene FILE]
+// --dump-scene: also writes the scene vtkSortLastRasterizer::BuildScene reads
+// (points, normals, colours, triangles, chunk bounds, camera, lights) to FILE,
+// which rasterizer_core_bench replays without VTK (its "file:FILE" scene):
+// the same frame for profiling the core alone.
 //
 // molecules: the demo scene's atoms (sortlast::GenerateDemoAtoms, 2232 atoms,
 //   seed 1, packing 0.3) as UV spheres of 224 triangles (vtkSphereSource's
@@ -14,6 +19,7 @@
 #include "vtkSortLastRasterizer.h"
 
 #include "slDemoScene.h"
+#include "slRasterScene.h"
 
 #include "vtkActor.h"
 #include "vtkCamera.h"
@@ -39,6 +45,7 @@
 #include <cstdlib>
 #include <string>
 #include <time.h>
+#include <type_traits>
 #include <vector>
 
 namespace
@@ -185,12 +192,55 @@ vtkSmartPointer<vtkPolyData> Isosurface(int n)
   pd->ShallowCopy(fe->GetOutput());
   return pd;
 }
+// The scene file rasterizer_core_bench reads (same machine, same build:
+// plain structs written as they are in memory).
+template <typename T>
+void Put(std::FILE* f, const T* p, std::size_t n)
+{
+  static_assert(std::is_trivially_copyable<T>::value, "plain data only");
+  std::fwrite(p, sizeof(T), n, f);
+}
+bool DumpScene(const sortlast::RasterScene& s, const char* path)
+{
+  std::FILE* f = std::fopen(path, "wb");
+  if (!f)
+  {
+    return false;
+  }
+  const std::uint64_t head[5] = { 0x31534352534c53ull, std::uint64_t(s.Width), std::uint64_t(s.Height),
+    s.Lights.size(), s.Meshes.size() }; // "SLSRCS1"
+  Put(f, head, 5);
+  Put(f, &s.Camera, 1);
+  Put(f, s.Lights.data(), s.Lights.size());
+  for (const sortlast::RasterMesh& m : s.Meshes)
+  {
+    const std::size_t nc = m.ChunkBounds
+      ? (m.NumberOfTriangles + sortlast::RasterChunkTriangles - 1) / sortlast::RasterChunkTriangles
+      : 0;
+    const std::uint64_t mh[7] = { m.NumberOfPoints, m.NumberOfTriangles, m.PointsDouble ? 1u : 0u,
+      m.Normals ? 1u : 0u, m.Colors ? 1u : 0u, nc, 0 };
+    Put(f, mh, 7);
+    Put(f, &m, 1); // the flags, matrix, material, bounds (the pointers are rewritten on reading)
+    if (m.PointsDouble)
+      Put(f, m.PointsDouble, 3 * m.NumberOfPoints);
+    else
+      Put(f, m.PointsFloat, 3 * m.NumberOfPoints);
+    Put(f, m.Triangles, 3 * m.NumberOfTriangles);
+    if (m.Normals)
+      Put(f, m.Normals, 3 * m.NumberOfPoints);
+    if (m.Colors)
+      Put(f, m.Colors, 4 * m.NumberOfPoints);
+    Put(f, m.ChunkBounds, 6 * nc);
+  }
+  return std::fclose(f) == 0;
+}
 } // namespace
 
 int main(int argc, char* argv[])
 {
   std::string scene = "molecules";
   int threads = 1, frames = 10, size = 1024, grid = 220, split = 0;
+  std::string dump;
   for (int i = 1; i + 1 < argc; i += 2)
   {
     const std::string a = argv[i];
@@ -206,6 +256,8 @@ int main(int argc, char* argv[])
       grid = std::atoi(argv[i + 1]);
     else if (a == "--split") // 0 auto (default), 1 ranges, 2 bands: for A/B runs
       split = std::atoi(argv[i + 1]);
+    else if (a == "--dump-scene")
+      dump = argv[i + 1];
   }
   const auto tb = Clock::now();
   vtkSmartPointer<vtkPolyData> pd = scene == "isosurface" ? Isosurface(grid) : Molecules();
@@ -261,6 +313,15 @@ int main(int argc, char* argv[])
   t0 = Clock::now();
   r->Render(ren, size, size, im);
   const double oursFirst = Ms(t0, Clock::now());
+  if (!dump.empty())
+  {
+    sortlast::RasterScene sc;
+    if (!r->BuildScene(ren, size, size, sc) || !DumpScene(sc, dump.c_str()))
+    {
+      std::fprintf(stderr, "cannot write the scene to %s\n", dump.c_str());
+      return 1;
+    }
+  }
   struct Frame
   {
     double Total, Convert, Transform, Shade, Setup, Raster;

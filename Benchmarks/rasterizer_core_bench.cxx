@@ -5,7 +5,10 @@
 // llvmpipe anchor is Benchmarks/rasterizer_benchmark.sh. Not built by CMake:
 //   c++ -O3 -std=c++17 -IRendering/Core -IFilters/Core -IRendering/Core/Testing \
 //     Benchmarks/rasterizer_core_bench.cxx <build>/lib/libSortLast{Rendering,Filters}Core.a -lpthread
-//   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus] [zoom, 1.2]
+//   rasterizer_core_bench [threads] [frames] [shading 0|1|2 or -1] [molecules|torus|file:FILE] [zoom, 1.2]
+// file:FILE replays a scene rasterizer_benchmark --dump-scene FILE wrote (the
+// VTK benchmark's exact frame: its meshes, camera and lights; zoom ignored).
+// SORTLAST_ORDER=1|2|3 forces Forward / Reverse / Sorted (default Auto).
 #include "slDemoScene.h"
 #include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
@@ -19,10 +22,66 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 using namespace sortlast;
+
+namespace
+{
+// rasterizer_benchmark's DumpScene format.
+struct LoadedScene
+{
+  RasterScene Scene;
+  std::vector<std::vector<char>> Store;
+  template <typename T>
+  const T* Get(std::FILE* f, std::size_t n)
+  {
+    this->Store.emplace_back(n * sizeof(T) + 1);
+    if (std::fread(this->Store.back().data(), sizeof(T), n, f) != n)
+      throw std::runtime_error("short scene file");
+    return reinterpret_cast<const T*>(this->Store.back().data());
+  }
+  explicit LoadedScene(const char* path)
+  {
+    std::FILE* f = std::fopen(path, "rb");
+    if (!f)
+      throw std::runtime_error(std::string("cannot open ") + path);
+    const std::uint64_t* head = this->Get<std::uint64_t>(f, 5);
+    if (head[0] != 0x31534352534c53ull)
+      throw std::runtime_error("not a scene file");
+    this->Scene.Width = int(head[1]);
+    this->Scene.Height = int(head[2]);
+    const std::size_t nl = head[3], nm = head[4];
+    this->Scene.Camera = *this->Get<RasterCamera>(f, 1);
+    const RasterLight* l = this->Get<RasterLight>(f, nl);
+    this->Scene.Lights.assign(l, l + nl);
+    for (std::size_t i = 0; i < nm; ++i)
+    {
+      const std::uint64_t* mh = this->Get<std::uint64_t>(f, 7);
+      RasterMesh m = *this->Get<RasterMesh>(f, 1);
+      const std::size_t np = mh[0], nt = mh[1], nc = mh[5];
+      m.PointsFloat = nullptr;
+      m.PointsDouble = nullptr;
+      if (mh[2])
+        m.PointsDouble = this->Get<double>(f, 3 * np);
+      else
+        m.PointsFloat = this->Get<float>(f, 3 * np);
+      m.Triangles = this->Get<std::uint32_t>(f, 3 * nt);
+      m.Normals = mh[3] ? this->Get<float>(f, 3 * np) : nullptr;
+      m.Colors = mh[4] ? this->Get<std::uint8_t>(f, 4 * np) : nullptr;
+      m.ChunkBounds = nc ? this->Get<double>(f, 6 * nc) : nullptr;
+      m.ColorCoordinates = nullptr;
+      m.ColorTable = nullptr;
+      m.ColorTableSize = 0;
+      this->Scene.Meshes.push_back(m);
+    }
+    std::fclose(f);
+  }
+};
+} // namespace
 
 int main(int argc, char** argv)
 {
@@ -113,6 +172,9 @@ int main(int argc, char** argv)
         T.insert(T.end(), { a, b, d, a, d, c });
       }
   }
+  std::unique_ptr<LoadedScene> loaded;
+  if (argc > 4 && std::string(argv[4]).compare(0, 5, "file:") == 0)
+    loaded.reset(new LoadedScene(argv[4] + 5));
   RasterScene scene;
   scene.Width = scene.Height = 1024;
   RasterMesh m;
@@ -163,7 +225,16 @@ int main(int argc, char** argv)
   Pm[11] = -2 * f * n / (f - n);
   Pm[14] = -1;
   scene.Lights.push_back(RasterLight());
-  std::printf("%zu triangles, %zu points\n", T.size() / 3, P.size() / 3);
+  if (loaded)
+    scene = loaded->Scene;
+  std::size_t ntri = 0, npts = 0;
+  for (const RasterMesh& mm : scene.Meshes)
+  {
+    ntri += mm.NumberOfTriangles;
+    npts += mm.NumberOfPoints;
+  }
+  std::printf("%zu triangles, %zu points\n", ntri, npts);
+  const int W = scene.Width, H = scene.Height;
   const int only = argc > 3 ? std::atoi(argv[3]) : -1; // one shading mode only
   for (RasterShading sh : { RasterShading::Flat, RasterShading::Gouraud, RasterShading::Phong })
   {
@@ -175,9 +246,12 @@ int main(int argc, char** argv)
     o.Shading = sh;
     if (const char* split = std::getenv("SORTLAST_SPLIT")) // 1 ranges, 2 bands (default: auto)
       o.ThreadSplit = static_cast<RasterOptions::Split>(std::atoi(split));
+    if (const char* order = std::getenv("SORTLAST_ORDER")) // 1 forward, 2 reverse, 3 sorted (default: auto)
+      o.DrawOrder = static_cast<RasterOptions::Order>(std::atoi(order));
     ImageRGBAZ im;
     RasterStats best;
     double bestCpu = 0; // process CPU time of the frame (less sensitive to a loaded machine)
+    std::vector<double> cpus;
     best.TotalMs = 1e30;
     for (int fr = 0; fr < frames; ++fr)
     {
@@ -188,6 +262,7 @@ int main(int argc, char** argv)
       clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
       const double cpu = (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6;
       bestCpu = fr == 0 ? cpu : std::min(bestCpu, cpu);
+      cpus.push_back(cpu);
       if (fr == 0)
         best = s;
       // each stage's minimum over the frames (the machine is shared)
@@ -242,18 +317,20 @@ int main(int argc, char** argv)
       if (diff)
         std::printf("SIMD level %d differs from the default in %zu pixels, first (%zu, %zu): "
                     "rgba %08x vs %08x depth %.9g vs %.9g\n",
-          int(level), diff, first % 1024, first / 1024, *reinterpret_cast<const unsigned*>(&im.Color[4 * first]),
+          int(level), diff, first % W, first / W, *reinterpret_cast<const unsigned*>(&im.Color[4 * first]),
           *reinterpret_cast<const unsigned*>(&other.Color[4 * first]), im.Depth[first], other.Depth[first]);
     }
-    std::vector<std::uint32_t> cnt(1024 * 1024, 0);
+    std::vector<std::uint32_t> cnt(std::size_t(W) * H, 0);
     o.CoverageCounter = cnt.data();
     rz.Render(scene, o, im);
     double frags = 0;
     for (auto v : cnt)
       frags += v;
-    std::printf("shading %d threads %d: cpu %.2f total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
+    std::sort(cpus.begin(), cpus.end());
+    std::printf("shading %d threads %d: cpu %.2f (median %.2f) %s%s, ties %zu; total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
                 "rasterized %zu (hidden %zu) empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
-      int(sh), threads, bestCpu, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
+      int(sh), threads, bestCpu, cpus[cpus.size() / 2], best.Sorted ? "sorted" : (best.Reversed ? "reverse" : "forward"),
+      best.SortFallback ? " (fallback)" : "", best.TiePixels, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
       best.TrianglesRasterized, best.TrianglesHidden, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
       im.CountActivePixels());
   }
