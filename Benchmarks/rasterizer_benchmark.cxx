@@ -4,7 +4,7 @@
 // lights) at size x size, side by side in this process. Prints one JSON
 // object.
 //
-//   rasterizer_benchmark --scene molecules|isosurface --threads N [--frames F] [--size S] [--split 0|1|2]
+//   rasterizer_benchmark --scene molecules|isosurface|wavelet --threads N [--frames F] [--size S] [--split 0|1|2]
 //     [--dump-scene FILE]
 // --dump-scene: also writes the scene vtkSortLastRasterizer::BuildScene reads
 // (points, normals, colours, triangles, chunk bounds, camera, lights) to FILE,
@@ -14,6 +14,9 @@
 // molecules: the demo scene's atoms (sortlast::GenerateDemoAtoms, 2232 atoms,
 //   seed 1, packing 0.3) as UV spheres of 224 triangles (vtkSphereSource's
 //   16 x 9 layout) with per-point RGB element colours: ~500,000 triangles.
+// wavelet: the view benchmark's isosurface (vtkContourFilter of the
+//   Wavelet source, extent +-100, at 157, normals: ~680,000 triangles), seen
+//   as ParaView's default camera sees it (down -z); not in the .sh run.
 // isosurface: vtkFlyingEdges3D (with normals) of sin(6 pi x)+... (x in [0,1]) on an
 //   N^3 grid (N = 220, 6 periods per axis: ~2M triangles), one colour.
 #include "vtkSortLastRasterizer.h"
@@ -24,6 +27,7 @@
 #include "vtkActor.h"
 #include "vtkCamera.h"
 #include "vtkCellArray.h"
+#include "vtkContourFilter.h"
 #include "vtkFlyingEdges3D.h"
 #include "vtkFloatArray.h"
 #include "vtkImageData.h"
@@ -33,6 +37,7 @@
 #include "vtkPolyData.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProperty.h"
+#include "vtkRTAnalyticSource.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSphereSource.h"
@@ -260,7 +265,25 @@ int main(int argc, char* argv[])
       dump = argv[i + 1];
   }
   const auto tb = Clock::now();
-  vtkSmartPointer<vtkPolyData> pd = scene == "isosurface" ? Isosurface(grid) : Molecules();
+  vtkSmartPointer<vtkPolyData> pd;
+  if (scene == "wavelet")
+  {
+    vtkNew<vtkRTAnalyticSource> wav;
+    wav->SetWholeExtent(-100, 100, -100, 100, -100, 100);
+    vtkNew<vtkContourFilter> cf;
+    cf->SetInputConnection(wav->GetOutputPort());
+    cf->SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, "RTData");
+    cf->SetValue(0, 157.0);
+    cf->SetComputeNormals(1);
+    cf->SetComputeScalars(0);
+    cf->Update();
+    pd = vtkSmartPointer<vtkPolyData>::New();
+    pd->ShallowCopy(cf->GetOutput());
+  }
+  else
+  {
+    pd = scene == "isosurface" ? Isosurface(grid) : Molecules();
+  }
   const double buildMs = Ms(tb, Clock::now());
 
   vtkNew<vtkPolyDataMapper> mapper;
@@ -281,10 +304,10 @@ int main(int argc, char* argv[])
   win->SetMultiSamples(0);
   win->SetSize(size, size);
   win->AddRenderer(ren);
-  ren->GetActiveCamera()->SetPosition(1, 0.8, 1.6);
+  ren->GetActiveCamera()->SetPosition(scene == "wavelet" ? 0 : 1, scene == "wavelet" ? 0 : 0.8, 1.6);
   ren->GetActiveCamera()->SetFocalPoint(0, 0, 0);
   ren->ResetCamera();
-  ren->GetActiveCamera()->Zoom(scene == "isosurface" ? 1.1 : 1.2);
+  ren->GetActiveCamera()->Zoom(scene == "isosurface" ? 1.1 : (scene == "wavelet" ? 1.0 : 1.2));
   ren->ResetCameraClippingRange();
 
   // VTK + OpenGL: first frame (uploads) apart, then the steady state.

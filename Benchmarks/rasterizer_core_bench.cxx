@@ -9,6 +9,8 @@
 // file:FILE replays a scene rasterizer_benchmark --dump-scene FILE wrote (the
 // VTK benchmark's exact frame: its meshes, camera and lights; zoom ignored).
 // SORTLAST_ORDER=1|2|3 forces Forward / Reverse / Sorted (default Auto).
+// SORTLAST_AZIMUTH=deg turns the scene about the vertical axis through its
+// first mesh's centre (the view benchmark's camera turns likewise).
 #include "slDemoScene.h"
 #include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
@@ -227,6 +229,28 @@ int main(int argc, char** argv)
   scene.Lights.push_back(RasterLight());
   if (loaded)
     scene = loaded->Scene;
+  if (const char* az = std::getenv("SORTLAST_AZIMUTH"))
+  {
+    // every mesh turned by this many degrees about the vertical (y) axis
+    // through the centre of the first mesh's bounds (model matrix; other
+    // view angles of the same scene)
+    const double a = std::atof(az) * M_PI / 180, ca = std::cos(a), sa = std::sin(a);
+    const RasterMesh& m0 = scene.Meshes.at(0);
+    const double cx = 0.5 * (m0.Bounds[0] + m0.Bounds[1]), cz = 0.5 * (m0.Bounds[4] + m0.Bounds[5]);
+    const double R[16] = { ca, 0, sa, cx - ca * cx - sa * cz, 0, 1, 0, 0, -sa, 0, ca, cz + sa * cx - ca * cz, 0, 0, 0, 1 };
+    for (RasterMesh& mm : scene.Meshes)
+    {
+      double out[16];
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+        {
+          out[4 * i + j] = 0;
+          for (int k = 0; k < 4; ++k)
+            out[4 * i + j] += R[4 * i + k] * mm.Matrix[4 * k + j];
+        }
+      std::copy(out, out + 16, mm.Matrix);
+    }
+  }
   std::size_t ntri = 0, npts = 0;
   for (const RasterMesh& mm : scene.Meshes)
   {

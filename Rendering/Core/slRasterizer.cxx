@@ -1256,6 +1256,7 @@ struct Rasterizer::Internals
   void FinishReverse(int y0, int y1);
   bool ChooseReverse(std::size_t ntri) const;
   bool ChooseSorted(const RasterOptions& options) const;
+  double ChunkDepthSpread() const;
   double SortChunks();
   std::size_t FixTies(std::vector<std::uint32_t>& pixels);
   void MergeRows(int y0, int y1);
@@ -2136,6 +2137,60 @@ void Rasterizer::Internals::FinishReverse(int y0, int y1)
 
 // Auto: at most this rank correlation of submission and depth order to sort
 constexpr double RasterSortedMaxOrder = 0.5;
+// Auto: at most this ratio of the chunks' depth extents to the spread of
+// their depths to sort (ChunkDepthSpread)
+constexpr double RasterSortedMaxSpread = 1.0;
+
+double Rasterizer::Internals::ChunkDepthSpread() const
+{
+  // Whether the chunks' boxes can be put in depth order at all: the mean
+  // eye-depth extent of a chunk's box over the standard deviation of the
+  // boxes' centre depths, per mesh, chunk-weighted. Atoms in chain order:
+  // ~0.5 (each chunk a part of a sphere, the spheres spread through the
+  // molecule); a vtkContourFilter isosurface seen along its rows: ~30
+  // (every 64-triangle run of a row spans most of the depth), where sorting
+  // hides no more triangles than submission order (Wavelet contour, 677k
+  // triangles, 2 threads: 155k hidden in every order) and reading the
+  // chunks out of memory order costs 10-15 %.
+  const RasterScene& scene = *this->Scene;
+  double extents = 0, spreads = 0;
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    if (!mesh.ChunkBounds || this->Frames[m].Rejected || mesh.NumberOfTriangles <= RasterChunkTriangles)
+    {
+      continue;
+    }
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    const double* mv = this->Frames[m].ModelView + 8; // eye z row
+    const double ax = std::fabs(mv[0]), ay = std::fabs(mv[1]), az = std::fabs(mv[2]);
+    double e = 0, s1 = 0, s2 = 0, n = 0;
+    for (std::size_t c = 0; c < nc; ++c)
+    {
+      const double* b = mesh.ChunkBounds + 6 * c;
+      if (!(b[1] >= b[0] && b[3] >= b[2] && b[5] >= b[4])) // no point (or NaN)
+      {
+        continue;
+      }
+      const double d = mv[0] * (b[0] + b[1]) + mv[1] * (b[2] + b[3]) + mv[2] * (b[4] + b[5]); // 2 z
+      e += ax * (b[1] - b[0]) + ay * (b[3] - b[2]) + az * (b[5] - b[4]);
+      s1 += d;
+      s2 += d * d;
+      n += 1;
+    }
+    if (n > 0)
+    {
+      const double var = s2 / n - (s1 / n) * (s1 / n);
+      extents += e;
+      spreads += n * 0.5 * std::sqrt(std::max(0.0, var));
+    }
+  }
+  if (!(extents < std::numeric_limits<double>::infinity()))
+  {
+    return std::numeric_limits<double>::infinity(); // (NaN too)
+  }
+  return spreads > 0 ? extents / spreads : (extents > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+}
 
 bool Rasterizer::Internals::ChooseSorted(const RasterOptions& options) const
 {
@@ -2772,6 +2827,13 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   // unique nearest fragment, whatever the order; the kernels list the tied
   // pixels and FixTies draws them again in submission order (see below).
   I.Sorted = (splits == 1 || bands) && I.ChooseSorted(options);
+  if (I.Sorted && options.DrawOrder == RasterOptions::Order::Auto &&
+    !(I.ChunkDepthSpread() <= RasterSortedMaxSpread))
+  {
+    // chunks long in depth (isosurface rows seen along them): no depth
+    // order to find, only the memory order to lose
+    I.Sorted = false;
+  }
   if (I.Sorted)
   {
     // Auto sorts only a sequence far from depth order (molecules in chain

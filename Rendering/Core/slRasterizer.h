@@ -120,8 +120,11 @@ struct RasterOptions
   // pixel are drawn again in submission order (RasterStats::TiePixels; with
   // more than 256 such pixels per thread the whole frame, SortFallback).
   // Every mesh needs chunk bounds; not with triangle ranges (ThreadSplit),
-  // a CoverageCounter or Phong. Auto: Sorted when that holds and the
-  // submission order is far from depth order (rank correlation of chunk
+  // a CoverageCounter or Phong. Auto: Sorted when that holds, the chunks'
+  // boxes can be put in depth order (their mean depth extent at most the
+  // standard deviation of their centre depths: atoms ~0.5; not isosurface
+  // rows seen along them, ~30, which sorting would not hide more of) and
+  // the submission order is far from depth order (rank correlation of chunk
   // index and depth order at most 0.5: atoms in chain order, not isosurface
   // slabs), else Forward or Reverse as above.
   enum class Order : int

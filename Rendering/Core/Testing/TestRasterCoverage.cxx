@@ -1586,6 +1586,76 @@ void TestSortedOrder()
   }
 }
 
+// Order::Auto sorts chunks only when their boxes can be put in depth order:
+// the same shuffled scene (chunk index unrelated to depth: rank correlation
+// near 0) as compact blobs is drawn sorted, as needles along the view
+// direction (each chunk's depth extent several times the spread of the
+// chunks' depths: ChunkDepthSpread) in submission order; Sorted forced
+// still sorts them; every image equals Forward's.
+void TestSortedAutoSpread()
+{
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int w = 140, h = 110, chunks = 60;
+  for (bool needles : { false, true })
+  {
+    std::vector<double> pts;
+    std::vector<float> nrm;
+    std::vector<std::uint8_t> col;
+    std::vector<std::uint32_t> tri;
+    for (int c = 0; c < chunks; ++c)
+    {
+      // centre depths spread +-1 (blobs) or +-0.1 (needles) about the origin
+      const double cx = 1.1 * U(rng), cy = 0.8 * U(rng), cz = (needles ? 0.1 : 1.0) * U(rng);
+      for (int t = 0; t < 64; ++t)
+      {
+        // needles: 64 triangles along z, the chunk 3 long in depth; blobs:
+        // within 0.1 of the centre
+        const double tz = needles ? cz - 1.5 + 3.0 * t / 63 : cz;
+        const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
+        for (int k = 0; k < 3; ++k)
+        {
+          pts.insert(pts.end(), { cx + 0.1 * U(rng), cy + 0.1 * U(rng), tz + (needles ? 0.05 : 0.1) * U(rng) });
+          nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
+          col.insert(col.end(), { cr, cg, std::uint8_t(c), 255 });
+          tri.push_back(static_cast<std::uint32_t>(tri.size()));
+        }
+      }
+    }
+    const double eye[3] = { 0.0, 0.0, 4.5 }; // looking down -z, along the needles
+    RasterScene s = BlobScene(w, h, eye, pts, tri, nrm, col);
+    std::vector<double> cb;
+    ComputeChunkBounds(s.Meshes[0], cb);
+    s.Meshes[0].ChunkBounds = cb.data();
+    Rasterizer r;
+    RasterOptions o;
+    o.NumberOfThreads = 1;
+    o.DrawOrder = RasterOptions::Order::Forward;
+    ImageRGBAZ ref;
+    SL_CHECK(r.Render(s, o, ref));
+    int sortedAuto = 0, sortedForced = 0, renders = 0;
+    for (RasterSimd level : { RasterSimd::Scalar, RasterSimd::Best })
+    {
+      for (RasterOptions::Order order : { RasterOptions::Order::Auto, RasterOptions::Order::Sorted })
+      {
+        RasterOptions os = o;
+        os.Simd = level;
+        os.DrawOrder = order;
+        ImageRGBAZ im;
+        RasterStats st;
+        SL_CHECK(r.Render(s, os, im, &st));
+        SL_CHECK(DifferingPixels(im, ref) == 0);
+        ++renders;
+        (order == RasterOptions::Order::Auto ? sortedAuto : sortedForced) += st.Sorted || st.SortFallback;
+      }
+    }
+    std::printf("sorted order, auto, %s: %d renders; drawn sorted: %d of 2 auto, %d of 2 forced\n",
+      needles ? "needles along the view (chunks long in depth)" : "blobs", renders, sortedAuto, sortedForced);
+    SL_CHECK(sortedForced == 2);
+    SL_CHECK(sortedAuto == (needles ? 0 : 2));
+  }
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1602,5 +1672,6 @@ int main()
   TestInsideCanonical();
   TestChunkBands();
   TestSortedOrder();
+  TestSortedAutoSpread();
   return sortlast::test::Result();
 }
