@@ -101,10 +101,12 @@ public:
   /// image.Bounds (Core/slCompositor.h CompositeOptions::BoundedResult): a
   /// rectangle holding every active pixel, the composite bit for bit inside;
   /// outside, the background, in memory unless Bounds.OutsideImplied (rank 0's
-  /// own image had no bounds hint: its own inactive values stay there, depth
-  /// >= 1; image.FillOutsideBounds() writes the background). Saves rank 0 the
-  /// pass over its whole image that makes every inactive pixel the
-  /// background. A caller that reads the whole image must fill it first.
+  /// own image had a bounds hint of another clear colour: its own inactive
+  /// values stay there, depth >= 1; image.FillOutsideBounds() writes the
+  /// background). With a hint of the background it costs nothing; without
+  /// any hint rank 0 canonicalises as without this option and finds the
+  /// (exact) rectangle on the way. A caller that reads the whole image must
+  /// fill it first when OutsideImplied is set.
   /// Every rank must use the same setting in a given frame.
   vtkSetMacro(BoundedResult, bool);
   vtkGetMacro(BoundedResult, bool);

@@ -52,6 +52,9 @@ bool Compositor::Composite(
     this->OutsideCanonical = false;
     this->OwnCanonical = false;
     this->ImpliedOutside = false;
+    this->TrackOwnRect = false;
+    this->OwnActiveRect = PixelRect();
+    this->CanonicalSpans.clear();
     this->ReceivedRect = PixelRect();
     this->HintRect = PixelRect();
     const bool bounded = options.Sparse && options.BoundedResult;
@@ -74,17 +77,18 @@ bool Compositor::Composite(
       this->OwnCanonical = this->OutsideCanonical && b.InsideCanonical;
     }
     image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
-    // Rank 0's pixels outside its own active rectangle are inactive: the
-    // bounded result defines them as the background, so nothing of them is
-    // read again or canonicalised (the rectangle: the hint's, else one scan,
-    // made after the size check so that the other ranks start meanwhile).
+    // Rank 0's pixels outside its own active rectangle are inactive: with a
+    // hint (of another clear colour) the bounded result defines them as the
+    // background, so nothing of them is read again or canonicalised. Without
+    // any hint, rank 0 canonicalises as without BoundedResult and collects its
+    // rectangle on the way (TrackOwnRect): a separate scan for it, before the
+    // first receive, was measured to cost more than it saved.
     const bool ownRect = bounded && this->ImageValid && comm.Rank() == 0 && !this->OutsideCanonical;
     auto findOwnRect = [&] {
       if (!this->HintKnown)
       {
-        StageTimer t(this->Stats.LoadMs);
-        this->HintRect = ActiveRect(this->Depth, this->Width, this->Height);
-        this->HintKnown = true;
+        this->TrackOwnRect = true;
+        return;
       }
       this->OutsideCanonical = true;
       this->ImpliedOutside = true;
@@ -134,7 +138,8 @@ void Compositor::FinishBounds(ImageRGBAZ& image)
 {
   // Every active pixel of the composite is rank 0's own (inside HintRect) or
   // came in a sparse span (inside ReceivedRect).
-  const PixelRect f = UnionRect(this->HintRect, this->ReceivedRect);
+  const PixelRect f =
+    UnionRect(this->TrackOwnRect ? this->OwnActiveRect : this->HintRect, this->ReceivedRect);
   if (this->ImpliedOutside && !f.Empty())
   {
     // Inside HintRect the final merges canonicalised; the rest of the result
@@ -186,7 +191,17 @@ void Compositor::CanonicalizeOwn()
   StageTimer t(this->Stats.LoadMs);
   this->OwnCanonical = true;
   CanonicalizeRange(this->Color, this->Depth, this->Width, 0, this->N, this->Options->Background,
-    this->OutsideCanonical ? &this->HintRect : nullptr);
+    this->OutsideCanonical ? &this->HintRect : nullptr,
+    this->TrackOwnRect ? &this->OwnActiveRect : nullptr);
+}
+
+bool Compositor::MayFuseCanonical() const
+{
+  // The encode scans the whole image when no rectangle is known, else Rect,
+  // which holds HintRect: the region a MergeFinal canonicalises (everything,
+  // or HintRect when the outside is canonical).
+  return this->Options->Sparse && this->ImageValid && this->Comm->Rank() == 0 &&
+    !this->OwnCanonical && (!this->RectKnown || this->OutsideCanonical);
 }
 
 bool Compositor::AgreeOnSize()
@@ -427,9 +442,32 @@ bool Compositor::ReceiveSparseChunks(
   return true;
 }
 
-std::size_t Compositor::Encode(std::size_t begin, std::size_t end)
+std::size_t Compositor::Encode(std::size_t begin, std::size_t end, bool canonicalize)
 {
   StageTimer t(this->Stats.EncodeMs);
+  if (canonicalize)
+  {
+    // Rank 0 gives this span away and gets its composite back at the end
+    // (nothing merges into it meanwhile): canonicalise it now, while the
+    // encoder has each block in cache, instead of reading it all again in
+    // the gather's MergeFinal.
+    const PixelRect scan = this->RectKnown ? this->Rect : PixelRect{ 0, 0, this->Width, this->Height };
+    PixelRect exact;
+    const std::size_t bytes = EncodeSparseCanonicalize(this->Color, this->Depth, this->Width, begin,
+      end, scan, this->SendBuffer, this->RunsScratch, this->Options->Background, this->RowMap, &exact);
+    this->CanonicalSpans.push_back(begin);
+    this->CanonicalSpans.push_back(end);
+    if (this->TrackOwnRect)
+    {
+      this->OwnActiveRect = UnionRect(this->OwnActiveRect, exact);
+    }
+    if (!this->RectKnown && begin == 0 && end == this->N && !this->RowMap)
+    {
+      this->RectKnown = true;
+      this->Rect = exact;
+    }
+    return bytes;
+  }
   if (!this->RectKnown)
   {
     // No rectangle known: scan the whole span, in the same pass as the
@@ -462,10 +500,18 @@ bool Compositor::Decode(
   {
     mode = SparseDecode::Merge;
   }
+  for (std::size_t k = 0; mode == SparseDecode::MergeFinal && k < this->CanonicalSpans.size(); k += 2)
+  {
+    if (this->CanonicalSpans[k] <= begin && end <= this->CanonicalSpans[k + 1])
+    {
+      mode = SparseDecode::Merge;
+    }
+  }
   PixelRect r;
   const bool ok = DecodeSparse(data, bytes, this->Color, this->Depth, this->Width, begin, end,
     mode, this->Options->Background, &r, this->RowMap,
-    this->OutsideCanonical ? &this->HintRect : nullptr);
+    this->OutsideCanonical ? &this->HintRect : nullptr,
+    this->TrackOwnRect ? &this->OwnActiveRect : nullptr);
   if (ok && this->RectKnown)
   {
     this->Rect = UnionRect(this->Rect, r);
@@ -552,7 +598,7 @@ bool Compositor::ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::
   // = encode, exchange, decode chunk k, was tried: both ranks do the same
   // work at the same time, so it only adds hand-offs, and with more ranks
   // than cores each hand-off can cost a time slice: P = 4 got slower.)
-  const std::size_t bytes = this->Encode(sendBegin, sendEnd);
+  const std::size_t bytes = this->Encode(sendBegin, sendEnd, this->MayFuseCanonical());
   const std::size_t capacity = SparseBound(nk);
   if (this->ReceiveBuffer.size() < capacity / 8)
   {

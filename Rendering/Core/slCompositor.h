@@ -78,23 +78,25 @@ struct CompositeOptions
   /// Known, a rectangle holding every active pixel of the composite,
   /// ClearColor = Background, InsideCanonical true (inside, the arrays are
   /// the composite bit for bit), and OutsideImplied when rank 0's own image
-  /// had no hint with this background: outside, the pixels are the
+  /// had a hint of another clear colour: outside, the pixels are the
   /// background by definition and the arrays keep rank 0's own inactive
-  /// values (depth >= 1; ImageRGBAZ::FillOutsideBounds() makes them real).
-  /// Rank 0 then finds its own active rectangle (one depth pass outside it)
-  /// and canonicalises only inside the result's rectangle instead of reading
-  /// 8 bytes per pixel of its whole image. Measured (benchmark molecule,
-  /// no hint): rank 0's own work at one rank 2048^2 3.0 -> 2.5 ms, 1024^2
-  /// 0.29 -> 0.26 ms (the depth pass alone costs most of what the 8-byte
-  /// pass did); at P = 2 binary swap / direct send 2048^2 about 10% faster,
-  /// 1024^2 no change, pairwise / dynamic pairing SLOWER (+0.15 ms at 1024^2,
-  /// +0.4..0.9 ms at 2048^2: rank 0's scan comes before its first receive,
-  /// and the sender's own full scan is as long as rank 0's merges anyway).
+  /// values (depth >= 1; ImageRGBAZ::FillOutsideBounds() makes them real),
+  /// and rank 0 canonicalises only inside the result's rectangle.
   /// With a hint of this background on rank 0 (a renderer's) it costs
   /// nothing and the result is exact in memory: a consumer then scans only
-  /// the rectangle's rows for the active pixels. Every rank must use the same
-  /// setting in a given frame. An input image whose Bounds say
-  /// OutsideImplied is taken as having a hint whose outside is not canonical.
+  /// the rectangle's rows for the active pixels.
+  /// Without any hint on rank 0, the frame runs as without BoundedResult
+  /// (every inactive pixel canonicalised in memory, OutsideImplied false) and
+  /// the canonicalisation passes, which read each of rank 0's depths anyway,
+  /// collect the EXACT rectangle of the composite's active pixels on the way.
+  /// (Session 5 scanned rank 0's image for its rectangle first and
+  /// canonicalised only inside the result's: measured at P = 2, molecule
+  /// 1024^2, pairwise / dynamic pairing 0.63-0.70 ms against 0.55-0.60 now,
+  /// because the scan came before the first receive and the sender's encode
+  /// is as long as rank 0's merges anyway.)
+  /// Every rank must use the same setting in a given frame. An input image
+  /// whose Bounds say OutsideImplied is taken as having a hint whose outside
+  /// is not canonical.
   bool BoundedResult = false;
 };
 
@@ -211,8 +213,26 @@ protected:
   /// active rectangle and its pixels outside it count as the background
   /// (OutsideCanonical) by the result's definition, not in memory.
   bool ImpliedOutside = false;
+  /// BoundedResult on rank 0 without any hint: no separate scan for rank 0's
+  /// own rectangle; the frame runs as without BoundedResult (every inactive
+  /// pixel canonicalised in memory) and the canonicalisation passes, which
+  /// read each of rank 0's depths anyway, also collect the rectangle of the
+  /// active pixels they meet (OwnActiveRect). Measured faster than the scan
+  /// first (which delayed the first receive); see CompositeOptions.
+  bool TrackOwnRect = false;
+  PixelRect OwnActiveRect;
   /// Union of the rectangles of every sparse span this rank decoded.
   PixelRect ReceivedRect;
+  /// Rank 0, sparse: spans [CanonicalSpans[2k], CanonicalSpans[2k + 1]) (span
+  /// indices, with RowMap when set) made canonical while being encoded for a
+  /// partner (EncodeSparseCanonicalize): a later MergeFinal into them is a
+  /// Merge. Only spans no merge writes to before that MergeFinal (binary swap
+  /// and direct send: what rank 0 gives away, until the gather brings it back).
+  std::vector<std::size_t> CanonicalSpans;
+  /// Whether an encode by this rank now may canonicalise what it scans and
+  /// count the span as canonical (see CanonicalSpans): rank 0, and the scan
+  /// covers every pixel a MergeFinal would canonicalise.
+  bool MayFuseCanonical() const;
   /// Sparse spans only: when set, span indices are virtual (slSparseImage.h
   /// rowMap: virtual row v = real row RowMap[v]); null = real pixel indices.
   const std::int32_t* RowMap = nullptr;
@@ -225,7 +245,8 @@ protected:
 private:
   bool Decode(const void* data, std::size_t bytes, std::size_t begin, std::size_t end,
     SparseDecode mode);
-  std::size_t Encode(std::size_t begin, std::size_t end);
+  /// canonicalize: the encode also canonicalises (MayFuseCanonical()).
+  std::size_t Encode(std::size_t begin, std::size_t end, bool canonicalize = false);
   /// Sparse spans travel as one or more messages (chunks of whole rows,
   /// virtual ones with a row map; each a complete SparseHeader encoding of
   /// its own pixel count; the first and last chunks half as tall), so that

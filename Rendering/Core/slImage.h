@@ -45,7 +45,7 @@ struct ImageBounds
   /// (ClearColor, 1.0f) BY DEFINITION, whatever the arrays hold there
   /// (inactive values: depth >= 1, maybe another colour or depth). What the
   /// compositor returns with CompositeOptions::BoundedResult when rank 0's
-  /// own image had no hint. A consumer reads only inside the rectangle (the
+  /// own image had a hint of another clear colour. A consumer reads only inside the rectangle (the
   /// depths outside stay inactive, so an active-pixel scan is still right),
   /// or calls ImageRGBAZ::FillOutsideBounds() first.
   bool OutsideImplied = false;

@@ -365,6 +365,9 @@ struct OpaqueBuilder : RunTracker
   std::size_t NumberOfActive = 0;
   std::uint32_t AlphaAnd = 0xffffffffu;
   std::size_t BX0 = ~std::size_t(0), BY0 = ~std::size_t(0), BX1 = 0, BY1 = 0;
+  /// EncodeSparseCanonicalize: the background inactive pixels scanned become
+  /// (the image arrays are then the caller's writable ones).
+  const std::uint8_t* CanonBg = nullptr;
 
   void Active(const std::uint8_t* c, const float* z, std::size_t len)
   {
@@ -449,6 +452,13 @@ struct OpaqueBuilder : RunTracker
       // Active runs are emitted whole (one Active() call per run, not per
       // 64-pixel block): `open` is where the current active run began.
       const std::uint64_t valid = cnt == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << cnt) - 1;
+      if (this->CanonBg && (mask & valid) != valid)
+      {
+        // The block is in L1 now: its inactive pixels' colours are one more
+        // read of lines the next pass would otherwise fetch again.
+        CanonicalizeBackground(const_cast<std::uint8_t*>(c + 4 * base), const_cast<float*>(z + base),
+          cnt, this->CanonBg);
+      }
       std::size_t pos = 0;
       while (pos < cnt)
       {
@@ -613,9 +623,37 @@ void DriveSpan(B& b, const std::uint8_t* color, const float* depth, std::size_t 
   }
 }
 
+namespace
+{
+std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds,
+  const std::uint8_t* canonBg);
+}
+
 std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int width,
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
   std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds)
+{
+  return EncodeSparseImpl(
+    color, depth, width, begin, end, rect, out, scratchRuns, rowMap, bounds, nullptr);
+}
+
+std::size_t EncodeSparseCanonicalize(std::uint8_t* color, float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns, const std::uint8_t background[4],
+  const std::int32_t* rowMap, PixelRect* bounds)
+{
+  return EncodeSparseImpl(
+    color, depth, width, begin, end, rect, out, scratchRuns, rowMap, bounds, background);
+}
+
+namespace
+{
+std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap, PixelRect* bounds,
+  const std::uint8_t* canonBg)
 {
   const std::size_t n = end > begin ? end - begin : 0;
   // One spare word: room for the fast path's RGB staging (below).
@@ -634,6 +672,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
     unsigned char* bytesOut = reinterpret_cast<unsigned char*>(out.data() + 4);
     std::uint8_t* rgb = bytesOut + 4 * n;
     OpaqueBuilder ob{ { scratchRuns }, bytesOut, rgb };
+    ob.CanonBg = canonBg; // the general path below then reads canonical pixels (same keys when active)
     DriveSpan(ob, color, depth, w, begin, end, rect, rowMap);
     ob.Finish();
     const std::size_t pairs = scratchRuns.size() / 2;
@@ -769,6 +808,7 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   }
   return sizeof(SparseHeader) + 7 * A + 8 * pairs;
 }
+} // namespace
 
 namespace
 {
@@ -907,12 +947,39 @@ inline void ForSegments(const std::int32_t* rowMap, std::size_t w, std::size_t v
 }
 } // namespace
 
+void GrowActiveBounds(const float* depth, int width, std::size_t offset, std::size_t n,
+  PixelRect* bounds)
+{
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
+  std::size_t p = offset;
+  const std::size_t end = offset + n;
+  while (p < end)
+  {
+    const std::size_t rowStart = p - p % w;
+    const std::size_t segEnd = std::min(rowStart + w, end);
+    const std::size_t first = SkipInactive(depth, p, segEnd);
+    if (first < segEnd)
+    {
+      const std::size_t last = p + LastActiveEnd(depth + p, segEnd - p); // one past
+      const int y = static_cast<int>(rowStart / w);
+      const PixelRect r{ static_cast<int>(first - rowStart), y, static_cast<int>(last - rowStart), y + 1 };
+      *bounds = UnionRect(*bounds, r);
+    }
+    p = segEnd;
+  }
+}
+
 void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
-  std::size_t n, const std::uint8_t background[4], const PixelRect* rect)
+  std::size_t n, const std::uint8_t background[4], const PixelRect* rect, PixelRect* active)
 {
   if (!rect)
   {
     CanonicalizeBackground(color + 4 * offset, depth + offset, n, background);
+    if (active)
+    {
+      // The depths are in cache now: the second read costs no memory traffic.
+      GrowActiveBounds(depth, width, offset, n, active);
+    }
     return;
   }
   if (rect->Empty() || n == 0)
@@ -936,6 +1003,10 @@ void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t
     if (b > a)
     {
       CanonicalizeBackground(color + 4 * a, depth + a, b - a, background);
+      if (active)
+      {
+        GrowActiveBounds(depth, width, a, b - a, active);
+      }
     }
     p = segEnd;
   }
@@ -943,8 +1014,12 @@ void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t
 
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
   int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
-  PixelRect* rect, const std::int32_t* rowMap, const PixelRect* canonicalize)
+  PixelRect* rect, const std::int32_t* rowMap, const PixelRect* canonicalize, PixelRect* ownActive)
 {
+  if (mode != SparseDecode::MergeFinal)
+  {
+    ownActive = nullptr;
+  }
   const std::size_t pixels = end > begin ? end - begin : 0;
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
   if (bytes < sizeof(SparseHeader) || (mode != SparseDecode::Merge && !background))
@@ -974,6 +1049,10 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       else
       {
         MergeKeysIntoImage(color + 4 * r, depth + r, k, l, finalBg);
+        if (ownActive)
+        {
+          GrowActiveBounds(depth, width, r, l, ownActive); // the result's own: a superset, exact
+        }
       }
       k += l;
     });
@@ -1011,7 +1090,7 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
           }
           else
           {
-            CanonicalizeRange(color, depth, width, r, l, background, canonicalize);
+            CanonicalizeRange(color, depth, width, r, l, background, canonicalize, ownActive);
           }
         });
       }

@@ -87,6 +87,24 @@ std::size_t EncodeSparse(const std::uint8_t* color, const float* depth, int widt
   std::vector<std::uint32_t>& scratchRuns, const std::int32_t* rowMap = nullptr,
   PixelRect* bounds = nullptr);
 
+/// EncodeSparse, and in the same pass every inactive pixel it scans (those
+/// inside `rect`; the others it does not read) becomes canonical
+/// (slZMerge.h CanonicalizeBackground with `background`). The encoding's
+/// runs, active pixels, rectangle and size are those of EncodeSparse; only a
+/// Raw encoding (which carries every pixel's key) then carries the canonical
+/// keys of the inactive pixels. For a rank that later canonicalises the same
+/// pixels anyway (the root's MergeFinal of a span it sent away): one read of
+/// the span instead of two.
+std::size_t EncodeSparseCanonicalize(std::uint8_t* color, float* depth, int width,
+  std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
+  std::vector<std::uint32_t>& scratchRuns, const std::uint8_t background[4],
+  const std::int32_t* rowMap = nullptr, PixelRect* bounds = nullptr);
+
+/// Grows *bounds by the bounding rectangle of the active pixels among the
+/// real pixels [offset, offset + n) of an image `width` wide.
+void GrowActiveBounds(const float* depth, int width, std::size_t offset, std::size_t n,
+  PixelRect* bounds);
+
 /// Vector code the sparse kernels (EncodeSparse, DecodeSparse, ActiveRect)
 /// may use. Best: AVX2 versions where the CPU has AVX2 (checked at run time;
 /// the build itself assumes only SSE2), else SSE2. Portable: SSE2 / scalar
@@ -121,16 +139,22 @@ enum class SparseDecode
 /// partly written) if the data is malformed or its pixel count is not
 /// end - begin. With MergeFinal and `canonicalize`, only inactive
 /// destination pixels inside that rectangle are canonicalised (the caller
-/// knows the others already are).
+/// knows the others already are). With MergeFinal and `ownActive`, *ownActive
+/// grows by the rectangle of the destination's active pixels the
+/// canonicalisation meets (under the sender's inactive runs, inside
+/// `canonicalize` if given; all the span's pixels for a Raw encoding): with
+/// the sender's rectangle that bounds every active pixel of the result.
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
   int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
   PixelRect* rect = nullptr, const std::int32_t* rowMap = nullptr,
-  const PixelRect* canonicalize = nullptr);
+  const PixelRect* canonicalize = nullptr, PixelRect* ownActive = nullptr);
 
 /// CanonicalizeBackground (slZMerge.h) of the real pixels [offset, offset +
-/// n) of an image `width` wide, restricted to `rect` when it is given.
+/// n) of an image `width` wide, restricted to `rect` when it is given. With
+/// `active`, *active grows by the rectangle of the active pixels met.
 void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
-  std::size_t n, const std::uint8_t background[4], const PixelRect* rect);
+  std::size_t n, const std::uint8_t background[4], const PixelRect* rect,
+  PixelRect* active = nullptr);
 
 } // namespace sortlast
 

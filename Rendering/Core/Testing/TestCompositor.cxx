@@ -187,13 +187,29 @@ void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
       if (bounded)
       {
         // The result's bounds: known, the background, canonical inside; the
-        // outside implied exactly when rank 0 had no hint with this
-        // background (then the arrays there are its own inactive pixels:
-        // depth >= 1). Filled in, the image is the reference bit for bit.
+        // outside implied exactly when rank 0 had a hint of another clear
+        // colour (then the arrays there are its own inactive pixels: depth
+        // >= 1). Without any hint rank 0 canonicalises everything and finds
+        // the rectangle on the way: exact in memory, and the rectangle is the
+        // composite's exact active rectangle (brute force). Filled in, the
+        // image is the reference bit for bit.
         const ImageBounds& b = f.Result.Bounds;
-        const bool implied = hint == 0 || hint == 2 || hint == 4;
+        const bool implied = hint == 2 || hint == 4;
         SL_CHECK(b.Known && b.InsideCanonical && std::memcmp(b.ClearColor, bg, 4) == 0);
         SL_CHECK(b.OutsideImplied == implied);
+        if (hint == 0)
+        {
+          const PixelRect e = ActiveRect(c.Reference.Depth.data(), c.Reference.Width, c.Reference.Height);
+          const PixelRect got{ b.X0, b.Y0, b.X1, b.Y1 };
+          const bool exact = (e.Empty() && got.Empty()) ||
+            (got.X0 == e.X0 && got.Y0 == e.Y0 && got.X1 == e.X1 && got.Y1 == e.Y1);
+          SL_CHECK(exact);
+          if (!exact && failuresReported++ < 20)
+          {
+            std::printf("  case %s P=%d %s bounded: rect %d %d %d %d, exact %d %d %d %d\n", what, P,
+              CompositeAlgorithmName(a), got.X0, got.Y0, got.X1, got.Y1, e.X0, e.Y0, e.X1, e.Y1);
+          }
+        }
         bool outsideInactive = true;
         for (int y = 0; y < f.Result.Height; ++y)
         {
@@ -577,6 +593,111 @@ void TestSparseCodec()
 // decoded images, on images with long runs (the vector loops), negative and
 // tied depths, one translucent pixel deep inside a long opaque run (the
 // vector alpha test), runs crossing 64-pixel blocks, and every tail length.
+void TestFusedCanonicalEncode()
+{
+  // EncodeSparseCanonicalize against EncodeSparse + a brute-force
+  // canonicalisation: the same encoding (bytes, or size and rectangle for a
+  // Raw one, which carries the canonical keys of the inactive pixels), and
+  // afterwards every inactive pixel the encoder scanned (in the span, inside
+  // the rectangle) is (background, 1.0f), every other pixel untouched. Odd
+  // sizes (chunk and SIMD block boundaries), spans at random, whole-image and
+  // exact rectangles, with and without an interlacing row map. Also
+  // GrowActiveBounds against a brute-force rectangle.
+  std::mt19937 g(41);
+  std::vector<PixelKey> encA, encB;
+  std::vector<std::uint32_t> runs;
+  const std::uint8_t bg[4] = { 9, 8, 7, 6 };
+  const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 509, 503 }, { 37, 23 } };
+  int cases = 0;
+  for (const auto& wh : sizes)
+  {
+    const int w = wh[0], h = wh[1];
+    const std::size_t n = static_cast<std::size_t>(w) * h;
+    for (int density = 0; density <= 5; ++density)
+    {
+      SoA im = RandomImage(g, w, h, density);
+      if (density % 2 == 1)
+      {
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          im.C[4 * i + 3] = 255;
+        }
+      }
+      const PixelRect exact = ActiveRect(im.Z.data(), w, h);
+      for (int trial = 0; trial < 8; ++trial)
+      {
+        std::size_t b = g() % (n + 1), e = g() % (n + 1);
+        if (trial == 0)
+        {
+          b = 0;
+          e = n;
+        }
+        if (b > e)
+        {
+          std::swap(b, e);
+        }
+        const bool mapped = trial % 2 == 1 && h > 1;
+        const std::vector<std::int32_t> map = mapped ? InterlacedRowMap(h, 4) : std::vector<std::int32_t>();
+        const PixelRect rect = trial % 4 < 2 ? PixelRect{ 0, 0, w, h } : exact;
+        SoA x = im;
+        PixelRect ba, bb;
+        const std::size_t bytesA = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encA, runs,
+          mapped ? map.data() : nullptr, &ba);
+        const std::size_t bytesB = EncodeSparseCanonicalize(x.C.data(), x.Z.data(), w, b, e, rect,
+          encB, runs, bg, mapped ? map.data() : nullptr, &bb);
+        SL_CHECK(bytesA == bytesB);
+        SL_CHECK(ba.X0 == bb.X0 && ba.Y0 == bb.Y0 && ba.X1 == bb.X1 && ba.Y1 == bb.Y1);
+        SparseHeader ha;
+        std::memcpy(&ha, encA.data(), sizeof(ha));
+        if (ha.Format != SparseHeader::Raw && bytesA == bytesB)
+        {
+          SL_CHECK(std::memcmp(encA.data(), encB.data(), bytesA) == 0);
+        }
+        bool ok = true;
+        for (std::size_t v = b; v < e; ++v)
+        {
+          const std::size_t r = mapped ? static_cast<std::size_t>(map[v / w]) * w + v % w : v;
+          const int px = static_cast<int>(r % w), py = static_cast<int>(r / w);
+          const bool scanned = px >= rect.X0 && px < rect.X1 && py >= rect.Y0 && py < rect.Y1;
+          const bool inactive = !(im.Z[r] < 1.0f);
+          if (scanned && inactive)
+          {
+            ok = ok && x.Z[r] == 1.0f && std::memcmp(&x.C[4 * r], bg, 4) == 0;
+            x.Z[r] = im.Z[r]; // restored, for the untouched-elsewhere check below
+            std::memcpy(&x.C[4 * r], &im.C[4 * r], 4);
+          }
+        }
+        SL_CHECK(ok);
+        SL_CHECK(x == im);
+        ++cases;
+      }
+      // GrowActiveBounds over random real segments against brute force.
+      for (int trial = 0; trial < 4; ++trial)
+      {
+        std::size_t b = g() % (n + 1), e = g() % (n + 1);
+        if (b > e)
+        {
+          std::swap(b, e);
+        }
+        PixelRect got{ 3, 3, 3, 3 }; // empty to start with
+        GrowActiveBounds(im.Z.data(), w, b, e - b, &got);
+        PixelRect want;
+        for (std::size_t i = b; i < e; ++i)
+        {
+          if (im.Z[i] < 1.0f)
+          {
+            const int px = static_cast<int>(i % w), py = static_cast<int>(i / w);
+            want = UnionRect(want, PixelRect{ px, py, px + 1, py + 1 });
+          }
+        }
+        SL_CHECK((got.Empty() && want.Empty()) ||
+          (got.X0 == want.X0 && got.Y0 == want.Y0 && got.X1 == want.X1 && got.Y1 == want.Y1));
+      }
+    }
+  }
+  std::printf("TestFusedCanonicalEncode: %d encodes compared\n", cases);
+}
+
 void TestSimdLevels()
 {
   std::printf("TestSimdLevels: AVX2 kernels %s on this CPU\n",
@@ -1169,8 +1290,10 @@ int main(int argc, char* argv[])
   TestKernelsInPlace();
   SetSparseSimd(SparseSimd::Portable); // the fallback kernels, as a CPU without AVX2 runs them
   TestSparseCodec();
+  TestFusedCanonicalEncode();
   SetSparseSimd(SparseSimd::Best);
   TestSparseCodec();
+  TestFusedCanonicalEncode();
   TestSimdLevels();
   TestSizes();
   TestReuseAndSwitch();
