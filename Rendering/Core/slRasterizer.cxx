@@ -421,6 +421,13 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
       const __m512 d = LoadBlock<LW>(depth + i, W, cov);
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
+      if (!pass)
+      {
+        // most blocks of an overdrawn scene lose the depth test everywhere
+        // (molecules: 3 of 4): no stores at all (not even empty masked ones:
+        // VTK molecules frame 26.2 -> 25.4 ms CPU)
+        continue;
+      }
       StoreBlock<LW>(depth + i, W, pass, z);
       anyPass |= pass;
       if (!Less)
@@ -430,12 +437,6 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
           const int j = __builtin_ctz(m);
           args.Ties()->Add(i + static_cast<std::size_t>(j / LW) * W + (j % LW));
         }
-      }
-      if (!pass)
-      {
-        // most blocks of an overdrawn scene lose the depth test everywhere
-        // (molecules: 3 of 4): skip their colours
-        continue;
       }
       float* cp = reinterpret_cast<float*>(color + 4 * i);
       if (phongFrame)
@@ -910,7 +911,10 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
   _mm512_store_si512(b.Y0, by0);
   _mm512_store_si512(b.Y1, by1);
   _mm512_store_si512(b.MinY, c.Py0);
-  // depth plane (SetupDepthPlane) in double, 8 lanes at a time
+  // depth plane (SetupDepthPlane) in double, 8 lanes at a time (the float
+  // results kept in registers too: a 16-lane load of two 8-lane stores
+  // would wait for them to reach the cache)
+  __m256 zoF[2], dzdxF[2], dzdyF[2];
   for (int h = 0; h < 2; ++h)
   {
     auto lo = [h](__m512i v) SL_AVX512_BMI2 {
@@ -933,11 +937,17 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     const __m512d cxd = _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(lo(c.Px0), scale), half), X0);
     const __m512d cyd = _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(lo(c.Py0), scale), half), Y0);
     const __m512d zo = _mm512_add_pd(_mm512_add_pd(z0, _mm512_mul_pd(dzdx, cxd)), _mm512_mul_pd(dzdy, cyd));
-    _mm256_store_ps(b.ZOrigin + 8 * h, _mm512_cvtpd_ps(zo));
-    _mm256_store_ps(b.DzDx + 8 * h, _mm512_cvtpd_ps(_mm512_mul_pd(dzdx, scale)));
-    _mm256_store_ps(b.DzDy + 8 * h, _mm512_cvtpd_ps(_mm512_mul_pd(dzdy, scale)));
+    zoF[h] = _mm512_cvtpd_ps(zo);
+    dzdxF[h] = _mm512_cvtpd_ps(_mm512_mul_pd(dzdx, scale));
+    dzdyF[h] = _mm512_cvtpd_ps(_mm512_mul_pd(dzdy, scale));
+    _mm256_store_ps(b.ZOrigin + 8 * h, zoF[h]);
+    _mm256_store_ps(b.DzDx + 8 * h, dzdxF[h]);
+    _mm256_store_ps(b.DzDy + 8 * h, dzdyF[h]);
     _mm256_store_ps(b.InvA + 8 * h, _mm512_cvtpd_ps(ia));
   }
+  const __m512 zOrigin16 = _mm512_insertf32x8(_mm512_castps256_ps512(zoF[0]), zoF[1], 1);
+  const __m512 dzdx16 = _mm512_insertf32x8(_mm512_castps256_ps512(dzdxF[0]), dzdxF[1], 1);
+  const __m512 dzdy16 = _mm512_insertf32x8(_mm512_castps256_ps512(dzdyF[0]), dzdyF[1], 1);
   {
     // ZNear, a lower bound of every fragment's depth: the plane at a covered
     // pixel centre is a convex combination of the vertex depths; the float
@@ -948,9 +958,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     // like the fragments' depths; NaN gives 0 (never hidden).
     const __m512 zmin = _mm512_min_ps(z[0], _mm512_min_ps(z[1], z[2]));
     const __m512 absMask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
-    const __m512 m = _mm512_add_ps(_mm512_and_ps(_mm512_load_ps(b.ZOrigin), absMask),
+    const __m512 m = _mm512_add_ps(_mm512_and_ps(zOrigin16, absMask),
       _mm512_mul_ps(_mm512_set1_ps(64.0f),
-        _mm512_add_ps(_mm512_and_ps(_mm512_load_ps(b.DzDx), absMask), _mm512_and_ps(_mm512_load_ps(b.DzDy), absMask))));
+        _mm512_add_ps(_mm512_and_ps(dzdx16, absMask), _mm512_and_ps(dzdy16, absMask))));
     const __m512 zn = _mm512_sub_ps(zmin, _mm512_mul_ps(_mm512_add_ps(m, _mm512_set1_ps(4.0f)), _mm512_set1_ps(0x1p-20f)));
     const __m512 znc = _mm512_min_ps(_mm512_max_ps(zn, _mm512_setzero_ps()), _mm512_set1_ps(1.0f));
     _mm512_store_ps(b.ZNear, znc);
