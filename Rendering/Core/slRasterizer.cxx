@@ -1213,6 +1213,7 @@ struct Rasterizer::Internals
   // last, GL_LEQUAL; empty ChunkOrder: the mesh in submission order.
   bool Sorted = false;
   std::vector<std::vector<std::uint32_t>> ChunkOrder;
+  std::vector<std::uint64_t> SortScratch; // SortChunks' radix sort
   // Reverse and Sorted clear depth to 2: a fragment at exactly 1 is then no
   // tie with the clear (Sorted flags ties; GL_LESS must let it pass)
   bool ClearsTo2() const { return this->Reverse || this->Sorted; }
@@ -2277,11 +2278,20 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
     RasterMeshFrame cols = fr;
     std::copy(fr.ClipMatrix, fr.ClipMatrix + 4, cols.ClipMatrix + 4);
     const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    // (the tied pixels' rows, sorted: most chunks miss all of them, and
+    // their columns are then not needed)
+    const std::uint32_t rowMin = pixels.front() / static_cast<std::uint32_t>(W);
+    const std::uint32_t rowMax = pixels.back() / static_cast<std::uint32_t>(W);
     for (std::size_t c = 0; c < nc; ++c)
     {
       const double* b = mesh.ChunkBounds + 6 * c;
       int r0 = -1, r1 = H, c0 = -1, c1 = W;
-      const bool known = ChunkRows(fr, b, H, r0, r1) && ChunkRows(cols, b, W, c0, c1);
+      bool known = ChunkRows(fr, b, H, r0, r1);
+      if (known && (r1 < 0 || static_cast<std::uint32_t>(r1) < rowMin || r0 > static_cast<int>(rowMax)))
+      {
+        continue; // known rows, none of them tied
+      }
+      known = known && ChunkRows(cols, b, W, c0, c1);
       bool covers = !known;
       for (std::size_t k = 0; known && k < pixels.size() && !covers; ++k)
       {
@@ -2301,6 +2311,57 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
   this->RasterBandHeight = savedBand;
   return pixels.size();
 }
+
+namespace
+{
+// Sorts keys (high 32 bits a key, low 32 bits distinct and ascending in the
+// input) as std::sort would: LSD radix sort of the high 32 bits, 8 at a
+// time, stable, so equal keys stay in ascending low order.
+void RadixSortHigh(std::vector<std::uint64_t>& keys, std::vector<std::uint64_t>& scratch)
+{
+  const std::size_t n = keys.size();
+  if (n < 512)
+  {
+    std::sort(keys.begin(), keys.end());
+    return;
+  }
+  scratch.resize(n);
+  std::size_t count[4][256] = {};
+  for (const std::uint64_t k : keys)
+  {
+    for (int p = 0; p < 4; ++p)
+    {
+      ++count[p][(k >> (32 + 8 * p)) & 0xff];
+    }
+  }
+  std::uint64_t* from = keys.data();
+  std::uint64_t* to = scratch.data();
+  for (int p = 0; p < 4; ++p)
+  {
+    std::size_t* c = count[p];
+    if (c[(from[0] >> (32 + 8 * p)) & 0xff] == n)
+    {
+      continue; // every key has the same digit here
+    }
+    std::size_t sum = 0;
+    for (int d = 0; d < 256; ++d)
+    {
+      const std::size_t v = c[d];
+      c[d] = sum;
+      sum += v;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      to[c[(from[i] >> (32 + 8 * p)) & 0xff]++] = from[i];
+    }
+    std::swap(from, to);
+  }
+  if (from != keys.data())
+  {
+    std::copy(from, from + n, keys.data());
+  }
+}
+} // namespace
 
 double Rasterizer::Internals::SortChunks()
 {
@@ -2340,7 +2401,7 @@ double Rasterizer::Internals::SortChunks()
       u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
       keys[c] = (static_cast<std::uint64_t>(u) << 32) | static_cast<std::uint32_t>(c);
     }
-    std::sort(keys.begin(), keys.end());
+    RadixSortHigh(keys, this->SortScratch);
     order.resize(nc);
     double d2 = 0;
     for (std::size_t c = 0; c < nc; ++c)
