@@ -1591,14 +1591,16 @@ void TestSortedOrder()
 // near 0) as compact blobs is drawn sorted, as needles along the view
 // direction (each chunk's depth extent several times the spread of the
 // chunks' depths: ChunkDepthSpread) in submission order; Sorted forced
-// still sorts them; every image equals Forward's.
+// still sorts them; every image equals Forward's. (The blobs are 700
+// chunks: SortChunks' radix sort, from 512 chunks on, must lose none.)
 void TestSortedAutoSpread()
 {
   std::mt19937 rng(43);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  const int w = 140, h = 110, chunks = 60;
+  const int w = 140, h = 110;
   for (bool needles : { false, true })
   {
+    const int chunks = needles ? 60 : 700;
     std::vector<double> pts;
     std::vector<float> nrm;
     std::vector<std::uint8_t> col;
@@ -1615,7 +1617,8 @@ void TestSortedAutoSpread()
         const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
         for (int k = 0; k < 3; ++k)
         {
-          pts.insert(pts.end(), { cx + 0.1 * U(rng), cy + 0.1 * U(rng), tz + (needles ? 0.05 : 0.1) * U(rng) });
+          const double r = needles ? 0.1 : 0.04;
+          pts.insert(pts.end(), { cx + r * U(rng), cy + r * U(rng), tz + (needles ? 0.05 : r) * U(rng) });
           nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
           col.insert(col.end(), { cr, cg, std::uint8_t(c), 255 });
           tri.push_back(static_cast<std::uint32_t>(tri.size()));
