@@ -56,6 +56,8 @@ protected:
   /// only inactive pixels that are not canonical are rewritten, and only
   /// inside the hint rectangle when the outside is known canonical).
   SparseDecode GatherMode() const;
+  /// Yes (see Compositor): rank 0's first step is an encode, not a receive.
+  bool BoundedScansOwnRect() const override { return true; }
 
 private:
   std::vector<std::int32_t> Interlace;

@@ -54,6 +54,8 @@ bool Compositor::Composite(
     this->ImpliedOutside = false;
     this->TrackOwnRect = false;
     this->OwnActiveRect = PixelRect();
+    this->LazyRows = false;
+    this->LazyRect = PixelRect();
     this->CanonicalSpans.clear();
     this->ReceivedRect = PixelRect();
     this->HintRect = PixelRect();
@@ -77,18 +79,26 @@ bool Compositor::Composite(
       this->OwnCanonical = this->OutsideCanonical && b.InsideCanonical;
     }
     image.Bounds = ImageBounds(); // the image is merged into: the hint goes stale
-    // Rank 0's pixels outside its own active rectangle are inactive: with a
-    // hint (of another clear colour) the bounded result defines them as the
-    // background, so nothing of them is read again or canonicalised. Without
-    // any hint, rank 0 canonicalises as without BoundedResult and collects its
-    // rectangle on the way (TrackOwnRect): a separate scan for it, before the
-    // first receive, was measured to cost more than it saved.
+    // Rank 0's pixels outside its own active rectangle are inactive: the
+    // bounded result defines them as the background, so nothing of them is
+    // read again or canonicalised (the rectangle: the hint's, else, for the
+    // algorithms that want it (BoundedScansOwnRect), one scan made after the
+    // size check so that the other ranks start meanwhile). Without any hint,
+    // pairwise and dynamic pairing instead find the rectangle on the way
+    // (TrackOwnRect, LazyRows): there the scan came before the first receive
+    // and was measured to cost more than it saved.
     const bool ownRect = bounded && this->ImageValid && comm.Rank() == 0 && !this->OutsideCanonical;
     auto findOwnRect = [&] {
-      if (!this->HintKnown)
+      if (!this->HintKnown && !this->BoundedScansOwnRect())
       {
         this->TrackOwnRect = true;
         return;
+      }
+      if (!this->HintKnown)
+      {
+        StageTimer t(this->Stats.LoadMs);
+        this->HintRect = ActiveRect(this->Depth, this->Width, this->Height);
+        this->HintKnown = true;
       }
       this->OutsideCanonical = true;
       this->ImpliedOutside = true;
@@ -138,8 +148,15 @@ void Compositor::FinishBounds(ImageRGBAZ& image)
 {
   // Every active pixel of the composite is rank 0's own (inside HintRect) or
   // came in a sparse span (inside ReceivedRect).
-  const PixelRect f =
-    UnionRect(this->TrackOwnRect ? this->OwnActiveRect : this->HintRect, this->ReceivedRect);
+  const PixelRect f = UnionRect(
+    UnionRect(this->TrackOwnRect ? this->OwnActiveRect : this->HintRect, this->ReceivedRect),
+    this->LazyRect);
+  if (this->LazyRows && !f.Empty())
+  {
+    StageTimer t(this->Stats.MergeMs);
+    CanonicalizeOutsideExtents(this->Color, this->Depth, this->Width, f, this->Options->Background,
+      this->RowFirst.data(), this->RowLast.data());
+  }
   if (this->ImpliedOutside && !f.Empty())
   {
     // Inside HintRect the final merges canonicalised; the rest of the result
@@ -179,7 +196,7 @@ void Compositor::FinishBounds(ImageRGBAZ& image)
   b.Y1 = f.Y1;
   std::memcpy(b.ClearColor, this->Options->Background, 4);
   b.InsideCanonical = true;
-  b.OutsideImplied = this->ImpliedOutside;
+  b.OutsideImplied = this->ImpliedOutside || this->LazyRows;
 }
 
 void Compositor::CanonicalizeOwn()
@@ -507,11 +524,27 @@ bool Compositor::Decode(
       mode = SparseDecode::Merge;
     }
   }
+  const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
+  const bool lazy = this->TrackOwnRect && mode == SparseDecode::MergeFinal && !this->RowMap &&
+    begin % w == 0 && (end % w == 0 || end == this->N) && this->Width > 0;
   PixelRect r;
   const bool ok = DecodeSparse(data, bytes, this->Color, this->Depth, this->Width, begin, end,
-    mode, this->Options->Background, &r, this->RowMap,
+    lazy ? SparseDecode::Merge : mode, this->Options->Background, &r, this->RowMap,
     this->OutsideCanonical ? &this->HintRect : nullptr,
     this->TrackOwnRect ? &this->OwnActiveRect : nullptr);
+  if (ok && lazy)
+  {
+    // The rows are final now (a MergeFinal is the last merge into them).
+    if (!this->LazyRows)
+    {
+      this->LazyRows = true;
+      this->RowFirst.assign(static_cast<std::size_t>(this->Height), -1);
+      this->RowLast.assign(static_cast<std::size_t>(this->Height), -1);
+    }
+    CanonicalizeRowExtents(this->Color, this->Depth, this->Width, static_cast<int>(begin / w),
+      static_cast<int>((end + w - 1) / w), this->Options->Background, this->RowFirst.data(),
+      this->RowLast.data(), &this->LazyRect);
+  }
   if (ok && this->RectKnown)
   {
     this->Rect = UnionRect(this->Rect, r);

@@ -85,15 +85,20 @@ struct CompositeOptions
   /// With a hint of this background on rank 0 (a renderer's) it costs
   /// nothing and the result is exact in memory: a consumer then scans only
   /// the rectangle's rows for the active pixels.
-  /// Without any hint on rank 0, the frame runs as without BoundedResult
-  /// (every inactive pixel canonicalised in memory, OutsideImplied false) and
-  /// the canonicalisation passes, which read each of rank 0's depths anyway,
-  /// collect the EXACT rectangle of the composite's active pixels on the way.
-  /// (Session 5 scanned rank 0's image for its rectangle first and
-  /// canonicalised only inside the result's: measured at P = 2, molecule
-  /// 1024^2, pairwise / dynamic pairing 0.63-0.70 ms against 0.55-0.60 now,
-  /// because the scan came before the first receive and the sender's encode
-  /// is as long as rank 0's merges anyway.)
+  /// Without any hint on rank 0: binary swap and direct send scan rank 0's
+  /// image for its rectangle first (depth only) and canonicalise only inside
+  /// the result's (OutsideImplied). Pairwise and dynamic pairing do not scan
+  /// first (it came before the first receive: session 5 measured it slower
+  /// than plain sparse there); rank 0's final receive is merged, then per row
+  /// only the pixels between the first and the last active one are
+  /// canonicalised, and at the end what of the result's rectangle lies
+  /// outside those extents (OutsideImplied; the rectangle is exact). Where a
+  /// MergeFinal is not of whole rows (or at P = 1, or after dynamic
+  /// pairing's up-front pass) rank 0 canonicalises as without BoundedResult
+  /// and collects the exact rectangle on the way (OutsideImplied false).
+  /// Measured (P = 2, molecule, pairwise, same mpirun, median ms): 2048^2
+  /// 3.49 against 4.10 for collecting the rectangle on the way and 4.52 for
+  /// the scan first; 1024^2 0.64 / 0.62 / 0.66.
   /// Every rank must use the same setting in a given frame. An input image
   /// whose Bounds say OutsideImplied is taken as having a hint whose outside
   /// is not canonical.
@@ -156,6 +161,11 @@ protected:
   /// that ranks start pairing before the last one arrives). Run() is then
   /// called even when ImageValid is false.
   virtual bool ChecksSizesItself() const { return false; }
+  /// BoundedResult, rank 0 without any hint: true to scan rank 0's image for
+  /// its rectangle before Run() (binary swap and direct send: rank 0 encodes
+  /// first anyway, and measured at 2048^2 the scan saves more than it costs:
+  /// 4.5 vs 5.1 ms), false to find it on the way (TrackOwnRect).
+  virtual bool BoundedScansOwnRect() const { return false; }
 
   // ---- shared helpers for Run() ----
   /// Collective over all ranks: true iff every rank has a valid image of the
@@ -221,6 +231,16 @@ protected:
   /// first (which delayed the first receive); see CompositeOptions.
   bool TrackOwnRect = false;
   PixelRect OwnActiveRect;
+  /// TrackOwnRect, a MergeFinal of whole rows without a row map (the final
+  /// receive of pairwise and dynamic pairing): decoded as a Merge, then per
+  /// row only the pixels between the first and the last active one are
+  /// canonicalised (slSparseImage.h CanonicalizeRowExtents, depth-only reads
+  /// outside them); FinishBounds canonicalises what of the result's rectangle
+  /// lies outside those extents, and the outside is implied (OutsideImplied).
+  /// RowFirst[y] < 0: row y not processed so. LazyRect: their active rectangle.
+  bool LazyRows = false;
+  PixelRect LazyRect;
+  std::vector<std::int32_t> RowFirst, RowLast;
   /// Union of the rectangles of every sparse span this rank decoded.
   PixelRect ReceivedRect;
   /// Rank 0, sparse: spans [CanonicalSpans[2k], CanonicalSpans[2k + 1]) (span

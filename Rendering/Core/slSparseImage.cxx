@@ -969,6 +969,55 @@ void GrowActiveBounds(const float* depth, int width, std::size_t offset, std::si
   }
 }
 
+void CanonicalizeRowExtents(std::uint8_t* color, float* depth, int width, int y0, int y1,
+  const std::uint8_t background[4], std::int32_t* first, std::int32_t* last, PixelRect* bounds)
+{
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 0);
+  for (int y = y0; y < y1; ++y)
+  {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    const float* z = depth + row;
+    const std::size_t f = SkipInactive(z, 0, w);
+    if (f == w)
+    {
+      first[y] = static_cast<std::int32_t>(w);
+      last[y] = 0;
+      continue;
+    }
+    const std::size_t l = LastActiveEnd(z, w);
+    CanonicalizeBackground(color + 4 * (row + f), depth + row + f, l - f, background);
+    first[y] = static_cast<std::int32_t>(f);
+    last[y] = static_cast<std::int32_t>(l);
+    *bounds = UnionRect(*bounds, PixelRect{ static_cast<int>(f), y, static_cast<int>(l), y + 1 });
+  }
+}
+
+void CanonicalizeOutsideExtents(std::uint8_t* color, float* depth, int width, const PixelRect& rect,
+  const std::uint8_t background[4], const std::int32_t* first, const std::int32_t* last)
+{
+  const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 0);
+  const int x0 = std::max(rect.X0, 0), x1 = std::min(rect.X1, width);
+  for (int y = std::max(rect.Y0, 0); y < rect.Y1 && x0 < x1; ++y)
+  {
+    if (first[y] < 0)
+    {
+      continue;
+    }
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    // [x0, min(first, x1)) and [max(last, x0), x1); one piece for a row without active pixels
+    const int a = std::min(std::max(first[y], x0), x1);
+    const int b = std::max(std::min(last[y], x1), a);
+    if (a > x0)
+    {
+      CanonicalizeBackground(color + 4 * (row + x0), depth + row + x0, static_cast<std::size_t>(a - x0), background);
+    }
+    if (x1 > b)
+    {
+      CanonicalizeBackground(color + 4 * (row + b), depth + row + b, static_cast<std::size_t>(x1 - b), background);
+    }
+  }
+}
+
 void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
   std::size_t n, const std::uint8_t background[4], const PixelRect* rect, PixelRect* active)
 {

@@ -105,6 +105,21 @@ std::size_t EncodeSparseCanonicalize(std::uint8_t* color, float* depth, int widt
 void GrowActiveBounds(const float* depth, int width, std::size_t offset, std::size_t n,
   PixelRect* bounds);
 
+/// Rows [y0, y1) of an image `width` wide, each: first[y] and last[y] = the
+/// first active pixel's x and the last one's x + 1 (width and 0 for a row
+/// without any), found with depth reads only from both ends; the pixels in
+/// between are canonicalised (CanonicalizeBackground); *bounds grows by the
+/// rows' active rectangle. The pixels outside [first, last) are inactive and
+/// left as they are: read 4 bytes each instead of 8.
+void CanonicalizeRowExtents(std::uint8_t* color, float* depth, int width, int y0, int y1,
+  const std::uint8_t background[4], std::int32_t* first, std::int32_t* last, PixelRect* bounds);
+
+/// The rest of CanonicalizeRowExtents' rows inside `rect`: per row y of rect
+/// with first[y] >= 0 (rows it processed), canonicalises rect's pixels
+/// outside [first[y], last[y]).
+void CanonicalizeOutsideExtents(std::uint8_t* color, float* depth, int width, const PixelRect& rect,
+  const std::uint8_t background[4], const std::int32_t* first, const std::int32_t* last);
+
 /// Vector code the sparse kernels (EncodeSparse, DecodeSparse, ActiveRect)
 /// may use. Best: AVX2 versions where the CPU has AVX2 (checked at run time;
 /// the build itself assumes only SSE2), else SSE2. Portable: SSE2 / scalar

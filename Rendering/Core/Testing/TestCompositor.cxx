@@ -162,6 +162,8 @@ std::vector<ImageRGBAZ> Hinted(const std::vector<ImageRGBAZ>& in, const std::uin
   return out;
 }
 
+int lazyBoundedFrames = 0; // CheckAll: bounded frames without a hint whose outside is implied
+
 void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
 {
   const int P = static_cast<int>(c.Inputs.size());
@@ -193,8 +195,15 @@ void CheckAll(const Case& c, const char* what, const std::uint8_t bg[4])
         // the rectangle on the way: exact in memory, and the rectangle is the
         // composite's exact active rectangle (brute force). Filled in, the
         // image is the reference bit for bit.
+        // Except: binary swap and direct send scan rank 0's rectangle first,
+        // and the final receive of pairwise / dynamic pairing (whole rows, no
+        // row map) canonicalises only between each row's first and last
+        // active pixel plus the rest of the rectangle: implied outside too
+        // (the latter counted, so that the path is shown to run).
         const ImageBounds& b = f.Result.Bounds;
-        const bool implied = hint == 2 || hint == 4;
+        const bool implied = hint == 2 || hint == 4 || (hint == 0 && b.OutsideImplied);
+        const bool scansFirst = a == CompositeAlgorithm::BinarySwap || a == CompositeAlgorithm::DirectSend;
+        lazyBoundedFrames += hint == 0 && b.OutsideImplied && !scansFirst ? 1 : 0;
         SL_CHECK(b.Known && b.InsideCanonical && std::memcmp(b.ClearColor, bg, 4) == 0);
         SL_CHECK(b.OutsideImplied == implied);
         if (hint == 0)
@@ -846,6 +855,10 @@ void TestSizes()
       SL_CHECK(f.Pending == 0);
     }
   }
+  // The row-extent path of BoundedResult ran (pairwise and dynamic pairing
+  // without a hint at P >= 2 with at least one row).
+  std::printf("TestSizes: %d bounded frames with the row-extent path\n", lazyBoundedFrames);
+  SL_CHECK(lazyBoundedFrames > 0);
 }
 
 void TestReuseAndSwitch()
