@@ -38,6 +38,7 @@ struct LoadedScene
 {
   RasterScene Scene;
   std::vector<std::vector<char>> Store;
+  std::vector<std::vector<double>> Chunks;
   template <typename T>
   const T* Get(std::FILE* f, std::size_t n)
   {
@@ -75,6 +76,13 @@ struct LoadedScene
       m.Normals = mh[3] ? this->Get<float>(f, 3 * np) : nullptr;
       m.Colors = mh[4] ? this->Get<std::uint8_t>(f, 4 * np) : nullptr;
       m.ChunkBounds = nc ? this->Get<double>(f, 6 * nc) : nullptr;
+      if (nc && nc != (nt + RasterChunkTriangles - 1) / RasterChunkTriangles)
+      {
+        // written with another chunk size: computed again, as the adapter does
+        this->Chunks.emplace_back();
+        ComputeChunkBounds(m, this->Chunks.back());
+        m.ChunkBounds = this->Chunks.back().data();
+      }
       m.ColorCoordinates = nullptr;
       m.ColorTable = nullptr;
       m.ColorTableSize = 0;

@@ -52,8 +52,10 @@ struct RasterMaterial
   double Opacity = 1.0;
 };
 
-// Triangles per chunk of RasterMesh::ChunkBounds.
-constexpr std::size_t RasterChunkTriangles = 64;
+// Triangles per chunk of RasterMesh::ChunkBounds. (32: Sorted frames of the
+// benchmark's molecules hide 348k triangles instead of 334k with 64 and
+// cost 12 % less CPU; 16 hides 350k but costs more per chunk.)
+constexpr std::size_t RasterChunkTriangles = 32;
 
 struct RasterMesh
 {

@@ -2159,7 +2159,7 @@ double Rasterizer::Internals::ChunkDepthSpread() const
   // boxes' centre depths, per mesh, chunk-weighted. Atoms in chain order:
   // ~0.5 (each chunk a part of a sphere, the spheres spread through the
   // molecule); a vtkContourFilter isosurface seen along its rows: ~30
-  // (every 64-triangle run of a row spans most of the depth), where sorting
+  // (every chunk, a run along a row, spans most of the depth), where sorting
   // hides no more triangles than submission order (Wavelet contour, 677k
   // triangles, 2 threads: 155k hidden in every order) and reading the
   // chunks out of memory order costs 10-15 %.

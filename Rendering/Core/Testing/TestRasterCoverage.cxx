@@ -1302,9 +1302,9 @@ void TestInsideCanonical()
   std::printf("InsideCanonical: %d renders, %d not canonical\n", cases, notCanonical);
 }
 
-// RasterMesh::ChunkBounds: with bands, a chunk of 256 triangles whose rows
-// all lie in one band is walked only by that band's thread. Blobs of 256
-// small triangles (one per chunk, some straddling band borders, some off
+// RasterMesh::ChunkBounds: with bands, a chunk (RasterChunkTriangles) whose
+// rows all lie in one band is walked only by that band's thread. Blobs of
+// 256 small triangles (several chunks each, some straddling band borders, some off
 // screen, across the near plane, with bad indices or NaN points, repeated
 // at equal depths for ties) under a perspective camera and a model matrix:
 // 2, 3 and 4 threads as bands with chunk bounds give the bytes, coverage
@@ -1486,7 +1486,7 @@ void TestSortedOrder()
     for (int bl = 0; bl < blobs; ++bl)
     {
       const double c[3] = { 1.2 * U(rng), U(rng), 1.5 * U(rng) }, r = 0.12 + 0.08 * U(rng);
-      // variant 1: blob 3's triangles again, 66 chunks later (all but the
+      // variant 1: blob 3's triangles again, 66 blobs later (all but the
       // last, see below); variant 2: every odd blob repeats the one before
       const bool repeat = (variant == 1 && bl == blobs - 1) || (variant == 2 && bl % 2 == 1);
       const std::size_t from = variant == 1 ? 3 : static_cast<std::size_t>(bl - 1);
