@@ -1734,6 +1734,17 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     // skipped (nothing of them in this band; the owner counts them)
     const std::size_t lo = b - mb, hi = e - mb, C = RasterChunkTriangles;
     const std::size_t c0 = lo / C, c1 = (hi - 1) / C;
+    std::size_t runB = 0, runE = 0; // a run of chunks not yet drawn (not sorted)
+    bool runOwn = false, haveRun = false;
+    auto flushRun = [&]() {
+      if (haveRun)
+      {
+        ownChunk = runOwn;
+        segment(runB, runE);
+        ownChunk = false;
+        haveRun = false;
+      }
+    };
     for (std::size_t k = 0; k <= c1 - c0; ++k)
     {
       const std::size_t c = sorted ? (*sorted)[c0 + k] : reverse ? c1 - k : c0 + k;
@@ -1777,10 +1788,30 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       {
         continue;
       }
-      ownChunk = owner == t;
-      segment(std::max(lo, c * C), std::min(hi, (c + 1) * C));
-      ownChunk = false;
+      const bool own = owner == t;
+      const std::size_t sb = std::max(lo, c * C), se = std::min(hi, (c + 1) * C);
+      if (sorted)
+      {
+        ownChunk = own;
+        segment(sb, se);
+        ownChunk = false;
+        continue;
+      }
+      // in memory order: neighbouring chunks this thread walks alike (its
+      // own, or every thread's) drawn as one segment (the same sequence;
+      // the 16-triangle batches may then cross chunk borders: same bytes)
+      if (haveRun && own == runOwn && (reverse ? se == runB : sb == runE))
+      {
+        (reverse ? runB : runE) = reverse ? sb : se;
+        continue;
+      }
+      flushRun();
+      runB = sb;
+      runE = se;
+      runOwn = own;
+      haveRun = true;
     }
+    flushRun();
   }
 }
 
