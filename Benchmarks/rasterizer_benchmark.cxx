@@ -414,7 +414,7 @@ int main(int argc, char* argv[])
   const double tris = static_cast<double>(r->GetNumberOfTriangles());
   const double points = static_cast<double>(pd->GetNumberOfPoints());
   std::printf("{\"scene\": \"%s\", \"threads\": %d, \"size\": %d, \"triangles\": %.0f, \"points\": %.0f, "
-              "\"rasterized\": %lld, \"hidden\": %lld, \"reversed\": %d, \"culled\": %lld, \"frames\": %d, \"build_ms\": %.1f, "
+              "\"rasterized\": %lld, \"hidden\": %lld, \"reversed\": %d, \"sorted\": %d, \"tie_pixels\": %lld, \"culled\": %lld, \"frames\": %d, \"build_ms\": %.1f, "
               "\"llvmpipe_first_ms\": %.2f, \"llvmpipe_ms\": %.2f, \"ours_first_ms\": %.2f, "
               "\"ours_ms\": %.2f, \"convert_ms\": %.3f, \"transform_ms\": %.3f, \"shade_ms\": %.3f, "
               "\"setup_ms\": %.3f, \"raster_ms\": %.3f, \"covered_px\": %zu, \"coverage_disagree_px\": "
@@ -423,6 +423,7 @@ int main(int argc, char* argv[])
     scene.c_str(), threads, size, tris, points,
     static_cast<long long>(r->GetNumberOfRasterizedTriangles()),
     static_cast<long long>(r->GetNumberOfHiddenTriangles()), r->GetDrawnInReverse() ? 1 : 0,
+    r->GetDrawnSorted() ? 1 : 0, static_cast<long long>(r->GetNumberOfTiePixels()),
     static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, buildMs, glFirst, Median(gl),
     oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree,
     modeMs[0], modeMs[2], Median(glCpu), Median(oursCpu));

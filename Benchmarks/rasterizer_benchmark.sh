@@ -90,7 +90,8 @@ L.append("")
 L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thread: stage ms x threads / triangles); "
          "hidden = triangles the early depth test (HiZ, 8x8 tiles) skipped whole, of the rasterized; "
          "order = the drawing order the rasterizer chose (reverse: last to first with GL_LESS, same image, "
-         "when the triangle sequence runs away from the camera):")
+         "when the triangle sequence runs away from the camera; sorted: 32-triangle chunks nearest first, "
+         "tied pixels drawn again in submission order, same image):")
 L.append("")
 L.append("| scene | threads | transform | shade | setup | raster | total | rasterized | hidden | order |")
 L.append("|---|---|---|---|---|---|---|---|---|---|")
@@ -99,7 +100,7 @@ for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['transform_ms'] * k:.1f} | {r['shade_ms'] * k:.1f} | "
              f"{r['setup_ms'] * k:.1f} | {r['raster_ms'] * k:.1f} | {r['ours_ms'] * k:.1f} | {r['rasterized']} | "
              f"{r.get('hidden', 0)} ({100.0 * r.get('hidden', 0) / max(1, r['rasterized']):.0f} %) | "
-             f"{'reverse' if r.get('reversed') else 'forward'} |")
+             f"{'sorted' if r.get('sorted') else ('reverse' if r.get('reversed') else 'forward')} |")
 L.append("")
 L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and raster; the setup "
          "column is the median of extra frames that run the setup once more alone (MeasureSetup), "
