@@ -1679,14 +1679,15 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           live = ClassifyAvx512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied);
         }
-        while (live)
+        // the lanes with something to do: set up here and to draw in this
+        // band (not hidden), or for the path below (the rest of the batch
+        // needs nothing more: no branch per hidden triangle)
+        for (std::uint32_t todo = (live & ~fast) | (live & fast & draw); todo;)
         {
-          const int j = reverse ? 31 - __builtin_clz(live) : __builtin_ctz(live);
-          live &= ~(1u << j);
+          const int j = reverse ? 31 - __builtin_clz(todo) : __builtin_ctz(todo);
+          todo &= ~(1u << j);
           if ((fast >> j) & 1u)
           {
-            if (!((draw >> j) & 1u))
-              continue;
             if (bt.Counter)
               less ? DrawBatch512<true, true>(setup, bt, j) : DrawBatch512<true, false>(setup, bt, j);
             else
