@@ -1749,23 +1749,41 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
     for (std::size_t k = 0; k <= c1 - c0; ++k)
     {
       const std::size_t c = sorted ? (*sorted)[c0 + k] : reverse ? c1 - k : c0 + k;
+      if (sorted && owners && (*owners)[c] >= 0 && (*owners)[c] != t)
+      {
+        continue; // another band's (and nothing to fetch for it)
+      }
       if (sorted)
       {
         // sorted chunks lie anywhere in memory: fetch ahead the indices of
         // the chunk after next, and the vertices near the first index of the
         // next (its indices fetched one chunk ago; a chunk's vertices are
-        // mostly within a few dozen of each other)
-        if (c0 + k + 2 <= c1)
+        // mostly within a few dozen of each other); with bands the next ones
+        // this thread walks (a few places on at most)
+        auto nextWalked = [&](std::size_t from) {
+          std::size_t n = from;
+          for (int s = 0; owners && s < 8 && n <= c1 - c0; ++s, ++n)
+          {
+            const int o = (*owners)[(*sorted)[c0 + n]];
+            if (o < 0 || o == t)
+            {
+              break;
+            }
+          }
+          return n;
+        };
+        const std::size_t n1 = nextWalked(k + 1), n2 = n1 <= c1 - c0 ? nextWalked(n1 + 1) : n1;
+        if (n2 <= c1 - c0)
         {
-          const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * C * (*sorted)[c0 + k + 2]);
-          for (int l = 0; l < 12; ++l)
+          const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * C * (*sorted)[c0 + n2]);
+          for (std::size_t l = 0; l < (12 * C + 63) / 64 + 1; ++l)
           {
             __builtin_prefetch(ip + 64 * l);
           }
         }
-        if (c0 + k + 1 <= c1)
+        if (n1 <= c1 - c0)
         {
-          const std::uint32_t v0 = mesh.Triangles[3 * C * (*sorted)[c0 + k + 1]];
+          const std::uint32_t v0 = mesh.Triangles[3 * C * (*sorted)[c0 + n1]];
           if (v0 < np)
           {
             const std::size_t v = vb + v0;
