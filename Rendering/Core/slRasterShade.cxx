@@ -169,6 +169,25 @@ SL_SHADE_TARGET inline __m512i Quantize(__m512 v) // PackColor's q()
   return _mm512_cvttps_epi32(_mm512_add_ps(_mm512_mul_ps(v, _mm512_set1_ps(255.0f)), _mm512_set1_ps(0.5f)));
 }
 
+// Sixteen xyz triples (48 floats, AoS) into registers of x, y and z: three
+// loads and two permutes per component instead of a 16-element gather
+// (several times slower on this CPU). Same values, same memory read.
+SL_SHADE_TARGET inline void LoadAos16(const float* p, __m512& x, __m512& y, __m512& z)
+{
+  const __m512 a = _mm512_loadu_ps(p), b = _mm512_loadu_ps(p + 16), c = _mm512_loadu_ps(p + 32);
+  // lane j of component k <- element 3 j + k: first from (a, b) (elements
+  // 0-31), then the lanes past 31 from c
+  x = _mm512_permutex2var_ps(
+    _mm512_permutex2var_ps(a, _mm512_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 0, 0, 0, 0, 0), b),
+    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 17, 20, 23, 26, 29), c);
+  y = _mm512_permutex2var_ps(
+    _mm512_permutex2var_ps(a, _mm512_setr_epi32(1, 4, 7, 10, 13, 16, 19, 22, 25, 28, 31, 0, 0, 0, 0, 0), b),
+    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 18, 21, 24, 27, 30), c);
+  z = _mm512_permutex2var_ps(
+    _mm512_permutex2var_ps(a, _mm512_setr_epi32(2, 5, 8, 11, 14, 17, 20, 23, 26, 29, 0, 0, 0, 0, 0, 0), b),
+    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 16, 19, 22, 25, 28, 31), c);
+}
+
 SL_SHADE_TARGET std::size_t ShadeVerticesAvx512(const RasterLighting& L, const RasterShadeMaterial& m,
   bool parallel, const float* eyePosition, const float* eyeNormal, const std::uint32_t* rgba,
   std::uint32_t* lit, std::size_t n)
@@ -177,8 +196,6 @@ SL_SHADE_TARGET std::size_t ShadeVerticesAvx512(const RasterLighting& L, const R
   {
     return 0;
   }
-  const __m512i idx3 = _mm512_mullo_epi32(
-    _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15), _mm512_set1_epi32(3));
   const __m512 zero = _mm512_setzero_ps();
   const __m512 s255 = _mm512_set1_ps(1.0f / 255.0f);
   const int nl = L.NumberOfLights();
@@ -187,10 +204,9 @@ SL_SHADE_TARGET std::size_t ShadeVerticesAvx512(const RasterLighting& L, const R
   {
     const float* pb = eyePosition + 3 * i;
     const float* nb = eyeNormal + 3 * i;
-    const __m512 p0 = _mm512_i32gather_ps(idx3, pb, 4), p1 = _mm512_i32gather_ps(idx3, pb + 1, 4),
-                 p2 = _mm512_i32gather_ps(idx3, pb + 2, 4);
-    __m512 n0 = _mm512_i32gather_ps(idx3, nb, 4), n1 = _mm512_i32gather_ps(idx3, nb + 1, 4),
-           n2 = _mm512_i32gather_ps(idx3, nb + 2, 4);
+    __m512 p0, p1, p2, n0, n1, n2;
+    LoadAos16(pb, p0, p1, p2);
+    LoadAos16(nb, n0, n1, n2);
     const __m512 facing = parallel
       ? n2
       : _mm512_sub_ps(zero,

@@ -363,10 +363,37 @@ void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::s
 #if SL_TRANSFORM_AVX512
 namespace
 {
-// 8 vertices per step in double (AVX-512), the scalar loop's expressions in
-// the same order, so every output bit agrees with it (tested through the
-// rasterizer's Simd levels). Returns how many vertices it did (a multiple
-// of 8); the caller finishes the rest.
+// Eight xyz triples (24 floats, AoS) to and from three registers of x, y
+// and z: two loads or stores and in-register permutes. A gather or scatter
+// of the same 8 elements costs several times as much on this CPU, and the
+// transform did three of each per array (points, normals, eye positions,
+// eye normals). Same values, same memory touched.
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) inline void LoadAos8(
+  const float* p, __m256& x, __m256& y, __m256& z)
+{
+  const __m512 a = _mm512_loadu_ps(p);                               // elements 0-15
+  const __m512 b = _mm512_castps256_ps512(_mm256_loadu_ps(p + 16)); // 16-23
+  // lane j of component k <- element 3 j + k (16 and up: from b)
+  x = _mm512_castps512_ps256(_mm512_permutex2var_ps(
+    a, _mm512_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21, 0, 0, 0, 0, 0, 0, 0, 0), b));
+  y = _mm512_castps512_ps256(_mm512_permutex2var_ps(
+    a, _mm512_setr_epi32(1, 4, 7, 10, 13, 16, 19, 22, 0, 0, 0, 0, 0, 0, 0, 0), b));
+  z = _mm512_castps512_ps256(_mm512_permutex2var_ps(
+    a, _mm512_setr_epi32(2, 5, 8, 11, 14, 17, 20, 23, 0, 0, 0, 0, 0, 0, 0, 0), b));
+}
+
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) inline void StoreAos8(
+  float* p, __m256 x, __m256 y, __m256 z)
+{
+  const __m512 xy = _mm512_insertf32x8(_mm512_castps256_ps512(x), y, 1); // x0-7, y0-7
+  const __m512 zz = _mm512_castps256_ps512(z);                           // z0-7 (16 and up)
+  // element 3 j + k <- x_j (j), y_j (8 + j) or z_j (16 + j)
+  _mm512_storeu_ps(p, _mm512_permutex2var_ps(xy,
+    _mm512_setr_epi32(0, 8, 16, 1, 9, 17, 2, 10, 18, 3, 11, 19, 4, 12, 20, 5), zz));
+  _mm256_storeu_ps(p + 16, _mm512_castps512_ps256(_mm512_permutex2var_ps(xy,
+    _mm512_setr_epi32(13, 21, 6, 14, 22, 7, 15, 23, 0, 0, 0, 0, 0, 0, 0, 0), zz)));
+}
+
 // m0 p0 + m1 p1 + m2 p2 + m3, left to right (the scalar expression)
 __attribute__((target("avx512f"))) inline __m512d Mad4(const __m512d* m, __m512d p0, __m512d p1, __m512d p2)
 {
@@ -375,6 +402,10 @@ __attribute__((target("avx512f"))) inline __m512d Mad4(const __m512d* m, __m512d
     m[3]);
 }
 
+// 8 vertices per step in double (AVX-512), the scalar loop's expressions in
+// the same order, so every output bit agrees with it (tested through the
+// rasterizer's Simd levels). Returns how many vertices it did (a multiple
+// of 8); the caller finishes the rest.
 __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::size_t TransformAvx512(
   const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height, std::size_t begin,
   std::size_t end, RasterVertices& out)
@@ -424,10 +455,11 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     }
     else
     {
-      const float* b = mesh.PointsFloat + 3 * i;
-      p0 = _mm512_cvtps_pd(_mm256_i32gather_ps(b, idx3, 4));
-      p1 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 1, idx3, 4));
-      p2 = _mm512_cvtps_pd(_mm256_i32gather_ps(b + 2, idx3, 4));
+      __m256 f0, f1, f2;
+      LoadAos8(mesh.PointsFloat + 3 * i, f0, f1, f2);
+      p0 = _mm512_cvtps_pd(f0);
+      p1 = _mm512_cvtps_pd(f1);
+      p2 = _mm512_cvtps_pd(f2);
     }
     const __m512d ex = Mad4(mv + 0, p0, p1, p2), ey = Mad4(mv + 4, p0, p1, p2), ez = Mad4(mv + 8, p0, p1, p2);
     const __m512d cx = Mad4(c + 0, p0, p1, p2), cy = Mad4(c + 4, p0, p1, p2), cz = Mad4(c + 8, p0, p1, p2),
@@ -491,15 +523,13 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       epz = _mm512_cvtpd_ps(_mm512_mul_pd(ez, iew));
     }
     float* ep = &out.EyePosition[3 * o];
-    _mm256_i32scatter_ps(ep, idx3, epx, 4);
-    _mm256_i32scatter_ps(ep + 1, idx3, epy, 4);
-    _mm256_i32scatter_ps(ep + 2, idx3, epz, 4);
+    StoreAos8(ep, epx, epy, epz);
     float* en = &out.EyeNormal[3 * o];
     if (mesh.Normals)
     {
       const float* nb = mesh.Normals + 3 * i;
-      const __m256 n0 = _mm256_i32gather_ps(nb, idx3, 4), n1 = _mm256_i32gather_ps(nb + 1, idx3, 4),
-                   n2 = _mm256_i32gather_ps(nb + 2, idx3, 4);
+      __m256 n0, n1, n2;
+      LoadAos8(nb, n0, n1, n2);
       auto row = [&](int r) __attribute__((target("avx2,avx512f,avx512vl"))) {
         return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm512_castps512_ps256(nm[3 * r]), n0),
                                _mm256_mul_ps(_mm512_castps512_ps256(nm[3 * r + 1]), n1)),
@@ -510,9 +540,7 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
         _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, nx), _mm256_mul_ps(ny, ny)), _mm256_mul_ps(nz, nz));
       const __m256 il = _mm256_mask_div_ps(_mm256_setzero_ps(),
         _mm256_cmp_ps_mask(l2, _mm256_setzero_ps(), _CMP_GT_OQ), _mm256_set1_ps(1.0f), _mm256_sqrt_ps(l2));
-      _mm256_i32scatter_ps(en, idx3, _mm256_mul_ps(nx, il), 4);
-      _mm256_i32scatter_ps(en + 1, idx3, _mm256_mul_ps(ny, il), 4);
-      _mm256_i32scatter_ps(en + 2, idx3, _mm256_mul_ps(nz, il), 4);
+      StoreAos8(en, _mm256_mul_ps(nx, il), _mm256_mul_ps(ny, il), _mm256_mul_ps(nz, il));
     }
     else
     {
