@@ -1609,11 +1609,12 @@ void TestSortedAutoSpread()
     {
       // centre depths spread +-1 (blobs) or +-0.1 (needles) about the origin
       const double cx = 1.1 * U(rng), cy = 0.8 * U(rng), cz = (needles ? 0.1 : 1.0) * U(rng);
-      for (int t = 0; t < 64; ++t)
+      const int n = static_cast<int>(RasterChunkTriangles); // one rasterizer chunk each
+      for (int t = 0; t < n; ++t)
       {
-        // needles: 64 triangles along z, the chunk 3 long in depth; blobs:
+        // needles: the chunk's triangles along z, 3 long in depth; blobs:
         // within 0.1 of the centre
-        const double tz = needles ? cz - 1.5 + 3.0 * t / 63 : cz;
+        const double tz = needles ? cz - 1.5 + 3.0 * t / (n - 1) : cz;
         const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
         for (int k = 0; k < 3; ++k)
         {
