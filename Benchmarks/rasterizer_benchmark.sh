@@ -4,8 +4,11 @@
 #   - molecules: the demo scene's 2232 atoms as 224-triangle UV spheres
 #     (~490,000 triangles, per-point colours, point normals);
 #   - isosurface: vtkFlyingEdges3D of sin+sin+sin (6 periods) on a 220^3 grid (~2M triangles).
-# At 1 and 2 threads: LP_NUM_THREADS = our NumberOfThreads. Steady-state frames
-# (geometry already uploaded / converted), median of --frames.
+# At 1 and 2 threads: LP_NUM_THREADS = our NumberOfThreads. With LP_NUM_THREADS=1
+# llvmpipe still draws on a rasterizer thread besides the calling one (1.3-1.4
+# cores of CPU), so each scene also runs once with LP_NUM_THREADS=0 (llvmpipe
+# wholly on the calling thread) against our 1 thread: one thread each.
+# Steady-state frames (geometry already uploaded / converted), median of --frames.
 #   Benchmarks/rasterizer_benchmark.sh [build-dir]
 # Builds the driver (rasterizer_benchmark) in build-dir (default: build/),
 # writes Benchmarks/results/rasterizer.json and rasterizer.md.
@@ -19,11 +22,13 @@ exe="$(find "$build" -name rasterizer_benchmark -type f -perm -u+x | head -n1)"
 out="$here/Benchmarks/results"; mkdir -p "$out"
 tmp="$(mktemp -d)"
 for scene in molecules isosurface; do
-  for t in 1 2; do
-    echo "== $scene, $t thread(s); load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
-    cut -d' ' -f1 /proc/loadavg > "$tmp/$scene-$t.load"
-    LP_NUM_THREADS=$t python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
-      "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$tmp/$scene-$t.json" >&2
+  # our threads:LP_NUM_THREADS
+  for run in 1:1 1:0 2:2; do
+    t=${run%:*}; lp=${run#*:}
+    echo "== $scene, $t thread(s), LP_NUM_THREADS=$lp; load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+    cut -d' ' -f1 /proc/loadavg > "$tmp/$scene-$t-lp$lp.load"
+    LP_NUM_THREADS=$lp python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
+      "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$tmp/$scene-$t-lp$lp.json" >&2
   done
 done
 python3 - "$tmp" "$out" <<'PY'
@@ -37,7 +42,10 @@ for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
             r = json.loads(line)
             lf = f[:-5] + ".load"
             r["load_average_before"] = float(open(lf).read()) if os.path.exists(lf) else None
+            r["lp_num_threads"] = int(f[:-5].rsplit("-lp", 1)[1])
             rows.append(r)
+# by scene, then our threads; the LP_NUM_THREADS=0 row after its 1-thread row
+rows.sort(key=lambda r: (r["scene"], r["threads"], -r["lp_num_threads"]))
 # Machine limits (../shared/notes/platform.md): ~18 GB/s read on one thread,
 # 23-29 GB/s on two; scalar setup ~23 ns/triangle; setup + raster + z + Gouraud
 # of 2-3 px triangles 60-76 ns (13-16 Mtri/s per core) before transform/lighting.
@@ -69,11 +77,11 @@ L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkR
          "WaitForCompletion (VTK's mapper at -O0 + Mesa). The machine is shared (other engineers "
          "build and benchmark): the 1-minute load average before each run is in the last column; "
          "absolute times are inflated by it, the ratio is measured side by side in one process.\n")
-L.append("| scene | threads | triangles | llvmpipe ms | ours ms (Gouraud) | flat | Phong | ours/llvmpipe | Mtri/s/core | "
+L.append("| scene | threads | LP_NUM_THREADS | triangles | llvmpipe ms | ours ms (Gouraud) | flat | Phong | ours/llvmpipe | Mtri/s/core | "
          "transform | shade | setup | raster | convert | bandwidth floor ms | coverage disagree px | load |")
-L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
-    L.append(f"| {r['scene']} | {r['threads']} | {r['triangles']:.0f} | {r['llvmpipe_ms']:.1f} | "
+    L.append(f"| {r['scene']} | {r['threads']} | {r['lp_num_threads']} | {r['triangles']:.0f} | {r['llvmpipe_ms']:.1f} | "
              f"{r['ours_ms']:.1f} | {r['ours_flat_ms']:.1f} | {r['ours_phong_ms']:.1f} | {r['ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_s_per_core']:.1f} | "
              f"{r['transform_ms']:.1f} | {r['shade_ms']:.1f} | {r['setup_ms']:.1f} | {r['raster_ms']:.1f} | "
              f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} | "
@@ -81,10 +89,10 @@ for r in rows:
 L.append("")
 L.append("CPU time per frame (process CPU clock, all threads; less sensitive to the shared machine's load):")
 L.append("")
-L.append("| scene | threads | llvmpipe CPU ms | ours CPU ms | ours/llvmpipe (CPU) | Mtri per CPU-second |")
-L.append("|---|---|---|---|---|---|")
+L.append("| scene | threads | LP_NUM_THREADS | llvmpipe CPU ms | ours CPU ms | ours/llvmpipe (CPU) | Mtri per CPU-second |")
+L.append("|---|---|---|---|---|---|---|")
 for r in rows:
-    L.append(f"| {r['scene']} | {r['threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
+    L.append(f"| {r['scene']} | {r['threads']} | {r['lp_num_threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
              f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
 L.append("")
 L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thread: stage ms x threads / triangles); "
@@ -96,6 +104,8 @@ L.append("")
 L.append("| scene | threads | transform | shade | setup | raster | total | rasterized | hidden | order |")
 L.append("|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
+    if r["lp_num_threads"] != r["threads"]:
+        continue  # our side of the LP_NUM_THREADS=0 run: the 1-thread row again
     k = 1e6 * r["threads"] / r["triangles"]
     L.append(f"| {r['scene']} | {r['threads']} | {r['transform_ms'] * k:.1f} | {r['shade_ms'] * k:.1f} | "
              f"{r['setup_ms'] * k:.1f} | {r['raster_ms'] * k:.1f} | {r['ours_ms'] * k:.1f} | {r['rasterized']} | "
@@ -105,11 +115,12 @@ L.append("")
 L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and raster; the setup "
          "column is the median of extra frames that run the setup once more alone (MeasureSetup), "
          "raster = the fused pass minus it. LP_NUM_THREADS=1 still gives llvmpipe its "
-         "calling thread (vertex work, setup) plus one rasterizer thread.")
+         "calling thread (vertex work, setup) plus one rasterizer thread; LP_NUM_THREADS=0 "
+         "rows run llvmpipe on the calling thread alone, one thread against our one.")
 L.append("")
 L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")
 for r in rows:
-    L.append(f"- {r['scene']} x{r['threads']}: {r['speedup_vs_llvmpipe']:.2f}x faster than llvmpipe "
+    L.append(f"- {r['scene']} x{r['threads']} (LP_NUM_THREADS={r['lp_num_threads']}): {r['speedup_vs_llvmpipe']:.2f}x faster than llvmpipe "
              f"(target 10x: {'met' if r['target_met_tenth_of_llvmpipe'] else 'NOT met'}); "
              f"{r['mtri_per_s_per_core']:.1f} Mtri/s/core = {r['ns_per_triangle_core']:.0f} ns per triangle-core "
              f"(target 10: {'met' if r['target_met_10mtri_per_core'] else 'NOT met'}; platform.md's "

@@ -372,7 +372,8 @@ ras, note = component("rasterizer", "rasterizer_benchmark")
 comp_notes["rasterizer"] = note
 if ras:
     for r in ras["runs"]:
-        comp_rows.append(("rasterizer: %s, %d thread(s), %d tris" % (r["scene"], r["threads"], r["triangles"]),
+        comp_rows.append(("rasterizer: %s, %d thread(s), LP_NUM_THREADS=%d, %d tris" %
+                          (r["scene"], r["threads"], r.get("lp_num_threads", r["threads"]), r["triangles"]),
                           "%.1f ms (CPU %.1f)" % (r["ours_ms"], r.get("ours_cpu_ms", float("nan"))),
                           "VTK+llvmpipe %.1f ms (CPU %.1f)" % (r["llvmpipe_ms"], r.get("llvmpipe_cpu_ms", float("nan"))),
                           "%.3f (CPU %.3f)" % (r["ratio_ours_over_llvmpipe"], r.get("cpu_ratio_ours_over_llvmpipe", float("nan"))),
