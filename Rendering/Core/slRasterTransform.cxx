@@ -430,7 +430,6 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     nm[k] = _mm512_set1_ps(NM[k]);
   }
   const __m256i idx3 = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
-  const __m512i idx3z = _mm512_castsi256_si512(idx3);
   const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
   const __m512d inf = _mm512_set1_pd(std::numeric_limits<double>::infinity());
   const __m512d vgx = _mm512_set1_pd(-gx), vgxp = _mm512_set1_pd(gx);
@@ -555,7 +554,6 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(&out.Rgba[o]), _mm256_set1_epi32(static_cast<int>(constant)));
     }
   }
-  (void)idx3z;
   return i - begin;
 }
 } // namespace
