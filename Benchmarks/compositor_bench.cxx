@@ -501,9 +501,12 @@ int main(int argc, char* argv[])
       {
         std::fprintf(stderr,
           "rank %d %s %s: median over frames of own stages: total %.2f encode %.2f comm %.2f "
-          "merge %.2f check+load %.2f ms (min total %.2f)\n",
+          "merge %.2f check+load %.2f ms (min total %.2f); last frame: sent %lld B in %d msgs, "
+          "received %lld B\n",
           rank, names[algorithm], modeName, Median(stage[0]), Median(stage[1]), Median(stage[2]),
-          Median(stage[3]), Median(stage[4]), *std::min_element(stage[0].begin(), stage[0].end()));
+          Median(stage[3]), Median(stage[4]), *std::min_element(stage[0].begin(), stage[0].end()),
+          static_cast<long long>(comp->GetBytesSent()), comp->GetMessagesSent(),
+          static_cast<long long>(comp->GetBytesReceived()));
       }
       bool identical = true;
       if (rank == 0)

@@ -63,6 +63,7 @@ bool CompositeDynamicPairing::RunRoot()
   std::vector<char> seen(static_cast<std::size_t>(size), 0);
   std::vector<char> doneSent(static_cast<std::size_t>(size), 0);
   std::vector<int> finishedSenders; // got their last order, wait for DONE
+  int rootReceives = 0;             // holders merged into the root so far
 
   auto order = [&](int r, std::int32_t kind, std::int32_t peer, std::int32_t verdict) {
     const std::int32_t m[4] = { kind, peer, verdict, 0 };
@@ -94,22 +95,40 @@ bool CompositeDynamicPairing::RunRoot()
         done(r, true);
       }
       finishedSenders.clear();
-      if (holders == 1 && outstanding == 0 && queue.size() == 1)
+      // The last two holders (or the only one) send to the root, each as
+      // soon as it is ready, instead of merging into one holder first: the
+      // largest message is then the composite of about half the ranks, not
+      // of all but the root (P = 8, zoomed molecule: 7.3 MB -> see
+      // Benchmarks/results/compositor.md), and the root merges the first
+      // while the other pair may still be merging.
+      while (holders <= 2 && !queue.empty())
       {
-        const int last = queue.front();
+        const int next = queue.front();
         queue.pop_front();
-        this->Pairs.emplace_back(last, 0);
-        order(last, OrderSend, 0, 0);
-        if (this->Options->Sparse && this->Pairs.size() > 1)
+        const bool last = holders == 1 && outstanding == 0;
+        if (this->Options->Sparse && rootReceives == 0 && !this->Pairs.empty())
         {
           // Only when pairs merged before: the root was waiting for them
           // anyway. At P = 2 rank 1 sends at once and MergeFinal
           // canonicalises chunk by chunk while it encodes the next one.
           this->CanonicalizeOwn();
         }
-        ok = this->ReceiveSpan(last, TagData, 0, this->N, SparseDecode::MergeFinal) && ok;
-        done(last, true);
-        return ok;
+        this->Pairs.emplace_back(next, 0);
+        order(next, OrderSend, 0, 0);
+        --holders;
+        ++rootReceives;
+        ok = this->ReceiveSpan(next, TagData, 0, this->N,
+               last ? SparseDecode::MergeFinal : SparseDecode::Merge) && ok;
+        done(next, true);
+        if (last)
+        {
+          return ok;
+        }
+        if (this->Options->Sparse && queue.empty())
+        {
+          // The other holder is still merging: the root would only wait.
+          this->CanonicalizeOwn();
+        }
       }
     }
 
@@ -142,7 +161,7 @@ bool CompositeDynamicPairing::RunRoot()
     {
       queue.push_back(r);
     }
-    while (sizesOk && queue.size() >= 2)
+    while (sizesOk && queue.size() >= 2 && holders > 2)
     {
       const int a = queue.front();
       queue.pop_front();

@@ -6,9 +6,14 @@
 //    Composite() (i.e. when it finished rasterizing).
 //  - Rank 0 keeps a FIFO of ready ranks; whenever two are queued it pops
 //    a (earlier) and b and orders "a: send your image to b", "b: receive from
-//    a". b merges and reports READY again; a is done with data. When one
-//    holder is left (all others merged into it, nothing in flight) rank 0
-//    orders it to send to rank 0, which merges it into its own image.
+//    a". b merges and reports READY again; a is done with data. Once only
+//    two holders are left (or one: P <= 3 starts there) pairing stops: every
+//    rank has arrived, so rank 0 orders each remaining holder, as soon as it
+//    is ready, to send to rank 0, which merges it into its own image (the
+//    last one with the final canonicalisation). So the largest message is
+//    the composite of about half the ranks rather than of all but the root
+//    (session 7: P = 8, zoomed molecule, busiest rank 7.33 MB, 1.35x IceT,
+//    before; see Benchmarks/results/compositor.md for after).
 //  - The size check rides on READY: rank 0 pairs only ranks whose size
 //    matches its own. On any mismatch it stops pairing, lets the pairs in
 //    flight finish, and once every rank has reported tells every rank
@@ -22,7 +27,7 @@
 //
 // Not here: a decentralised tournament. Rank 0 must have entered Composite()
 // before any pairing happens (its own arrival is not waited for otherwise:
-// it merges only the last holder).
+// it merges only the last two holders).
 #ifndef slCompositeDynamicPairing_h
 #define slCompositeDynamicPairing_h
 
