@@ -103,7 +103,7 @@ report || echo "run_all.sh: the report generator failed, see $raw/report.log" >&
 # report then says so and shows that benchmark's previous result file, marked).
 if [ "$components" = 1 ] && [ "$quick" = 0 ]; then
   export SORTLAST_BENCH_FRAMES=5
-  step view_benchmark 360 "$raw/view_benchmark.log" -- "$here/view_benchmark.sh" "$build"
+  step view_benchmark 720 "$raw/view_benchmark.log" -- "$here/view_benchmark.sh" "$build"
   step rasterizer_benchmark 240 "$raw/rasterizer_benchmark.log" -- "$here/rasterizer_benchmark.sh" "$build"
   step compositor_benchmark 360 "$raw/compositor_benchmark.log" -- "$here/compositor_benchmark.sh" "$build"
   step isosurface_benchmark 360 "$raw/isosurface_benchmark.log" -- "$here/isosurface_benchmark.sh" "$build"

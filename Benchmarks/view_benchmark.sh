@@ -2,6 +2,10 @@
 # End-to-end frame time of the SortLast view vs the stock RenderView (IceT +
 # llvmpipe), same pipeline and camera path, side by side in each run:
 # a 500k-triangle molecular scene and a large isosurface, 1024x1024, np 1 and 2.
+# Each configuration runs SORTLAST_VIEW_RUNS times (default 3), each a pvbatch
+# process of its own (one process can be slower than the next for its whole
+# life on this VM); a row is the run with the median ratio (the higher middle one of an even
+# count), all runs listed.
 #   Benchmarks/view_benchmark.sh [build-dir]
 # Writes Benchmarks/results/view.json and view.md.
 set -euo pipefail
@@ -12,26 +16,46 @@ plugin="$(find "$build" -name SortLast.so | head -n1)"
 out="$here/Benchmarks/results"; mkdir -p "$out"
 tmp="$(mktemp -d)"
 cores=$(nproc)
-for scene in molecules isosurface; do
-  for np in 1 2; do
-    threads=$(( cores / np > 0 ? cores / np : 1 ))
-    SORTLAST_PLUGIN="$plugin" PYTHONPATH="$here/Testing/Python" SORTLAST_TEMP_DIR="$tmp" \
-    LP_NUM_THREADS=$threads \
-      python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --mpi "$np" --timeout 1200 -- \
-      pvbatch --force-offscreen-rendering "$here/Benchmarks/view_frame.py" \
-        --scene "$scene" --frames 36 --threads "$threads" --json "$tmp/$scene-$np.json"
+runs="${SORTLAST_VIEW_RUNS:-3}"
+frames="${SORTLAST_VIEW_FRAMES:-36}" # per view and run (a quick check: fewer)
+# runs outermost: a load change during the benchmark falls on every configuration
+for run in $(seq 1 "$runs"); do
+  for scene in molecules isosurface; do
+    for np in 1 2; do
+      threads=$(( cores / np > 0 ? cores / np : 1 ))
+      SORTLAST_PLUGIN="$plugin" PYTHONPATH="$here/Testing/Python" SORTLAST_TEMP_DIR="$tmp" \
+      LP_NUM_THREADS=$threads \
+        python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --mpi "$np" --timeout 1200 -- \
+        pvbatch --force-offscreen-rendering "$here/Benchmarks/view_frame.py" \
+          --scene "$scene" --frames "$frames" --threads "$threads" --json "$tmp/$scene-$np-run$run.json"
+    done
   done
 done
 python3 - "$tmp" "$out" <<'PY'
 import glob, json, os, platform, subprocess, sys
 tmp, out = sys.argv[1], sys.argv[2]
-rows = [json.load(open(f)) for f in sorted(glob.glob(os.path.join(tmp, "*.json")))]
+# One row per (scene, np): the run whose ratio is the median of its runs (all
+# its columns from that one run), with every run's ratio beside it.
+groups = {}
+for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
+    r = json.load(open(f))
+    groups.setdefault((r["scene"], r["ranks"]), []).append(r)
+rows = []
+for key in sorted(groups):
+    runs = sorted(groups[key], key=lambda r: r["ratio_sortlast_over_stock"])
+    row = dict(runs[len(runs) // 2])  # with an even count the higher of the two middle runs
+    row["runs"] = [{k: r[k] for k in ("ratio_sortlast_over_stock", "pair_ratio_median",
+                                      "sortlast_ms_median", "stock_ms_median")} for r in runs]
+    row["runs_ratio_max"] = runs[-1]["ratio_sortlast_over_stock"]
+    rows.append(row)
 json.dump(rows, open(os.path.join(out, "view.json"), "w"), indent=1)
 cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
                      capture_output=True, text=True).stdout.strip()
 with open(os.path.join(out, "view.md"), "w") as f:
     f.write("# SortLast view vs stock RenderView (IceT + llvmpipe): end-to-end frame time\n\n")
-    f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. Median of 36 frames (each configuration),"
+    f.write("Command: `Benchmarks/view_benchmark.sh`. Machine: %s, %d cores. %d runs of each configuration, each"
+            " its own pvbatch process (runs outermost); a row is the run with the median ratio, the"
+            " ratios of all runs in the last column. Per run: median of %d frames (each configuration),"
             " camera orbiting, both views in the same pvbatch run taking turns in blocks of 6 frames over"
             " the same camera angles (a load change falls on both; each block starts with one"
             " untimed frame, the switch from the other view's window), each frame timed from Render() until"
@@ -39,14 +63,15 @@ with open(os.path.join(out, "view.md"), "w") as f:
             " not present offscreen windows, the stock view does); threads per rank = cores/np"
             " for both (LP_NUM_THREADS and RasterizerThreads). 1-minute load average at the end:"
             " %.1f (above 2 = other jobs shared the 2 cores; trust the ratios more than the"
-            " times).\n\n" % (cpu, os.cpu_count(), os.getloadavg()[0]))
+            " times).\n\n" % (cpu, os.cpu_count(), len(rows[0]["runs"]) if rows else 0,
+               rows[0].get("frames", 36) if rows else 0, os.getloadavg()[0]))
     f.write("| scene | np | triangles | image | stock ms | SortLast ms | SortLast/stock | target | pairs' median ratio |"
             " SortLast pass ms | raster ms | composite ms | push ms (method) | outside the pass ms |"
-            " empty frame: stock ms | empty frame: SortLast ms | floor/stock |\n")
-    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            " empty frame: stock ms | empty frame: SortLast ms | floor/stock | all runs' ratios |\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
         f.write("| %s | %d | %d | %d^2 | %.1f | %.1f | %.3f | <= 0.100 %s | %.3f | %.1f | %.1f | %.1f | %.2f (%s)"
-                " | %.1f | %.1f | %.1f | %.3f |\n" % (
+                " | %.1f | %.1f | %.1f | %.3f | %s |\n" % (
             r["scene"], r["ranks"], r["triangles"], r["size"], r["stock_ms_median"],
             r["sortlast_ms_median"], r["ratio_sortlast_over_stock"],
             "met" if r["ratio_sortlast_over_stock"] <= 0.1 else "NOT met", r["pair_ratio_median"],
@@ -54,7 +79,8 @@ with open(os.path.join(out, "view.md"), "w") as f:
             r["push_ms_median"], r["last_frame_statistics"].get("push_method", "?"),
             r["sortlast_ms_median"] - r["pass_ms_median"],
             r["stock_empty_ms_median"], r["sortlast_empty_ms_median"],
-            r["sortlast_empty_ms_median"] / r["stock_ms_median"]))
+            r["sortlast_empty_ms_median"] / r["stock_ms_median"],
+            " ".join("%.3f" % x["ratio_sortlast_over_stock"] for x in r["runs"])))
     f.write("\nSortLast/stock = median SortLast frame / median stock frame (the target's ratio);"
             " pairs' median ratio = the median over camera angles of SortLast's frame / the stock"
             " frame at the same angle (a few frames apart), which a load change mid-run moves less.\n")

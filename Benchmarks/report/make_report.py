@@ -367,7 +367,10 @@ if view:
         comp_rows.append(("view: %s np=%d, %d tris, %d^2" % (r["scene"], r["ranks"], r["triangles"], r["size"]),
                           "SortLast %.1f ms" % r["sortlast_ms_median"],
                           "stock RenderView (IceT+llvmpipe) %.1f ms" % r["stock_ms_median"],
-                          "%.3f" % r["ratio_sortlast_over_stock"], "view"))
+                          "%.3f" % r["ratio_sortlast_over_stock"] +
+                          (" (median run; runs: %s)" % " ".join("%.3f" % x["ratio_sortlast_over_stock"]
+                                                                for x in r["runs"]) if r.get("runs") else ""),
+                          "view"))
 ras, note = component("rasterizer", "rasterizer_benchmark")
 comp_notes["rasterizer"] = note
 if ras:
