@@ -9,6 +9,13 @@
 # cores of CPU), so each scene also runs once with LP_NUM_THREADS=0 (llvmpipe
 # wholly on the calling thread) against our 1 thread: one thread each.
 # Steady-state frames (geometry already uploaded / converted), median of --frames.
+# Each row runs in SORTLAST_BENCH_PROCESSES separate processes (default 3),
+# round robin over the rows (a burst of other processes' load on the shared
+# machine falls on different rows); the row's ratios are the medians over its
+# processes of each process's ratio (ours and llvmpipe measured in the same
+# process), every process's ratios listed; its other columns are medians over
+# the processes. (Interleaving llvmpipe and our frames in one process was
+# tried: llvmpipe's frames evict our caches, ours +20-25% CPU.)
 #   Benchmarks/rasterizer_benchmark.sh [build-dir]
 # Builds the driver (rasterizer_benchmark) in build-dir (default: build/),
 # writes Benchmarks/results/rasterizer.json and rasterizer.md.
@@ -16,25 +23,29 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
 frames="${SORTLAST_BENCH_FRAMES:-9}"
+procs="${SORTLAST_BENCH_PROCESSES:-3}"
 cmake --build "$build" --target rasterizer_benchmark >/dev/null
 exe="$(find "$build" -name rasterizer_benchmark -type f -perm -u+x | head -n1)"
 [ -n "$exe" ] || { echo "rasterizer_benchmark not built under $build" >&2; exit 1; }
 out="$here/Benchmarks/results"; mkdir -p "$out"
 tmp="$(mktemp -d)"
-for scene in molecules isosurface; do
-  # our threads:LP_NUM_THREADS
-  for run in 1:1 1:0 2:2; do
-    t=${run%:*}; lp=${run#*:}
-    echo "== $scene, $t thread(s), LP_NUM_THREADS=$lp; load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
-    cut -d' ' -f1 /proc/loadavg > "$tmp/$scene-$t-lp$lp.load"
-    LP_NUM_THREADS=$lp python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
-      "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$tmp/$scene-$t-lp$lp.json" >&2
+for p in $(seq "$procs"); do
+  for scene in molecules isosurface; do
+    # our threads:LP_NUM_THREADS
+    for run in 1:1 1:0 2:2; do
+      t=${run%:*}; lp=${run#*:}
+      f="$tmp/$scene-$t-lp$lp-p$p"
+      echo "== process $p of $procs: $scene, $t thread(s), LP_NUM_THREADS=$lp; load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+      cut -d' ' -f1 /proc/loadavg > "$f.load"
+      LP_NUM_THREADS=$lp python3 "$here/Testing/Scripts/sortlast_run.py" --xvfb --timeout 1200 -- \
+        "$exe" --scene "$scene" --threads "$t" --frames "$frames" | tee "$f.json" >&2
+    done
   done
 done
 python3 - "$tmp" "$out" <<'PY'
-import glob, json, os, subprocess, sys
+import glob, json, os, statistics, subprocess, sys
 tmp, out = sys.argv[1], sys.argv[2]
-rows = []
+groups = {}
 for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
     for line in open(f):
         line = line.strip()
@@ -42,8 +53,34 @@ for f in sorted(glob.glob(os.path.join(tmp, "*.json"))):
             r = json.loads(line)
             lf = f[:-5] + ".load"
             r["load_average_before"] = float(open(lf).read()) if os.path.exists(lf) else None
-            r["lp_num_threads"] = int(f[:-5].rsplit("-lp", 1)[1])
-            rows.append(r)
+            stem, proc = f[:-5].rsplit("-p", 1)
+            r["process"] = int(proc)
+            r["lp_num_threads"] = int(stem.rsplit("-lp", 1)[1])
+            groups.setdefault((r["scene"], r["threads"], r["lp_num_threads"]), []).append(r)
+if not groups:
+    sys.exit("rasterizer_benchmark.sh: no driver output")
+# One row per (scene, threads, LP_NUM_THREADS): its ratios are the medians of the
+# per-process ratios; its other numbers the medians over the processes.
+rows = []
+for key, ps in groups.items():
+    ps.sort(key=lambda r: r["process"])
+    r = {}
+    for k, v in ps[0].items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "process":
+            vals = [p[k] for p in ps if p.get(k) is not None]
+            m = statistics.median(vals) if vals else None
+            r[k] = int(round(m)) if isinstance(v, int) and m is not None else m
+        else:
+            r[k] = v
+    del r["process"]
+    r["processes"] = [{"process": p["process"], "load_average_before": p["load_average_before"],
+                       "ours_ms": p["ours_ms"], "llvmpipe_ms": p["llvmpipe_ms"],
+                       "ours_cpu_ms": p["ours_cpu_ms"], "llvmpipe_cpu_ms": p["llvmpipe_cpu_ms"],
+                       "ratio_ours_over_llvmpipe": p["ours_ms"] / p["llvmpipe_ms"],
+                       "cpu_ratio_ours_over_llvmpipe": p["ours_cpu_ms"] / p["llvmpipe_cpu_ms"],
+                       "hidden": p.get("hidden")} for p in ps]
+    r["load_average_before"] = max(p["load_average_before"] for p in ps)
+    rows.append(r)
 # by scene, then our threads; the LP_NUM_THREADS=0 row after its 1-thread row
 rows.sort(key=lambda r: (r["scene"], r["threads"], -r["lp_num_threads"]))
 # Machine limits (../shared/notes/platform.md): ~18 GB/s read on one thread,
@@ -51,8 +88,8 @@ rows.sort(key=lambda r: (r["scene"], r["threads"], -r["lp_num_threads"]))
 # of 2-3 px triangles 60-76 ns (13-16 Mtri/s per core) before transform/lighting.
 bw = {1: 18e9, 2: 26e9}
 for r in rows:
-    r["ratio_ours_over_llvmpipe"] = r["ours_ms"] / r["llvmpipe_ms"]
-    r["speedup_vs_llvmpipe"] = r["llvmpipe_ms"] / r["ours_ms"]
+    r["ratio_ours_over_llvmpipe"] = statistics.median(p["ratio_ours_over_llvmpipe"] for p in r["processes"])
+    r["speedup_vs_llvmpipe"] = 1.0 / r["ratio_ours_over_llvmpipe"]
     r["mtri_per_s_per_core"] = r["triangles"] / (r["ours_ms"] * 1e-3) / r["threads"] / 1e6
     r["ns_per_triangle_core"] = r["ours_ms"] * 1e6 * r["threads"] / r["triangles"]
     # bytes a frame must at least touch: vertices (xyz + normal float, rgba) read,
@@ -60,14 +97,14 @@ for r in rows:
     bytes_min = r["points"] * (12 + 12 + 4) + r["triangles"] * 12 + r["size"] ** 2 * 8
     r["min_bytes"] = bytes_min
     r["bandwidth_floor_ms"] = bytes_min / bw[r["threads"]] * 1e3
-    r["target_met_tenth_of_llvmpipe"] = r["ours_ms"] <= 0.1 * r["llvmpipe_ms"]
+    r["target_met_tenth_of_llvmpipe"] = r["ratio_ours_over_llvmpipe"] <= 0.1
     r["target_met_10mtri_per_core"] = r["mtri_per_s_per_core"] >= 10
     # load-robust view: CPU time of the process per frame (all threads)
-    r["cpu_ratio_ours_over_llvmpipe"] = r["ours_cpu_ms"] / r["llvmpipe_cpu_ms"]
+    r["cpu_ratio_ours_over_llvmpipe"] = statistics.median(p["cpu_ratio_ours_over_llvmpipe"] for p in r["processes"])
     r["mtri_per_cpu_s"] = r["triangles"] / (r["ours_cpu_ms"] * 1e-3) / 1e6
 cpu = subprocess.run(["sh", "-c", "lscpu | grep 'Model name' | sed 's/.*: *//'"],
                      capture_output=True, text=True).stdout.strip()
-json.dump({"cpu": cpu, "runs": rows}, open(os.path.join(out, "rasterizer.json"), "w"), indent=1)
+json.dump({"cpu": cpu, "processes_per_row": len(rows[0]["processes"]), "runs": rows}, open(os.path.join(out, "rasterizer.json"), "w"), indent=1)
 L = []
 L.append("# Rasterizer benchmark: vtkSortLastRasterizer vs VTK + llvmpipe\n")
 L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkRenderer, camera and "
@@ -76,7 +113,10 @@ L.append(f"Command: `Benchmarks/rasterizer_benchmark.sh` (CPU: {cpu}). Same vtkR
          "per-vertex shade, setup + clip + raster fused). llvmpipe = vtkRenderWindow::Render + "
          "WaitForCompletion (VTK's mapper at -O0 + Mesa). The machine is shared (other engineers "
          "build and benchmark): the 1-minute load average before each run is in the last column; "
-         "absolute times are inflated by it, the ratio is measured side by side in one process.\n")
+         "absolute times are inflated by it, the ratio is measured side by side in one process. "
+         f"Each row: {len(rows[0]['processes'])} processes (SORTLAST_BENCH_PROCESSES), run round robin over the rows; "
+         "its ratios are the medians of the per-process ratios (all listed below), its times the "
+         "medians over its processes; load = the highest of its processes' loads.\n")
 L.append("| scene | threads | LP_NUM_THREADS | triangles | llvmpipe ms | ours ms (Gouraud) | flat | Phong | ours/llvmpipe | Mtri/s/core | "
          "transform | shade | setup | raster | convert | bandwidth floor ms | coverage disagree px | load |")
 L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -86,6 +126,18 @@ for r in rows:
              f"{r['transform_ms']:.1f} | {r['shade_ms']:.1f} | {r['setup_ms']:.1f} | {r['raster_ms']:.1f} | "
              f"{r['convert_ms']:.2f} | {r['bandwidth_floor_ms']:.2f} | {r['coverage_disagree_px']} / {r['covered_px']} | "
              f"{r['load_average_before']} |")
+L.append("")
+L.append("Per-process ratios ours/llvmpipe, wall (CPU), in the order run (each process measures both sides):")
+L.append("")
+L.append("| scene | threads | LP_NUM_THREADS | per-process wall ratio | per-process CPU ratio | median wall | median CPU | load before each |")
+L.append("|---|---|---|---|---|---|---|---|")
+for r in rows:
+    ps = r["processes"]
+    L.append(f"| {r['scene']} | {r['threads']} | {r['lp_num_threads']} | "
+             + " ".join(f"{p['ratio_ours_over_llvmpipe']:.3f}" for p in ps) + " | "
+             + " ".join(f"{p['cpu_ratio_ours_over_llvmpipe']:.3f}" for p in ps) + " | "
+             f"{r['ratio_ours_over_llvmpipe']:.3f} | {r['cpu_ratio_ours_over_llvmpipe']:.3f} | "
+             + " ".join(f"{p['load_average_before']}" for p in ps) + " |")
 L.append("")
 L.append("CPU time per frame (process CPU clock, all threads; less sensitive to the shared machine's load):")
 L.append("")
