@@ -1018,16 +1018,48 @@ void CanonicalizeOutsideExtents(std::uint8_t* color, float* depth, int width, co
   }
 }
 
+namespace
+{
+// CanonicalizeBackground of the real pixels [offset, offset + n), growing
+// *active by the rectangle of the active pixels met: row piece by row piece,
+// each one pass (CanonicalizeBackgroundExtent) instead of a canonicalisation
+// and a second read of the depths (GrowActiveBounds).
+void CanonicalizeTracked(std::uint8_t* color, float* depth, std::size_t w, std::size_t offset,
+  std::size_t n, const std::uint8_t background[4], PixelRect* active)
+{
+  std::size_t p = offset;
+  const std::size_t end = offset + n;
+  while (p < end)
+  {
+    const std::size_t rowStart = p - p % w;
+    const std::size_t segEnd = std::min(rowStart + w, end);
+    std::size_t first = 0, last = 0;
+    CanonicalizeBackgroundExtent(color + 4 * p, depth + p, segEnd - p, background, &first, &last);
+    if (first < last)
+    {
+      const int y = static_cast<int>(rowStart / w);
+      const int x = static_cast<int>(p - rowStart);
+      *active = UnionRect(
+        *active, PixelRect{ x + static_cast<int>(first), y, x + static_cast<int>(last), y + 1 });
+    }
+    p = segEnd;
+  }
+}
+} // namespace
+
 void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t offset,
   std::size_t n, const std::uint8_t background[4], const PixelRect* rect, PixelRect* active)
 {
   if (!rect)
   {
-    CanonicalizeBackground(color + 4 * offset, depth + offset, n, background);
     if (active)
     {
-      // The depths are in cache now: the second read costs no memory traffic.
-      GrowActiveBounds(depth, width, offset, n, active);
+      CanonicalizeTracked(color, depth, static_cast<std::size_t>(width > 0 ? width : 1), offset, n,
+        background, active);
+    }
+    else
+    {
+      CanonicalizeBackground(color + 4 * offset, depth + offset, n, background);
     }
     return;
   }
@@ -1049,13 +1081,13 @@ void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t
     const std::size_t segEnd = std::min(rowStart + w, stop);
     const std::size_t a = std::max(p, rowStart + x0);
     const std::size_t b = std::min(segEnd, rowStart + x1);
-    if (b > a)
+    if (b > a && active)
+    {
+      CanonicalizeTracked(color, depth, w, a, b - a, background, active);
+    }
+    else if (b > a)
     {
       CanonicalizeBackground(color + 4 * a, depth + a, b - a, background);
-      if (active)
-      {
-        GrowActiveBounds(depth, width, a, b - a, active);
-      }
     }
     p = segEnd;
   }

@@ -267,6 +267,83 @@ void CanonicalizeBackground(
   }
 }
 
+SL_MULTIVERSION
+void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t n,
+  const std::uint8_t background[4], std::size_t* first, std::size_t* last)
+{
+  const std::uint32_t bg = LoadBits32(background);
+  // fb: start of the first block holding an active pixel; lb: end of the last
+  // one (exact for pixels of the scalar loop); refined below.
+  std::size_t fb = n, lb = 0;
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  {
+    const __m128i one = _mm_set1_epi32(0x3f800000);
+    const __m128i bgv = _mm_set1_epi32(static_cast<int>(bg));
+    for (; i + 16 <= n; i += 16)
+    {
+      __m128i need = _mm_setzero_si128(), act = _mm_setzero_si128();
+      for (int k = 0; k < 16; k += 4)
+      {
+        const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(depth + i + k));
+        const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(color + 4 * (i + k)));
+        const __m128i active = _mm_cmplt_epi32(u, one);
+        const __m128i ok = _mm_and_si128(_mm_cmpeq_epi32(u, one), _mm_cmpeq_epi32(c, bgv));
+        need = _mm_or_si128(need, _mm_andnot_si128(_mm_or_si128(active, ok), _mm_set1_epi32(-1)));
+        act = _mm_or_si128(act, active);
+      }
+      if (_mm_movemask_epi8(act))
+      {
+        fb = fb == n ? i : fb;
+        lb = i + 16;
+      }
+      if (_mm_movemask_epi8(need))
+      {
+        for (std::size_t k = i; k < i + 16; ++k)
+        {
+          if (static_cast<std::int32_t>(LoadBits32(depth + k)) >= 0x3f800000)
+          {
+            StoreBits32(depth + k, 0x3f800000u);
+            StoreBits32(color + 4 * k, bg);
+          }
+        }
+      }
+    }
+  }
+#endif
+  for (; i < n; ++i)
+  {
+    const std::uint32_t u = LoadBits32(depth + i);
+    if (static_cast<std::int32_t>(u) < 0x3f800000)
+    {
+      fb = fb == n ? i : fb;
+      lb = i + 1;
+    }
+    else if (u != 0x3f800000u || LoadBits32(color + 4 * i) != bg)
+    {
+      StoreBits32(depth + i, 0x3f800000u);
+      StoreBits32(color + 4 * i, bg);
+    }
+  }
+  if (fb == n)
+  {
+    *first = n;
+    *last = 0;
+    return;
+  }
+  // Both blocks hold an active pixel: the loops stop inside them.
+  while (static_cast<std::int32_t>(LoadBits32(depth + fb)) >= 0x3f800000)
+  {
+    ++fb;
+  }
+  while (static_cast<std::int32_t>(LoadBits32(depth + lb - 1)) >= 0x3f800000)
+  {
+    --lb;
+  }
+  *first = fb;
+  *last = lb;
+}
+
 void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
 {
   const std::uint32_t bg = LoadBits32(background);

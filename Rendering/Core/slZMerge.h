@@ -123,6 +123,15 @@ void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std
 void CanonicalizeBackground(
   std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4]);
 
+/// CanonicalizeBackground, and in the same pass the extent of the active
+/// pixels: *first = the first active pixel's index, *last = one past the last
+/// one's (n and 0 when there is none). The activity test rides on the
+/// 16-pixel blocks the canonicalisation reads anyway (SSE2, the x86-64
+/// baseline; scalar elsewhere and for the tail), so tracking costs no second
+/// read of the depths.
+void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t n,
+  const std::uint8_t background[4], std::size_t* first, std::size_t* last);
+
 /// Every pixel becomes (background, 1.0f).
 void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4]);
 

@@ -707,6 +707,156 @@ void TestFusedCanonicalEncode()
   std::printf("TestFusedCanonicalEncode: %d encodes compared\n", cases);
 }
 
+// CanonicalizeBackgroundExtent (the one-pass canonicalisation + active
+// extent) against a per-pixel reference, and CanonicalizeRange with active
+// tracking (which uses it) against CanonicalizeBackground + a brute-force
+// rectangle: every length 0..70 (the 16-pixel blocks and every tail), 997,
+// 1024, 4099; all inactive (non-canonical: depth 1 with another colour, 1.5,
+// +inf, +NaN), all active, one active pixel at each position, random runs
+// crossing the 16-pixel blocks; negative depths, -0 and -NaN are active.
+void TestCanonicalizeExtent()
+{
+  std::mt19937 g(53);
+  const std::uint8_t bg[4] = { 200, 7, 0, 255 };
+  const float inactiveValues[] = { 1.0f, 1.5f, std::numeric_limits<float>::infinity(),
+    std::numeric_limits<float>::quiet_NaN() };
+  auto negNaN = [] {
+    const std::uint32_t u = 0xffc00001u;
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+  };
+  const float activeValues[] = { 0.0f, -0.0f, 0.5f, 0.99999994f, -3.0f, negNaN() };
+  auto isActive = [](float z) {
+    std::int32_t s;
+    std::memcpy(&s, &z, 4);
+    return s < 0x3f800000;
+  };
+  int cases = 0;
+  std::vector<std::size_t> lengths;
+  for (std::size_t n = 0; n <= 70; ++n)
+  {
+    lengths.push_back(n);
+  }
+  lengths.push_back(997);
+  lengths.push_back(1024);
+  lengths.push_back(4099);
+  for (std::size_t n : lengths)
+  {
+    // pattern: 0 all inactive, 1 all active, 2 one active pixel at p, 3 random runs
+    for (int pattern = 0; pattern < 4; ++pattern)
+    {
+      const std::size_t positions = pattern == 2 ? std::min<std::size_t>(n, 40) : 1;
+      for (std::size_t q = 0; q < positions; ++q)
+      {
+        const std::size_t at = pattern == 2 ? (q < 20 ? q : n - 1 - (q - 20)) : 0;
+        SoA im;
+        im.C.resize(4 * n);
+        im.Z.resize(n);
+        std::size_t left = 0;
+        bool on = g() % 2 == 0;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          if (pattern == 3 && left == 0)
+          {
+            on = !on;
+            left = 1 + g() % 37;
+          }
+          --left;
+          const bool a = pattern == 1 || (pattern == 2 && i == at) || (pattern == 3 && on);
+          im.Z[i] = a ? activeValues[g() % 6] : inactiveValues[g() % 4];
+          std::uint32_t c = static_cast<std::uint32_t>(g());
+          if (!a && g() % 3 == 0)
+          {
+            std::memcpy(&c, bg, 4); // some inactive colours already the background
+          }
+          std::memcpy(&im.C[4 * i], &c, 4);
+        }
+        SoA want = im;
+        std::size_t wf = n, wl = 0;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          if (isActive(im.Z[i]))
+          {
+            wf = std::min(wf, i);
+            wl = i + 1;
+          }
+          else
+          {
+            want.Z[i] = 1.0f;
+            std::memcpy(&want.C[4 * i], bg, 4);
+          }
+        }
+        SoA got = im;
+        std::size_t gf = 12345, gl = 12345;
+        CanonicalizeBackgroundExtent(got.C.data(), got.Z.data(), n, bg, &gf, &gl);
+        SL_CHECK(got == want);
+        SL_CHECK(gf == wf && gl == wl);
+        if (!(got == want && gf == wf && gl == wl) && failuresReported++ < 20)
+        {
+          std::printf("  CanonicalizeBackgroundExtent n=%zu pattern=%d at=%zu: first %zu/%zu last %zu/%zu\n",
+            n, pattern, at, gf, wf, gl, wl);
+        }
+        ++cases;
+      }
+    }
+  }
+  // CanonicalizeRange with tracking, over random segments of 2D images, with
+  // and without a rectangle, against CanonicalizeBackground + brute force.
+  const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 509, 503 }, { 37, 23 } };
+  for (const auto& wh : sizes)
+  {
+    const int w = wh[0], h = wh[1];
+    const std::size_t n = static_cast<std::size_t>(w) * h;
+    for (int density = 0; density <= 5; ++density)
+    {
+      const SoA im = RandomImage(g, w, h, density);
+      for (int trial = 0; trial < 6; ++trial)
+      {
+        std::size_t b = g() % (n + 1), e = g() % (n + 1);
+        if (trial == 0)
+        {
+          b = 0;
+          e = n;
+        }
+        if (b > e)
+        {
+          std::swap(b, e);
+        }
+        const bool useRect = trial % 2 == 1;
+        const int rx0 = static_cast<int>(g() % (w + 1)), ry0 = static_cast<int>(g() % (h + 1));
+        const PixelRect rect{ rx0, ry0, rx0 + static_cast<int>(g() % (w + 1)),
+          ry0 + static_cast<int>(g() % (h + 1)) };
+        SoA got = im, want = im;
+        PixelRect ga{ 5, 5, 5, 5 }, wa; // ga starts empty
+        CanonicalizeRange(got.C.data(), got.Z.data(), w, b, e - b, bg, useRect ? &rect : nullptr, &ga);
+        for (std::size_t i = b; i < e; ++i)
+        {
+          const int px = static_cast<int>(i % w), py = static_cast<int>(i / w);
+          if (useRect && !(px >= rect.X0 && px < rect.X1 && py >= rect.Y0 && py < rect.Y1))
+          {
+            continue;
+          }
+          if (isActive(im.Z[i]))
+          {
+            wa = UnionRect(wa, PixelRect{ px, py, px + 1, py + 1 });
+          }
+          else
+          {
+            want.Z[i] = 1.0f;
+            std::memcpy(&want.C[4 * i], bg, 4);
+          }
+        }
+        SL_CHECK(got == want);
+        SL_CHECK((ga.Empty() && wa.Empty()) ||
+          (ga.X0 == wa.X0 && ga.Y0 == wa.Y0 && ga.X1 == wa.X1 && ga.Y1 == wa.Y1));
+        ++cases;
+      }
+    }
+  }
+  std::printf("TestCanonicalizeExtent: %d cases\n", cases);
+}
+
 void TestSimdLevels()
 {
   std::printf("TestSimdLevels: AVX2 kernels %s on this CPU\n",
@@ -1307,6 +1457,7 @@ int main(int argc, char* argv[])
   SetSparseSimd(SparseSimd::Best);
   TestSparseCodec();
   TestFusedCanonicalEncode();
+  TestCanonicalizeExtent();
   TestSimdLevels();
   TestSizes();
   TestReuseAndSwitch();
