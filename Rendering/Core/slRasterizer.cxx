@@ -723,6 +723,89 @@ struct BatchView
   TieList* Ties() const { return T.Ties; }
 };
 
+// Lane j of b when its box is at most 4 x 4 pixels: RasterSmall512Impl's
+// one 4 x 4 block (LW 4) without its loops, the same arithmetic (the
+// integer edge offsets lx Sx + ly Sy built with masked adds instead of
+// multiplies: the same int32 values).
+template <int Mode, bool Less>
+SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16& b, const BatchTarget& target, int j)
+{
+  float* const __restrict depth = target.Depth;
+  const int W = target.Width, X0 = b.X0[j], Y0 = b.Y0[j];
+  const int w = b.X1[j] - X0 + 1, h = b.Y1[j] - Y0 + 1;
+  const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i lx = _mm512_and_si512(iota, _mm512_set1_epi32(3));
+  const __m512i ly = _mm512_srli_epi32(iota, 2);
+  auto edge = [&](int k) SL_AVX512 {
+    const std::int32_t sx = b.Sx[k][j], sy = b.Sy[k][j];
+    __m512i v = _mm512_set1_epi32(b.E[k][j]);
+    v = _mm512_mask_add_epi32(v, 0xaaaa, v, _mm512_set1_epi32(sx));
+    v = _mm512_mask_add_epi32(v, 0xcccc, v, _mm512_set1_epi32(static_cast<std::int32_t>(2u * static_cast<std::uint32_t>(sx))));
+    v = _mm512_mask_add_epi32(v, 0xf0f0, v, _mm512_set1_epi32(sy));
+    v = _mm512_mask_add_epi32(v, 0xff00, v, _mm512_set1_epi32(static_cast<std::int32_t>(2u * static_cast<std::uint32_t>(sy))));
+    return v;
+  };
+  const __m512i l0 = edge(0), l1 = edge(1), l2 = edge(2);
+  const __mmask16 valid = static_cast<__mmask16>((0x1111u * ((1u << w) - 1u)) & ((1u << (4 * h)) - 1u));
+  const __mmask16 cov =
+    _mm512_mask_cmpge_epi32_mask(valid, _mm512_or_si512(_mm512_or_si512(l0, l1), l2), _mm512_setzero_si512());
+  if (!cov)
+  {
+    return false;
+  }
+  const std::size_t i = static_cast<std::size_t>(Y0) * W + X0;
+  const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+  const __m512i yl = _mm512_add_epi32(_mm512_set1_epi32(Y0 - b.MinY[j]), ly);
+  const __m512 zrow = _mm512_add_ps(_mm512_set1_ps(b.ZOrigin[j]), _mm512_mul_ps(_mm512_set1_ps(b.DzDy[j]), _mm512_cvtepi32_ps(yl)));
+  __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(_mm512_set1_ps(b.DzDx[j]), _mm512_cvtepi32_ps(lx)));
+  z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
+  const __m512 d = LoadBlock<4>(depth + i, W, cov);
+  const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
+  if (!pass)
+  {
+    return false;
+  }
+  StoreBlock<4>(depth + i, W, pass, z);
+  if (!Less)
+  {
+    for (unsigned m = _mm512_mask_cmp_ps_mask(pass, z, d, _CMP_EQ_OQ); m; m &= m - 1)
+    {
+      const int q = __builtin_ctz(m);
+      target.Ties->Add(i + static_cast<std::size_t>(q / 4) * W + (q % 4));
+    }
+  }
+  float* cp = reinterpret_cast<float*>(target.Color + 4 * i);
+  if (Mode == 0)
+  {
+    StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(_mm512_set1_epi32(static_cast<int>(b.Rgba0[j]))));
+    return true;
+  }
+  const __m512 invA = _mm512_set1_ps(b.InvA[j]);
+  const __m512 w1 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l1, _mm512_set1_epi32(b.Bias[1][j]))), invA);
+  const __m512 w2 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l2, _mm512_set1_epi32(b.Bias[2][j]))), invA);
+  __m512 b1 = w1, b2 = w2;
+  if (!((b.Linear >> j) & 1u))
+  {
+    const __m512 w0 = _mm512_sub_ps(_mm512_sub_ps(one, w1), w2);
+    const __m512 q0 = _mm512_mul_ps(w0, _mm512_set1_ps(b.IW[0][j])), q1 = _mm512_mul_ps(w1, _mm512_set1_ps(b.IW[1][j])),
+                 q2 = _mm512_mul_ps(w2, _mm512_set1_ps(b.IW[2][j]));
+    const __m512 sc = _mm512_div_ps(one, _mm512_add_ps(_mm512_add_ps(q0, q1), q2));
+    b1 = _mm512_mul_ps(q1, sc);
+    b2 = _mm512_mul_ps(q2, sc);
+  }
+  const __m512 v255 = _mm512_set1_ps(255.0f);
+  __m512i packed = _mm512_setzero_si512();
+  for (int c = 0; c < 4; ++c)
+  {
+    const __m512 v = _mm512_add_ps(_mm512_set1_ps(b.C0[c][j]),
+      _mm512_add_ps(_mm512_mul_ps(b1, _mm512_set1_ps(b.D1[c][j])), _mm512_mul_ps(b2, _mm512_set1_ps(b.D2[c][j]))));
+    const __m512i q = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(v, zero), v255));
+    packed = _mm512_or_si512(packed, _mm512_slli_epi32(q, 8 * c));
+  }
+  StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(packed));
+  return true;
+}
+
 // Draws lane j of b; returns whether a fragment passed the depth test.
 template <bool Count, bool Less>
 SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& target, int j)
@@ -779,6 +862,10 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
     const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(p16, p16));
     std::memcpy(target.Color + 4 * i, &packed, 4);
     return true;
+  }
+  if (!Count && w <= 4 && b.Y1[j] - b.Y0[j] < 4)
+  {
+    return ((b.Flat >> j) & 1u) ? RasterBlock4<0, Less>(b, target, j) : RasterBlock4<1, Less>(b, target, j);
   }
   if ((b.Flat >> j) & 1u)
   {
