@@ -899,12 +899,11 @@ SL_AVX512 void DrawBatch512(const Batch16& b, const BatchTarget& target, int j)
     {
       for (int tx = tx0; tx <= tx1; ++tx)
       {
+        // (no branch: the list's next slot is written always, kept if new)
         const std::uint32_t k = static_cast<std::uint32_t>(ty) * target.TilesX + tx;
-        if (!target.Dirty[k])
-        {
-          target.Dirty[k] = 1;
-          target.DirtyList[(*target.DirtyCount)++] = k;
-        }
+        target.DirtyList[*target.DirtyCount] = k;
+        *target.DirtyCount += target.Dirty[k] ^ 1u;
+        target.Dirty[k] = 1;
       }
     }
   }
@@ -2267,7 +2266,7 @@ void Rasterizer::Internals::ClearTarget(int t, int y0, int y1)
     const std::size_t tiles = static_cast<std::size_t>(this->Width / 8) * (this->Height / 8);
     // (TileMax: set by Render before the threads start)
     this->TileDirty[t].assign(tiles, 0);
-    this->TileDirtyList[t].resize(tiles);
+    this->TileDirtyList[t].resize(tiles + 1); // + 1: DrawBatch512 writes the next slot always
   }
 }
 
