@@ -812,6 +812,10 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
 {
   const BatchView v{ b, target, j };
   const int w = b.X1[j] - b.X0[j] + 1;
+  if (!Count && w <= 4 && b.Y1[j] - b.Y0[j] < 4)
+  {
+    return ((b.Flat >> j) & 1u) ? RasterBlock4<0, Less>(b, target, j) : RasterBlock4<1, Less>(b, target, j);
+  }
   if (w == 1 && b.Y0[j] == b.Y1[j])
   {
     // one pixel centre in the box: RasterTriangle's scalar fragment
