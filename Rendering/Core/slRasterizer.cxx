@@ -519,6 +519,7 @@ SL_AVX512 void RasterSmall512(const SmallArgs& args)
 struct Classified
 {
   __m512i Ix[3], Fx[3], Fy[3];
+  __m512 Z[3]; // window depths (when asked for), of the valid lanes
   __m512i Px0, Px1, Py0, Py1; // pixel box, clamped to the viewport
   __m512i MinX, MaxX, MinY, MaxY; // fixed-point extent
   __mmask16 NoClip, Neg;
@@ -527,7 +528,7 @@ struct Classified
 SL_AVX512_BMI2 inline __attribute__((always_inline)) std::uint32_t ClassifyCore(
   const std::uint32_t* tri, std::uint32_t np, const std::uint16_t* outcode, const std::int32_t* fixed,
   int width, int height, bool cullBack, bool cullFront, std::size_t& culled, std::size_t& rejected,
-  std::size_t& empty, Classified& out)
+  std::size_t& empty, Classified& out, const float* windowZ = nullptr)
 {
   const __m512i idx3 = _mm512_mullo_epi32(
     _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15), _mm512_set1_epi32(3));
@@ -542,6 +543,17 @@ SL_AVX512_BMI2 inline __attribute__((always_inline)) std::uint32_t ClassifyCore(
   }
   __m512i oc[3], fx[3], fy[3];
   const __m512i zero = _mm512_setzero_si512();
+  // The vertex gathers depend on the indices only (not on the outcodes):
+  // they all start at once. The fixed-point x, y and window depth of the
+  // valid lanes needing clipping (or rejected) are read but not used:
+  // every use below and in SetupBatch512 is masked by NoClip.
+  for (int k = 0; k < 3; ++k)
+  {
+    fx[k] = _mm512_mask_i32gather_epi32(zero, valid, ix[k], fixed, 8);
+    fy[k] = _mm512_mask_i32gather_epi32(zero, valid, ix[k], fixed + 1, 8);
+    if (windowZ)
+      out.Z[k] = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), valid, ix[k], windowZ, 4);
+  }
   for (int k = 0; k < 3; ++k)
   {
     // 4 bytes at the 16-bit outcode (the array has one spare element)
@@ -555,11 +567,6 @@ SL_AVX512_BMI2 inline __attribute__((always_inline)) std::uint32_t ClassifyCore(
     _mm512_mask_test_epi32_mask(valid & ~nan, oand, _mm512_set1_epi32(OutRejectMask));
   const __mmask16 rest = valid & ~nan & ~rej;
   const __mmask16 noclip = _mm512_mask_testn_epi32_mask(rest, oor, _mm512_set1_epi32(OutClipMask));
-  for (int k = 0; k < 3; ++k)
-  {
-    fx[k] = _mm512_mask_i32gather_epi32(zero, noclip, ix[k], fixed, 8);
-    fy[k] = _mm512_mask_i32gather_epi32(zero, noclip, ix[k], fixed + 1, 8);
-  }
   // doubled area in int64, even and odd lanes apart
   const __m512i dx1 = _mm512_sub_epi32(fx[1], fx[0]), dy2 = _mm512_sub_epi32(fy[2], fy[0]);
   const __m512i dx2 = _mm512_sub_epi32(fx[2], fx[0]), dy1 = _mm512_sub_epi32(fy[1], fy[0]);
@@ -942,7 +949,7 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
 {
   Classified c;
   std::uint32_t live =
-    ClassifyCore(tri, np, outcode, fixed, width, height, cullBack, cullFront, culled, rejected, empty, c);
+    ClassifyCore(tri, np, outcode, fixed, width, height, cullBack, cullFront, culled, rejected, empty, c, windowZ);
   const __m512i lim = _mm512_set1_epi32(64 * RasterSubpixelScale);
   __mmask16 fast = static_cast<__mmask16>(live) & c.NoClip;
   fast &= _mm512_cmple_epi32_mask(_mm512_sub_epi32(c.MaxX, c.MinX), lim);
@@ -987,11 +994,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     _mm512_mask_blend_epi32(back, c.Fx[2], c.Fx[1]) };
   const __m512i Y[3] = { c.Fy[0], _mm512_mask_blend_epi32(back, c.Fy[1], c.Fy[2]),
     _mm512_mask_blend_epi32(back, c.Fy[2], c.Fy[1]) };
-  __m512 z[3];
-  for (int k = 0; k < 3; ++k)
-  {
-    z[k] = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), fast, ox[k], windowZ, 4);
-  }
+  // (lanes not fast: unused)
+  const __m512 z[3] = { c.Z[0], _mm512_mask_blend_ps(back, c.Z[1], c.Z[2]),
+    _mm512_mask_blend_ps(back, c.Z[2], c.Z[1]) };
   // this thread's rows of the box (one thread: all)
   const __m512i by0 = _mm512_max_epi32(c.Py0, _mm512_set1_epi32(bandY0));
   const __m512i by1 = _mm512_min_epi32(c.Py1, _mm512_set1_epi32(bandY1));
