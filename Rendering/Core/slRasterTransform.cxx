@@ -440,14 +440,28 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
   const __m512i ibias = _mm512_set1_epi64(1073741824LL);
   const __m512i pairIdx = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
   const __m512d absMask = _mm512_castsi512_pd(_mm512_set1_epi64(0x7fffffffffffffffLL));
+  // (the output arrays' data pointers read once: the vector stores below
+  // may alias anything, so out's vectors would be re-read every step)
+  std::uint16_t* const outOutcode = out.Outcode.data();
+  std::int32_t* const outFixed = out.Fixed.data();
+  float* const outWindowZ = out.WindowZ.data();
+  float* const outInvW = out.InvW.data();
+  float* const outEyePosition = out.EyePosition.data();
+  float* const outEyeNormal = out.EyeNormal.data();
+  std::uint32_t* const outRgba = out.Rgba.data();
+  const double* const pointsD = mesh.PointsDouble;
+  const float* const pointsF = mesh.PointsFloat;
+  const float* const normals = mesh.Normals;
+  const std::uint8_t* const colors = mesh.Colors;
+  const std::size_t vertexBase = frame.VertexBase;
   std::size_t i = begin;
   for (; i + 8 <= end; i += 8)
   {
-    const std::size_t o = frame.VertexBase + i;
+    const std::size_t o = vertexBase + i;
     __m512d p0, p1, p2;
-    if (mesh.PointsDouble)
+    if (pointsD)
     {
-      const double* b = mesh.PointsDouble + 3 * i;
+      const double* b = pointsD + 3 * i;
       p0 = _mm512_i32gather_pd(idx3, b, 8);
       p1 = _mm512_i32gather_pd(idx3, b + 1, 8);
       p2 = _mm512_i32gather_pd(idx3, b + 2, 8);
@@ -455,7 +469,7 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     else
     {
       __m256 f0, f1, f2;
-      LoadAos8(mesh.PointsFloat + 3 * i, f0, f1, f2);
+      LoadAos8(pointsF + 3 * i, f0, f1, f2);
       p0 = _mm512_cvtps_pd(f0);
       p1 = _mm512_cvtps_pd(f1);
       p2 = _mm512_cvtps_pd(f2);
@@ -483,7 +497,7 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     bit(_mm512_cmp_pd_mask(cy, _mm512_mul_pd(vgyp, cw), _CMP_GT_OQ), OutGuardTop);
     bit(_mm512_cmp_pd_mask(cw, minW, _CMP_LT_OQ), OutW);
     oc = _mm256_mask_mov_epi32(_mm256_set1_epi32(OutNaN), finite, oc);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(&out.Outcode[o]), _mm256_cvtepi32_epi16(oc));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(outOutcode + o), _mm256_cvtepi32_epi16(oc));
     const __mmask8 drawable = _mm256_testn_epi32_mask(oc, _mm256_set1_epi32(OutClipMask | OutNaN));
     if (drawable)
     {
@@ -498,12 +512,12 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       const __m256i fx = snap(xw), fy = snap(yw);
       const __m512i fxy = _mm512_permutex2var_epi32(_mm512_castsi256_si512(fx), pairIdx, _mm512_castsi256_si512(fy));
       const __mmask16 m2 = static_cast<__mmask16>(_pdep_u32(drawable, 0x5555u) | _pdep_u32(drawable, 0xaaaau));
-      _mm512_mask_storeu_epi32(&out.Fixed[2 * o], m2, fxy);
+      _mm512_mask_storeu_epi32(outFixed + 2 * o, m2, fxy);
       __m512d zw = _mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(cz, iw), half), half);
       zw = _mm512_mask_mov_pd(zw, _mm512_cmp_pd_mask(zw, zero, _CMP_LT_OQ), zero);
       zw = _mm512_mask_mov_pd(zw, _mm512_cmp_pd_mask(zw, one, _CMP_GT_OQ), one);
-      _mm256_mask_storeu_ps(&out.WindowZ[o], drawable, _mm512_cvtpd_ps(zw));
-      _mm256_mask_storeu_ps(&out.InvW[o], drawable, _mm512_cvtpd_ps(iw));
+      _mm256_mask_storeu_ps(outWindowZ + o, drawable, _mm512_cvtpd_ps(zw));
+      _mm256_mask_storeu_ps(outInvW + o, drawable, _mm512_cvtpd_ps(iw));
     }
     __m256 epx, epy, epz;
     if (affineMV)
@@ -521,12 +535,12 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       epy = _mm512_cvtpd_ps(_mm512_mul_pd(ey, iew));
       epz = _mm512_cvtpd_ps(_mm512_mul_pd(ez, iew));
     }
-    float* ep = &out.EyePosition[3 * o];
+    float* ep = outEyePosition + 3 * o;
     StoreAos8(ep, epx, epy, epz);
-    float* en = &out.EyeNormal[3 * o];
-    if (mesh.Normals)
+    float* en = outEyeNormal + 3 * o;
+    if (normals)
     {
-      const float* nb = mesh.Normals + 3 * i;
+      const float* nb = normals + 3 * i;
       __m256 n0, n1, n2;
       LoadAos8(nb, n0, n1, n2);
       auto row = [&](int r) __attribute__((target("avx2,avx512f,avx512vl"))) {
@@ -545,13 +559,13 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     {
       std::memset(en, 0, 24 * sizeof(float));
     }
-    if (mesh.Colors)
+    if (colors)
     {
-      std::memcpy(&out.Rgba[o], mesh.Colors + 4 * i, 32); // RGBA8 little-endian = the packed word
+      std::memcpy(outRgba + o, colors + 4 * i, 32); // RGBA8 little-endian = the packed word
     }
     else
     {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(&out.Rgba[o]), _mm256_set1_epi32(static_cast<int>(constant)));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(outRgba + o), _mm256_set1_epi32(static_cast<int>(constant)));
     }
   }
   return i - begin;
