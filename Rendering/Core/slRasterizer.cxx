@@ -819,6 +819,7 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
 {
   const BatchView v{ b, target, j };
   const int w = b.X1[j] - b.X0[j] + 1;
+  // boxes of at most 4 x 4 pixels, one-pixel ones included, without a coverage counter
   if (!Count && w <= 4 && b.Y1[j] - b.Y0[j] < 4)
   {
     return ((b.Flat >> j) & 1u) ? RasterBlock4<0, Less>(b, target, j) : RasterBlock4<1, Less>(b, target, j);
@@ -873,10 +874,6 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
     const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(p16, p16));
     std::memcpy(target.Color + 4 * i, &packed, 4);
     return true;
-  }
-  if (!Count && w <= 4 && b.Y1[j] - b.Y0[j] < 4)
-  {
-    return ((b.Flat >> j) & 1u) ? RasterBlock4<0, Less>(b, target, j) : RasterBlock4<1, Less>(b, target, j);
   }
   if ((b.Flat >> j) & 1u)
   {
