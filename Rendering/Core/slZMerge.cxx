@@ -101,6 +101,25 @@ inline __m128i Select(__m128i m, __m128i a, __m128i b) // m ? a : b
 {
   return _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b));
 }
+// Of four pixels: those neither active nor already (background, 1.0f).
+inline __m128i NotCanonical4(__m128i u, __m128i c, __m128i active, __m128i one, __m128i bgv)
+{
+  const __m128i ok = _mm_and_si128(_mm_cmpeq_epi32(u, one), _mm_cmpeq_epi32(c, bgv));
+  return _mm_andnot_si128(_mm_or_si128(active, ok), _mm_set1_epi32(-1));
+}
+// The slow path of a block of 16 from i that needs it: every inactive pixel
+// becomes (bg, 1.0f).
+inline void CanonicalizeBlock16(std::uint8_t* color, float* depth, std::size_t i, std::uint32_t bg)
+{
+  for (std::size_t k = i; k < i + 16; ++k)
+  {
+    if (static_cast<std::int32_t>(LoadBits32(depth + k)) >= 0x3f800000)
+    {
+      StoreBits32(depth + k, 0x3f800000u);
+      StoreBits32(color + 4 * k, bg);
+    }
+  }
+}
 } // namespace
 #endif
 
@@ -216,19 +235,11 @@ void CanonicalizeBackground(
         const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(depth + i + k));
         const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(color + 4 * (i + k)));
         const __m128i active = _mm_cmplt_epi32(u, one);
-        const __m128i ok = _mm_and_si128(_mm_cmpeq_epi32(u, one), _mm_cmpeq_epi32(c, bgv));
-        need = _mm_or_si128(need, _mm_andnot_si128(_mm_or_si128(active, ok), _mm_set1_epi32(-1)));
+        need = _mm_or_si128(need, NotCanonical4(u, c, active, one, bgv));
       }
       if (_mm_movemask_epi8(need))
       {
-        for (std::size_t k = i; k < i + 16; ++k)
-        {
-          if (static_cast<std::int32_t>(LoadBits32(depth + k)) >= 0x3f800000)
-          {
-            StoreBits32(depth + k, 0x3f800000u);
-            StoreBits32(color + 4 * k, bg);
-          }
-        }
+        CanonicalizeBlock16(color, depth, i, bg);
       }
     }
   }
@@ -288,8 +299,7 @@ void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t
         const __m128i u = _mm_loadu_si128(reinterpret_cast<const __m128i*>(depth + i + k));
         const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(color + 4 * (i + k)));
         const __m128i active = _mm_cmplt_epi32(u, one);
-        const __m128i ok = _mm_and_si128(_mm_cmpeq_epi32(u, one), _mm_cmpeq_epi32(c, bgv));
-        need = _mm_or_si128(need, _mm_andnot_si128(_mm_or_si128(active, ok), _mm_set1_epi32(-1)));
+        need = _mm_or_si128(need, NotCanonical4(u, c, active, one, bgv));
         act = _mm_or_si128(act, active);
       }
       if (_mm_movemask_epi8(act))
@@ -299,14 +309,7 @@ void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t
       }
       if (_mm_movemask_epi8(need))
       {
-        for (std::size_t k = i; k < i + 16; ++k)
-        {
-          if (static_cast<std::int32_t>(LoadBits32(depth + k)) >= 0x3f800000)
-          {
-            StoreBits32(depth + k, 0x3f800000u);
-            StoreBits32(color + 4 * k, bg);
-          }
-        }
+        CanonicalizeBlock16(color, depth, i, bg);
       }
     }
   }
