@@ -30,6 +30,7 @@
 #include <random>
 #include <string>
 #include <thread>
+#include <utility>
 
 using namespace sortlast;
 
@@ -356,6 +357,19 @@ struct SoA
   }
 };
 
+// A random span [b, e) of n pixels, or all of them when whole (both ends are
+// drawn either way, so the generator's sequence does not depend on it).
+std::pair<std::size_t, std::size_t> RandomSpan(std::mt19937& g, std::size_t n, bool whole)
+{
+  std::size_t b = g() % (n + 1);
+  std::size_t e = g() % (n + 1);
+  if (whole)
+  {
+    return { 0, n };
+  }
+  return b <= e ? std::make_pair(b, e) : std::make_pair(e, b);
+}
+
 SoA RandomImage(std::mt19937& g, int w, int h, int density)
 {
   const std::size_t n = static_cast<std::size_t>(w) * h;
@@ -557,11 +571,7 @@ void TestSparseCodec()
       const PixelRect exact = ActiveRect(im.Z.data(), w, h);
       for (int trial = 0; trial < 4; ++trial)
       {
-        std::size_t b = g() % (n + 1), e = g() % (n + 1);
-        if (b > e)
-        {
-          std::swap(b, e);
-        }
+        const auto [b, e] = RandomSpan(g, n, false);
         const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, exact, enc, runs, map.data());
         for (int mode = 0; mode < 3; ++mode)
         {
@@ -635,16 +645,7 @@ void TestFusedCanonicalEncode()
       const PixelRect exact = ActiveRect(im.Z.data(), w, h);
       for (int trial = 0; trial < 8; ++trial)
       {
-        std::size_t b = g() % (n + 1), e = g() % (n + 1);
-        if (trial == 0)
-        {
-          b = 0;
-          e = n;
-        }
-        if (b > e)
-        {
-          std::swap(b, e);
-        }
+        const auto [b, e] = RandomSpan(g, n, trial == 0);
         const bool mapped = trial % 2 == 1 && h > 1;
         const std::vector<std::int32_t> map = mapped ? InterlacedRowMap(h, 4) : std::vector<std::int32_t>();
         const PixelRect rect = trial % 4 < 2 ? PixelRect{ 0, 0, w, h } : exact;
@@ -683,11 +684,7 @@ void TestFusedCanonicalEncode()
       // GrowActiveBounds over random real segments against brute force.
       for (int trial = 0; trial < 4; ++trial)
       {
-        std::size_t b = g() % (n + 1), e = g() % (n + 1);
-        if (b > e)
-        {
-          std::swap(b, e);
-        }
+        const auto [b, e] = RandomSpan(g, n, false);
         PixelRect got{ 3, 3, 3, 3 }; // empty to start with
         GrowActiveBounds(im.Z.data(), w, b, e - b, &got);
         PixelRect want;
@@ -813,16 +810,7 @@ void TestCanonicalizeExtent()
       const SoA im = RandomImage(g, w, h, density);
       for (int trial = 0; trial < 6; ++trial)
       {
-        std::size_t b = g() % (n + 1), e = g() % (n + 1);
-        if (trial == 0)
-        {
-          b = 0;
-          e = n;
-        }
-        if (b > e)
-        {
-          std::swap(b, e);
-        }
+        const auto [b, e] = RandomSpan(g, n, trial == 0);
         const bool useRect = trial % 2 == 1;
         const int rx0 = static_cast<int>(g() % (w + 1)), ry0 = static_cast<int>(g() % (h + 1));
         const PixelRect rect{ rx0, ry0, rx0 + static_cast<int>(g() % (w + 1)),
