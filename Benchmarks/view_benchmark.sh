@@ -3,9 +3,9 @@
 # llvmpipe), same pipeline and camera path, side by side in each run:
 # a 500k-triangle molecular scene and a large isosurface, 1024x1024, np 1 and 2.
 # Each configuration runs SORTLAST_VIEW_RUNS times (default 3), each a pvbatch
-# process of its own (one process can be slower than the next for its whole
-# life on this VM); a row is the run with the median ratio (the higher middle one of an even
-# count), all runs listed.
+# process of its own (on this VM a burst of a few seconds can make one run's
+# rasterizer ~50% slower); a row is the run with the median ratio (the higher
+# middle one of an even count), all runs listed.
 #   Benchmarks/view_benchmark.sh [build-dir]
 # Writes Benchmarks/results/view.json and view.md.
 set -euo pipefail
