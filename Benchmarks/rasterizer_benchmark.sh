@@ -148,7 +148,8 @@ for r in rows:
              f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
 L.append("")
 L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thread: stage ms x threads / triangles); "
-         "hidden = triangles the early depth test (HiZ, 8x8 tiles) skipped whole, of the rasterized; "
+         "hidden = triangles the early depth test (HiZ, 8x8 tiles) skipped whole, of the rasterized (sorted frames also skip "
+         "whole 32-triangle chunks behind the tiles before reading them: those are in neither column); "
          "order = the drawing order the rasterizer chose (reverse: last to first with GL_LESS, same image, "
          "when the triangle sequence runs away from the camera; sorted: 32-triangle chunks nearest first, "
          "tied pixels drawn again in submission order, same image):")

@@ -9,6 +9,7 @@
 // file:FILE replays a scene rasterizer_benchmark --dump-scene FILE wrote (the
 // VTK benchmark's exact frame: its meshes, camera and lights; zoom ignored).
 // SORTLAST_ORDER=1|2|3 forces Forward / Reverse / Sorted (default Auto).
+// SORTLAST_CHUNKTEST=0 turns RasterOptions::ChunkDepthTest off.
 // SORTLAST_AZIMUTH=deg turns the scene about the vertical axis through its
 // first mesh's centre (the view benchmark's camera turns likewise).
 #include "slDemoScene.h"
@@ -276,6 +277,8 @@ int main(int argc, char** argv)
     RasterOptions o;
     o.NumberOfThreads = threads;
     o.Shading = sh;
+    if (const char* ct = std::getenv("SORTLAST_CHUNKTEST")) // 0: RasterOptions::ChunkDepthTest off
+      o.ChunkDepthTest = std::atoi(ct) != 0;
     if (const char* split = std::getenv("SORTLAST_SPLIT")) // 1 ranges, 2 bands (default: auto)
       o.ThreadSplit = static_cast<RasterOptions::Split>(std::atoi(split));
     if (const char* order = std::getenv("SORTLAST_ORDER")) // 1 forward, 2 reverse, 3 sorted (default: auto)
@@ -360,10 +363,11 @@ int main(int argc, char** argv)
       frags += v;
     std::sort(cpus.begin(), cpus.end());
     std::printf("shading %d threads %d: cpu %.2f (median %.2f) %s%s, ties %zu; total %.2f ms (transform %.2f shade %.2f setup %.2f raster %.2f) "
-                "rasterized %zu (hidden %zu) empty %zu culled %zu; fragments %.2fM, covered %zu px\n",
+                "rasterized %zu (hidden %zu) empty %zu culled %zu; chunks skipped %zu (%zu tri); fragments %.2fM, covered %zu px\n",
       int(sh), threads, bestCpu, cpus[cpus.size() / 2], best.Sorted ? "sorted" : (best.Reversed ? "reverse" : "forward"),
       best.SortFallback ? " (fallback)" : "", best.TiePixels, best.TotalMs, best.TransformMs, best.ShadeMs, best.SetupMs, best.RasterMs,
-      best.TrianglesRasterized, best.TrianglesHidden, best.TrianglesEmpty, best.TrianglesCulled, frags / 1e6,
+      best.TrianglesRasterized, best.TrianglesHidden, best.TrianglesEmpty, best.TrianglesCulled, best.ChunksSkipped,
+      best.ChunkTrianglesSkipped, frags / 1e6,
       im.CountActivePixels());
   }
   return 0;

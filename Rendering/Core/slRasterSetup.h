@@ -27,6 +27,7 @@
 #ifndef slRasterSetup_h
 #define slRasterSetup_h
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -36,6 +37,14 @@ namespace sortlast
 constexpr int RasterSubpixelBits = 8;
 constexpr int RasterSubpixelScale = 1 << RasterSubpixelBits;
 constexpr int RasterMaxViewport = 16384;
+// A fragment's depth is never below its triangle's nearest vertex depth
+// minus this (SetupTriangle::ZLow): the float depth plane of a sliver with
+// a huge slope may otherwise come out far below it. For every other
+// triangle the plane's rounding is far smaller (ZNear's margin in
+// slRasterizer.cxx: 2^-20 (M + 4), M ~ 1) and the floor changes nothing.
+// It bounds every fragment of a group of triangles by their vertex depths
+// alone (the rasterizer's chunk depth test).
+constexpr float RasterDepthFloorMargin = 0x1p-12f;
 
 /// Window coordinate (pixels) to fixed point, rounding to nearest with ties
 /// up: floor(v * 256 + 1/2). Caller guarantees |v| <= 2^20 (so the biased
@@ -58,6 +67,9 @@ struct SetupTriangle
   // vertices (SetupDepthPlane), so huge clipped triangles keep their precision
   // inside the viewport.
   float ZOrigin, DzDx, DzDy;
+  // fragment depths are clamped to [ZLow, 1]: ZLow = max(0, nearest vertex
+  // depth - RasterDepthFloorMargin) (SetupDepthPlane)
+  float ZLow;
   float InvArea; // 1 / doubled area in fixed-point units
   float InvW[3];
   std::uint32_t Rgba[3]; // colours (RGBA8): lit (Gouraud / flat) or base (Phong)
@@ -144,6 +156,7 @@ inline void SetupDepthPlane(SetupTriangle& t, const float z[3])
   t.DzDx = static_cast<float>(dzdx * RasterSubpixelScale);
   t.DzDy = static_cast<float>(dzdy * RasterSubpixelScale);
   t.InvArea = static_cast<float>(ia);
+  t.ZLow = std::max(0.0f, std::min(z[0], std::min(z[1], z[2])) - RasterDepthFloorMargin);
 }
 
 } // namespace sortlast

@@ -221,6 +221,125 @@ bool ChunkRows(const RasterMeshFrame& frame, const double b[6], int height, int&
   return true;
 }
 
+#if SL_TRANSFORM_AVX512
+namespace
+{
+// ChunkWindowBox's corners, one per double lane: clip x, y, z, w of corner
+// k = base + (k & 1) dx + (k & 2) dy + (k & 4) dz (the scalar loop's sums in
+// its order), the extremes of x / w, y / w, z / w; false if a corner's w is
+// not above wmin (or not finite).
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) bool CornerQuotientsAvx512(const double base[4],
+  const double dx[4], const double dy[4], const double dz[4], double wmin, double lo[3], double hi[3])
+{
+  __m512d v[4];
+  for (int r = 0; r < 4; ++r)
+  {
+    __m512d a = _mm512_set1_pd(base[r]);
+    a = _mm512_mask_add_pd(a, 0xaa, a, _mm512_set1_pd(dx[r]));
+    a = _mm512_mask_add_pd(a, 0xcc, a, _mm512_set1_pd(dy[r]));
+    v[r] = _mm512_mask_add_pd(a, 0xf0, a, _mm512_set1_pd(dz[r]));
+  }
+  const __mmask8 ok = _mm512_cmp_pd_mask(v[3], _mm512_set1_pd(wmin), _CMP_GT_OQ) &
+    _mm512_cmp_pd_mask(v[3], _mm512_set1_pd(1e300), _CMP_LT_OQ);
+  if (ok != 0xff)
+  {
+    return false;
+  }
+  const __m512d iw = _mm512_div_pd(_mm512_set1_pd(1.0), v[3]);
+  for (int r = 0; r < 3; ++r)
+  {
+    const __m512d q = _mm512_mul_pd(v[r], iw);
+    lo[r] = _mm512_reduce_min_pd(q);
+    hi[r] = _mm512_reduce_max_pd(q);
+  }
+  return true;
+}
+} // namespace
+#endif
+
+bool ChunkWindowBox(const RasterMeshFrame& frame, const double b[6], int width, int height, int& x0,
+  int& y0, int& x1, int& y1, double& zNear, bool avx512)
+{
+  // The box's 8 corners in clip space, w > 0 on all of them (so on the whole
+  // box). x / w, y / w and z / w are linear-fractional in the point: over
+  // the box their extremes lie at corners, so the corners' quotients bound
+  // every point of a triangle of the chunk (vertices in the box, clipped
+  // pieces inside the triangle: in the box too). Snapping moves a vertex by
+  // 1/512 pixel; the pixel margins below cover it and the roundings.
+  const double* C = frame.ClipMatrix;
+  if (!(b[1] >= b[0] && b[3] >= b[2] && b[5] >= b[4]))
+  {
+    return false; // (no point, or NaN)
+  }
+  double base[4], dx[4], dy[4], dz[4];
+  for (int r = 0; r < 4; ++r)
+  {
+    const double* R = C + 4 * r;
+    base[r] = R[0] * b[0] + R[1] * b[2] + R[2] * b[4] + R[3];
+    dx[r] = R[0] * (b[1] - b[0]);
+    dy[r] = R[1] * (b[3] - b[2]);
+    dz[r] = R[2] * (b[5] - b[4]);
+  }
+  double lo[3] = { HUGE_VAL, HUGE_VAL, HUGE_VAL }, hi[3] = { -HUGE_VAL, -HUGE_VAL, -HUGE_VAL };
+  const double big = 1e300;
+  // (a relative 2^-40 of w for the roundings of the corners' w)
+  const double wmin = 0x1p-40 * (std::fabs(base[3]) + std::fabs(dx[3]) + std::fabs(dy[3]) + std::fabs(dz[3]));
+#if SL_TRANSFORM_AVX512
+  if (avx512)
+  {
+    if (!CornerQuotientsAvx512(base, dx, dy, dz, wmin, lo, hi))
+    {
+      return false;
+    }
+  }
+  else
+#endif
+  {
+    for (int k = 0; k < 8; ++k)
+    {
+      double v[4];
+      for (int r = 0; r < 4; ++r)
+      {
+        v[r] = base[r] + ((k & 1) ? dx[r] : 0.0) + ((k & 2) ? dy[r] : 0.0) + ((k & 4) ? dz[r] : 0.0);
+      }
+      if (!(v[3] > wmin) || !(v[3] < big))
+      {
+        return false; // at or behind w = 0 (NaN fails every comparison)
+      }
+      const double iw = 1.0 / v[3];
+      for (int r = 0; r < 3; ++r)
+      {
+        const double q = v[r] * iw;
+        lo[r] = q < lo[r] ? q : lo[r];
+        hi[r] = q > hi[r] ? q : hi[r];
+      }
+    }
+  }
+  for (int r = 0; r < 3; ++r)
+  {
+    // (a relative 2^-30 for the roundings of the corners and quotients)
+    const double slack = 0x1p-30 * (std::fabs(lo[r]) + std::fabs(hi[r]));
+    lo[r] -= slack;
+    hi[r] += slack;
+    if (!(lo[r] > -big) || !(hi[r] < big))
+    {
+      return false;
+    }
+  }
+  // pixels, clamped to [-4, size + 4] before the integer conversion (which
+  // truncates towards 0: the 2-pixel margins cover it)
+  auto pixel = [](double q, int size) {
+    return std::max(-4.0, std::min(size + 4.0, (q * 0.5 + 0.5) * size));
+  };
+  x0 = std::max(-1, std::min(width, static_cast<int>(pixel(lo[0], width)) - 2));
+  x1 = std::max(-1, std::min(width, static_cast<int>(pixel(hi[0], width)) + 2));
+  y0 = std::max(-1, std::min(height, static_cast<int>(pixel(lo[1], height)) - 2));
+  y1 = std::max(-1, std::min(height, static_cast<int>(pixel(hi[1], height)) + 2));
+  // window depth z / w * 0.5 + 0.5 (ClipToWindow), 2^-40 lower
+  zNear = lo[2] * 0.5 + 0.5 - 0x1p-40;
+  return true;
+}
+
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame)
 {
   // ModelView = View * Model, with the translation formed relative to the eye:

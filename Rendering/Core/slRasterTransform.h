@@ -111,6 +111,18 @@ void ComputeChunkBounds(const RasterMesh& mesh, std::vector<double>& out);
 /// known (a corner of the box at or behind w = 0, or not finite).
 bool ChunkRows(const RasterMeshFrame& frame, const double b[6], int height, int& row0, int& row1);
 
+/// Conservative window footprint of everything mesh chunk c (bounds b, 6
+/// doubles) can draw in a width x height viewport: the pixels [x0, x1] x
+/// [y0, y1] (clamped to [-1, width] x [-1, height]; every pixel centre a
+/// snapped or clipped triangle of the chunk covers lies inside) and zNear, at
+/// most the window depth of every vertex of the chunk's triangles and of
+/// their clipped pieces (before the fragments' own rounding). False when not
+/// known (a corner of the box at or behind w = 0, or not finite). avx512:
+/// the 8 corners in AVX-512 lanes (the caller checks the CPU); the same
+/// kind of bound either way.
+bool ChunkWindowBox(const RasterMeshFrame& frame, const double b[6], int width, int height, int& x0,
+  int& y0, int& x1, int& y1, double& zNear, bool avx512 = false);
+
 /// Outcode of a clip-space point for a width x height viewport.
 std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height);
 

@@ -173,7 +173,7 @@ struct SmallArgs
   bool Linear;
   int X0, X1, Y0, Y1;
   std::int32_t E[3], Sx[3], Sy[3], Bias[3]; // edge values at (X0, Y0) centre, steps
-  float ZOrigin, DzDx, DzDy;
+  float ZOrigin, DzDx, DzDy, ZLow;
   int MinY;
   float InvA, IW[3];
   float C0[4], D1[4], D2[4]; // colour + 0.5, differences
@@ -198,6 +198,7 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
   const std::int32_t Sx0 = args.Sx[0], Sx1 = args.Sx[1], Sx2 = args.Sx[2];
   const std::int32_t Sy0 = args.Sy[0], Sy1 = args.Sy[1], Sy2 = args.Sy[2];
   const float zOrigin = args.ZOrigin, dzdyS = args.DzDy;
+  const __m256 zlow = _mm256_set1_ps(args.ZLow);
   const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i vsx0 = _mm256_mullo_epi32(iota, _mm256_set1_epi32(Sx0));
   const __m256i vsx1 = _mm256_mullo_epi32(iota, _mm256_set1_epi32(Sx1));
@@ -243,7 +244,7 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
       }
       const __m256i xi = _mm256_add_epi32(_mm256_set1_epi32(off), iota);
       __m256 z = _mm256_add_ps(zrow, _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(xi)));
-      z = _mm256_min_ps(_mm256_max_ps(z, zero), one);
+      z = _mm256_min_ps(_mm256_max_ps(z, zlow), one);
       const __m256 d = _mm256_maskload_ps(depth + i, cov);
       const __m256i pass = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ)), cov);
       if (!Less)
@@ -376,6 +377,7 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), v255 = _mm512_set1_ps(255.0f);
   const __m512 dzdx = _mm512_set1_ps(args.DzDx()), dzdy = _mm512_set1_ps(args.DzDy());
   const __m512 zorig = _mm512_set1_ps(args.ZOrigin()), invA = _mm512_set1_ps(args.InvA());
+  const __m512 zlow = _mm512_set1_ps(args.ZLow());
   const __m512 iw0 = _mm512_set1_ps(args.IW(0)), iw1 = _mm512_set1_ps(args.IW(1)),
                iw2 = _mm512_set1_ps(args.IW(2));
   const __m512i bias1 = _mm512_set1_epi32(args.Bias(1)), bias2 = _mm512_set1_epi32(args.Bias(2));
@@ -418,7 +420,7 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       }
       const __m512i xi = _mm512_add_epi32(_mm512_set1_epi32(off), lx);
       __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(dzdx, _mm512_cvtepi32_ps(xi)));
-      z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
+      z = _mm512_min_ps(_mm512_max_ps(z, zlow), one);
       const __m512 d = LoadBlock<LW>(depth + i, W, cov);
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
       if (!pass)
@@ -493,6 +495,7 @@ struct SmallView
   std::int32_t Sy(int k) const { return S.Sy[k]; }
   std::int32_t Bias(int k) const { return S.Bias[k]; }
   float ZOrigin() const { return S.ZOrigin; }
+  float ZLow() const { return S.ZLow; }
   float DzDx() const { return S.DzDx; }
   float DzDy() const { return S.DzDy; }
   float InvA() const { return S.InvA; }
@@ -637,6 +640,7 @@ struct alignas(64) Batch16
   std::int32_t MinY[16];                        // the box's first row (the depth plane's origin)
   float ZOrigin[16], DzDx[16], DzDy[16], InvA[16], IW[3][16];
   float ZNear[16]; // at most the depth of any fragment (HiZ test), clamped to [0, 1]
+  float ZLow[16];  // SetupTriangle::ZLow
   float C0[4][16], D1[4][16], D2[4][16];
   std::uint32_t Rgba0[16];
   std::uint32_t Fast;   // lanes set up here (the rest of the live ones take the general path)
@@ -682,6 +686,22 @@ inline const float* OwnTiles(const std::atomic<float>* tiles)
   return reinterpret_cast<const float*>(tiles);
 }
 
+// The largest of the tile maxima over tiles [tx0, tx1] x [ty0, ty1].
+SL_AVX512 float TileRectMax(const float* tiles, int tilesX, int tx0, int tx1, int ty0, int ty1)
+{
+  __m512 m = _mm512_setzero_ps();
+  for (int tx = tx0; tx <= tx1; tx += 16)
+  {
+    const int n = std::min(16, tx1 - tx + 1);
+    const __mmask16 k = static_cast<__mmask16>((1u << n) - 1u);
+    for (int ty = ty0; ty <= ty1; ++ty)
+    {
+      m = _mm512_max_ps(m, _mm512_maskz_loadu_ps(k, tiles + static_cast<std::size_t>(ty) * tilesX + tx));
+    }
+  }
+  return _mm512_reduce_max_ps(m);
+}
+
 // Depth of every pixel in whole tile (tx, ty), maximum.
 SL_AVX512 inline float TileDepthMax(const float* depth, int W, int tx, int ty)
 {
@@ -719,6 +739,7 @@ struct BatchView
   std::int32_t Sy(int k) const { return B.Sy[k][J]; }
   std::int32_t Bias(int k) const { return B.Bias[k][J]; }
   float ZOrigin() const { return B.ZOrigin[J]; }
+  float ZLow() const { return B.ZLow[J]; }
   float DzDx() const { return B.DzDx[J]; }
   float DzDy() const { return B.DzDy[J]; }
   float InvA() const { return B.InvA[J]; }
@@ -765,7 +786,7 @@ SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16&
   const __m512i yl = _mm512_add_epi32(_mm512_set1_epi32(Y0 - b.MinY[j]), ly);
   const __m512 zrow = _mm512_add_ps(_mm512_set1_ps(b.ZOrigin[j]), _mm512_mul_ps(_mm512_set1_ps(b.DzDy[j]), _mm512_cvtepi32_ps(yl)));
   __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(_mm512_set1_ps(b.DzDx[j]), _mm512_cvtepi32_ps(lx)));
-  z = _mm512_min_ps(_mm512_max_ps(z, zero), one);
+  z = _mm512_min_ps(_mm512_max_ps(z, _mm512_set1_ps(b.ZLow[j])), one);
   const __m512 d = LoadBlock<4>(depth + i, W, cov);
   const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
   if (!pass)
@@ -838,7 +859,7 @@ SL_AVX512 inline bool DrawBatchPixels(const Batch16& b, const BatchTarget& targe
       ++target.Counter[i];
     }
     const float z = std::min(1.0f,
-      std::max(0.0f, b.ZOrigin[j] + b.DzDy[j] * static_cast<float>(y - b.MinY[j]) + b.DzDx[j] * 0.0f));
+      std::max(b.ZLow[j], b.ZOrigin[j] + b.DzDy[j] * static_cast<float>(y - b.MinY[j]) + b.DzDx[j] * 0.0f));
     if (Less ? !(z < target.Depth[i]) : !(z <= target.Depth[i]))
     {
       return false;
@@ -1049,6 +1070,9 @@ SL_AVX512_BMI2 std::uint32_t SetupBatch512(const std::uint32_t* tri, std::uint32
     // plane by ~2^-21 (slivers); (M + 4) 2^-20 covers both 4 times. Clamped
     // like the fragments' depths; NaN gives 0 (never hidden).
     const __m512 zmin = _mm512_min_ps(z[0], _mm512_min_ps(z[1], z[2]));
+    // (SetupDepthPlane's ZLow: the same float operations)
+    _mm512_store_ps(b.ZLow,
+      _mm512_max_ps(_mm512_sub_ps(zmin, _mm512_set1_ps(RasterDepthFloorMargin)), _mm512_setzero_ps()));
     const __m512 absMask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
     const __m512 m = _mm512_add_ps(_mm512_and_ps(zOrigin16, absMask),
       _mm512_mul_ps(_mm512_set1_ps(64.0f),
@@ -1265,6 +1289,9 @@ struct Rasterizer::Internals
     std::size_t Count = 0;
     std::size_t Rejected = 0, Clipped = 0, Culled = 0, Empty = 0;
     std::size_t Hidden = 0; // skipped whole by the HiZ test (counted in Count too)
+    // whole chunks skipped by the chunk depth test, and their triangles
+    // (counted in nothing else)
+    std::size_t ChunksSkipped = 0, ChunkTrianglesSkipped = 0;
     // union of the pixel boxes this thread drew (ImageRGBAZ::Bounds)
     int BoxX0 = 0, BoxY0 = 0, BoxX1 = -1, BoxY1 = -1;
     // a triangle drawn here may have stored a fragment at depth 1 (an upper
@@ -1296,6 +1323,7 @@ struct Rasterizer::Internals
   // walks every triangle.
   std::vector<std::vector<int>> ChunkOwner;
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
+  bool ChunkTest = false; // RasterOptions::ChunkDepthTest (and AVX-512)
   // Draw the triangles last to first with GL_LESS (RasterOptions::DrawOrder):
   // every target's depth is then cleared to 2 (a fragment at depth 1 must
   // pass), set back to 1 after drawing (FinishReverse).
@@ -1369,6 +1397,16 @@ struct Rasterizer::Internals
   bool UseAvx512 = false;
 
   void SetupRange(int t, std::size_t gbegin, std::size_t gend);
+  // the chunk depth test (RasterOptions::ChunkDepthTest)
+  struct ChunkFootprint
+  {
+    std::int16_t X0, Y0, X1, Y1; // pixels, inside the image (none: X0 > X1)
+    float ZNear;                 // at most every fragment's depth (-1: not known)
+  };
+  // per mesh with chunk bounds, per chunk (Sorted frames with the test)
+  std::vector<std::vector<ChunkFootprint>> ChunkFeet;
+  void ChunkFootprints(int t, int parts);
+  bool ChunkHidden(int t, const ChunkFootprint& f) const;
   void EmitTriangle(int t, std::size_t mesh, const std::int32_t fx[3], const std::int32_t fy[3],
     const float z[3], const float iw[3], const std::uint32_t rgba[3], const float* const n[3],
     const float* const p[3], const float* u, bool mine);
@@ -1472,6 +1510,70 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
   {
     this->DrawTriangle(t, tri);
   }
+}
+
+void Rasterizer::Internals::ChunkFootprints(int t, int parts)
+{
+  // Part t of parts of every mesh's chunks: the window footprint
+  // (ChunkWindowBox) clipped to the image, and the depth bound
+  const RasterScene& scene = *this->Scene;
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    std::vector<ChunkFootprint>& feet = this->ChunkFeet[m];
+    const std::size_t nc = feet.size();
+    for (std::size_t c = nc * t / parts, c1 = nc * (t + 1) / parts; c < c1; ++c)
+    {
+      ChunkFootprint& f = feet[c];
+      int x0, y0, x1, y1;
+      double zn;
+      if (!ChunkWindowBox(this->Frames[m], mesh.ChunkBounds + 6 * c, this->Width, this->Height, x0, y0, x1, y1, zn,
+            this->UseAvx512))
+      {
+        f = ChunkFootprint{ 0, 0, static_cast<std::int16_t>(this->Width - 1),
+          static_cast<std::int16_t>(this->Height - 1), -1.0f };
+        continue;
+      }
+      f.X0 = static_cast<std::int16_t>(std::max(x0, 0));
+      f.X1 = static_cast<std::int16_t>(std::min(x1, this->Width - 1));
+      f.Y0 = static_cast<std::int16_t>(std::max(y0, 0));
+      f.Y1 = static_cast<std::int16_t>(std::min(y1, this->Height - 1));
+      // every fragment's depth is clamped to at least its triangle's ZLow:
+      // max(0, nearest vertex depth - RasterDepthFloorMargin), rounded to
+      // float (the vertices' window depths rounded to float too: half an ulp
+      // of [0, 1] each; 2^-22 covers both and the float below), and to at
+      // most 1
+      const double z = std::min(1.0, zn - static_cast<double>(RasterDepthFloorMargin) - 0x1p-22);
+      f.ZNear = static_cast<float>(z) > z ? static_cast<float>(z - 0x1p-22) : static_cast<float>(z);
+    }
+  }
+}
+
+bool Rasterizer::Internals::ChunkHidden(int t, const ChunkFootprint& f) const
+{
+  // The chunk depth test: every fragment the chunk's triangles can produce
+  // in this thread's rows lies behind the farthest depth of every HiZ tile
+  // its window footprint touches (exact maxima: the batches flush them),
+  // so none passes the depth test (GL_LEQUAL; GL_LESS: also at equality).
+  const int nrt = this->RasterThreads;
+  const int y0 = nrt > 1 ? std::max<int>(f.Y0, t * this->RasterBandHeight) : f.Y0;
+  const int y1 = nrt > 1 ? std::min<int>(f.Y1, (t + 1) * this->RasterBandHeight - 1) : f.Y1;
+  if (f.X0 > f.X1 || y0 > y1)
+  {
+    return true; // nothing of it in this thread's rows of the image
+  }
+  const int tilesX = this->Width / 8, tilesY = this->Height / 8;
+  const int tx0 = f.X0 >> 3, tx1 = f.X1 >> 3, ty0 = y0 >> 3, ty1 = y1 >> 3;
+  if (tx1 >= tilesX || ty1 >= tilesY)
+  {
+    return false; // (partial tiles at the edges keep no maximum)
+  }
+#if SL_RASTER_AVX2
+  const double m = TileRectMax(OwnTiles(this->TileMax[t].data()), tilesX, tx0, tx1, ty0, ty1);
+  return this->Reverse ? f.ZNear >= m : f.ZNear > m;
+#else
+  return false;
+#endif
 }
 
 void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t gend)
@@ -1838,6 +1940,8 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         haveRun = false;
       }
     };
+    const bool chunkTest = sorted && this->ChunkTest && !this->NoDraw && !this->Counter && !this->TileMax[t].empty() &&
+      mi < this->ChunkFeet.size() && this->ChunkFeet[mi].size() == c1 - c0 + 1;
     for (std::size_t k = 0; k <= c1 - c0; ++k)
     {
       const std::size_t c = sorted ? (*sorted)[c0 + k] : reverse ? c1 - k : c0 + k;
@@ -1903,6 +2007,13 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       const std::size_t sb = std::max(lo, c * C), se = std::min(hi, (c + 1) * C);
       if (sorted)
       {
+        // the chunk depth test, before anything of the chunk is read
+        if (chunkTest && (own || nrt == 1) && this->ChunkHidden(t, this->ChunkFeet[mi][c]))
+        {
+          ++td.ChunksSkipped;
+          td.ChunkTrianglesSkipped += se - sb;
+          continue;
+        }
         ownChunk = own;
         segment(sb, se);
         ownChunk = false;
@@ -1976,6 +2087,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
         a.Sy[k] = dx * RasterSubpixelScale;
       }
       a.ZOrigin = tri.ZOrigin;
+      a.ZLow = tri.ZLow;
       a.DzDx = tri.DzDx;
       a.DzDy = tri.DzDy;
       a.MinY = tri.MinY;
@@ -2085,7 +2197,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       ++target.Counter[i];
     }
     const float z = std::min(1.0f,
-      std::max(0.0f,
+      std::max(tri.ZLow,
         tri.ZOrigin + tri.DzDy * static_cast<float>(y - tri.MinY) + dzdx * static_cast<float>(x - x0)));
     if (less ? !(z < depth[i]) : !(z <= depth[i]))
     {
@@ -2831,6 +2943,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   I.UseAvx512 = false;
 #endif
   I.Image = &image;
+  I.ChunkTest = options.ChunkDepthTest && I.UseAvx512;
 
   // ---- transform
   const auto t0 = Clock::now();
@@ -3063,12 +3176,29 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       I.Reverse = false;
     }
   }
+  // the chunk depth test's footprints (ChunkWindowBox), once per frame
+  I.ChunkFeet.resize(nm);
+  std::size_t footChunks = 0;
+  for (std::size_t m = 0; m < nm; ++m)
+  {
+    const RasterMesh& mesh = scene.Meshes[m];
+    const bool use = I.Sorted && I.ChunkTest && m < I.ChunkOrder.size() && !I.ChunkOrder[m].empty();
+    I.ChunkFeet[m].resize(use ? (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles : 0);
+    footChunks += I.ChunkFeet[m].size();
+  }
+  if (footChunks)
+  {
+    // (~10 ns a chunk: in parallel for many)
+    const int parts = footChunks >= 8192 ? splits : 1;
+    RunThreads(parts, [&](int t) { I.ChunkFootprints(t, parts); });
+  }
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
     {
       td.Count = 0;
       td.Phong.clear();
       td.Rejected = td.Clipped = td.Culled = td.Empty = td.Hidden = 0;
+      td.ChunksSkipped = td.ChunkTrianglesSkipped = 0;
       td.MaybeFar = false;
       td.Ties.N = 0;
       td.Ties.Overflow = false;
@@ -3242,6 +3372,8 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     st.TrianglesEmpty += td.Empty;
     st.TrianglesRasterized += td.Count;
     st.TrianglesHidden += td.Hidden;
+    st.ChunksSkipped += td.ChunksSkipped;
+    st.ChunkTrianglesSkipped += td.ChunkTrianglesSkipped;
   }
   bool maybeFar = false;
   for (int t = 0; t < splits; ++t)

@@ -26,6 +26,11 @@
 //              touch (HiZ: a per-tile maximum, exact after each batch, else
 //              higher; a lower bound of the triangle's fragment depths with
 //              its rounding margin; never with a CoverageCounter)
+//              Sorted frames also skip whole chunks of triangles behind
+//              every HiZ tile under their boxes' window footprint, before
+//              reading them (RasterOptions::ChunkDepthTest; fragment depths
+//              are floored at their triangle's nearest vertex depth minus
+//              2^-12, RasterDepthFloorMargin, so the box bounds them)
 //              Triangles are drawn first to last, or last to first with
 //              GL_LESS (same image; RasterOptions::DrawOrder)
 //              (parallel, RasterOptions::ThreadSplit: thread t draws the
@@ -135,6 +140,13 @@ struct RasterOptions
     Sorted = 3
   };
   Order DrawOrder = Order::Auto;
+  // Sorted frames with AVX-512 (not with a CoverageCounter): before a chunk
+  // of RasterChunkTriangles is read, its box (RasterMesh::ChunkBounds) is
+  // projected to a window rectangle and a lower bound of its depths; when
+  // that bound lies behind the farthest depth of every HiZ tile under the
+  // rectangle the chunk is skipped whole (RasterStats::ChunksSkipped). The
+  // image is the same either way; off: every chunk is read.
+  bool ChunkDepthTest = true;
 };
 
 struct RasterStats
@@ -150,6 +162,11 @@ struct RasterStats
   // every 8 x 8 tile they touch (AVX-512 path, not with a CoverageCounter);
   // the image is the same with or without it
   std::size_t TrianglesHidden = 0;
+  // chunks skipped whole by the chunk depth test (RasterOptions::
+  // ChunkDepthTest) and their triangles: not read, so counted in none of
+  // the counters above (Submitted excepted)
+  std::size_t ChunksSkipped = 0;
+  std::size_t ChunkTrianglesSkipped = 0;
   int Threads = 0;
   bool Reversed = false; // drawn last to first (RasterOptions::DrawOrder)
   bool Sorted = false;   // drawn chunk by chunk nearest first (Order::Sorted)

@@ -19,6 +19,11 @@ sortlast_add_core_test(NAME TestRasterCoverage
 sortlast_add_core_test(NAME TestRasterClip
   SOURCES TestRasterClip.cxx
   LIBRARIES SortLastRenderingCore)
+# The chunk depth test (whole chunks skipped behind the HiZ tiles): same
+# images with it on and off, footprints against brute force.
+sortlast_add_core_test(NAME TestRasterChunkDepth
+  SOURCES TestRasterChunkDepth.cxx
+  LIBRARIES SortLastRenderingCore)
 
 # Load balancing: plan, exchange over threads, flattening, against brute force.
 sortlast_add_core_test(NAME TestTriangleBalance
