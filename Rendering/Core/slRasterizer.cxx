@@ -2536,16 +2536,32 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
     // their columns are then not needed)
     const std::uint32_t rowMin = pixels.front() / static_cast<std::uint32_t>(W);
     const std::uint32_t rowMax = pixels.back() / static_cast<std::uint32_t>(W);
+    // (the chunk depth test's footprints, when this frame has them: the
+    // same kind of bound, already computed)
+    const bool feet = m < this->ChunkFeet.size() && this->ChunkFeet[m].size() == nc;
     for (std::size_t c = 0; c < nc; ++c)
     {
       const double* b = mesh.ChunkBounds + 6 * c;
       int r0 = -1, r1 = H, c0 = -1, c1 = W;
-      bool known = ChunkRows(fr, b, H, r0, r1);
+      bool known;
+      if (feet && this->ChunkFeet[m][c].ZNear >= 0.0f)
+      {
+        const ChunkFootprint& f = this->ChunkFeet[m][c];
+        known = true;
+        r0 = f.Y0;
+        r1 = f.X0 <= f.X1 ? f.Y1 : -1; // (none in the image: no row)
+        c0 = f.X0;
+        c1 = f.X1;
+      }
+      else
+      {
+        known = ChunkRows(fr, b, H, r0, r1);
+      }
       if (known && (r1 < 0 || static_cast<std::uint32_t>(r1) < rowMin || r0 > static_cast<int>(rowMax)))
       {
         continue; // known rows, none of them tied
       }
-      known = known && ChunkRows(cols, b, W, c0, c1);
+      known = known && (feet && this->ChunkFeet[m][c].ZNear >= 0.0f ? true : ChunkRows(cols, b, W, c0, c1));
       bool covers = !known;
       for (std::size_t k = 0; known && k < pixels.size() && !covers; ++k)
       {
