@@ -1334,9 +1334,11 @@ struct Rasterizer::Internals
   bool Sorted = false;
   std::vector<std::vector<std::uint32_t>> ChunkOrder;
   std::vector<std::uint64_t> SortScratch; // SortChunks' radix sort
-  // Reverse and Sorted clear depth to 2: a fragment at exactly 1 is then no
-  // tie with the clear (Sorted flags ties; GL_LESS must let it pass)
-  bool ClearsTo2() const { return this->Reverse || this->Sorted; }
+  // Reverse clears depth to 2: GL_LESS must let a fragment at exactly 1
+  // pass. (Sorted clears to 1 like Forward: a fragment at exactly 1 then
+  // ties the clear and is listed as a tie, which FixTies or the fallback
+  // resolves as for any tie; it saves the pass that sets 2 back to 1.)
+  bool ClearsTo2() const { return this->Reverse; }
   // Where thread t draws. Thread 0 draws into the output image; with more
   // threads, thread t takes the t-th contiguous range of triangles (in
   // submission order) and draws it into its own buffers (Extras), cleared to

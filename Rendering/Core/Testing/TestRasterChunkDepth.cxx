@@ -1,3 +1,5 @@
+// Sorted frames (RasterOptions::Order::Sorted) and their chunk depth test.
+//
 // The chunk depth test (RasterOptions::ChunkDepthTest): a Sorted frame
 // skips a chunk of RasterChunkTriangles whole when its box, projected, lies
 // behind every HiZ tile it touches. The image must not depend on it.
@@ -183,9 +185,65 @@ void TestDepthFloor()
   SL_CHECK(differ == 0);
 }
 
+// Sorted frames clear depth to 1, like Forward: fragments at exactly depth 1
+// (triangles on the far plane) tie the clear value and are listed as ties.
+// A few such pixels (fixed by drawing their chunks again) and many (the
+// whole frame drawn again) give Forward's image and bounds hint.
+void TestSortedFarPlane()
+{
+  const int w = 96, h = 80;
+  for (int variant : { 0, 1 })
+  {
+    std::vector<double> pts;
+    std::vector<std::uint32_t> tri;
+    auto quad = [&](double x0, double y0, double x1, double y1, double z) {
+      const std::uint32_t b = static_cast<std::uint32_t>(pts.size() / 3);
+      pts.insert(pts.end(), { x0, y0, z, x1, y0, z, x1, y1, z, x0, y1, z });
+      tri.insert(tri.end(), { b, b + 1, b + 2, b, b + 2, b + 3 });
+    };
+    // 64 triangles in front (depth 0.25), then 64 on the far plane (z -1:
+    // depth exactly 1), small (variant 0: 32 quads of 2 x 2 pixels) or
+    // large (variant 1: 32 quads of 8 x 8 pixels, over 256 pixels)
+    for (int q = 0; q < 32; ++q)
+    {
+      const double x = 3.0 * (q % 8) + 50.0, y = 3.0 * (q / 8) + 40.0;
+      quad(x, y, x + 2.5, y + 2.5, 0.5);
+    }
+    for (int q = 0; q < 32; ++q)
+    {
+      const double s = variant == 0 ? 2.0 : 8.0, x = (s + 1) * (q % 8) + 1.0, y = (s + 1) * (q / 8) + 1.0;
+      quad(x, y, x + s, y + s, -1.0);
+    }
+    RasterScene sc = rtest::ScreenScene(w, h, pts, tri);
+    std::vector<double> cb;
+    ComputeChunkBounds(sc.Meshes[0], cb);
+    sc.Meshes[0].ChunkBounds = cb.data();
+    RasterOptions o;
+    o.NumberOfThreads = 1;
+    o.DrawOrder = RasterOptions::Order::Forward;
+    ImageRGBAZ ref, im;
+    SL_CHECK(Rasterizer().Render(sc, o, ref));
+    std::size_t far = 0;
+    for (std::size_t i = 0; i < ref.NumberOfPixels(); ++i)
+    {
+      far += ref.Depth[i] == 1.0f && ref.Color[4 * i + 3] != 0 ? 1 : 0;
+    }
+    o.DrawOrder = RasterOptions::Order::Sorted;
+    RasterStats st;
+    SL_CHECK(Rasterizer().Render(sc, o, im, &st));
+    std::printf("far plane, %s: %zu pixels drawn at depth 1; sorted %d, %zu tied pixels, drawn again whole %d\n",
+      variant == 0 ? "a few" : "many", far, st.Sorted ? 1 : 0, st.TiePixels, st.SortFallback ? 1 : 0);
+    SL_CHECK(far > (variant == 0 ? 50u : 300u));
+    SL_CHECK(DifferingPixels(im, ref) == 0);
+    SL_CHECK(im.Bounds.InsideCanonical == ref.Bounds.InsideCanonical);
+    SL_CHECK(variant == 0 ? (st.Sorted && st.TiePixels >= far) : st.SortFallback);
+  }
+}
+
 int main()
 {
   TestDepthFloor();
+  TestSortedFarPlane();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   const int w = 200, h = 152;
