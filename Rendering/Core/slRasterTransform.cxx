@@ -340,6 +340,92 @@ bool ChunkWindowBox(const RasterMeshFrame& frame, const double b[6], int width, 
   return true;
 }
 
+#if SL_TRANSFORM_AVX512
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) unsigned ChunkWindowBoxes8(const RasterMeshFrame& frame,
+  const double* b, int width, int height, int x0[8], int y0[8], int x1[8], int y1[8], double zNear[8])
+{
+  // ChunkWindowBox's operations, in its order, with chunk k in lane k
+  const double* C = frame.ClipMatrix;
+  const __m256i six = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(6));
+  __m512d bv[6];
+  for (int i = 0; i < 6; ++i)
+  {
+    bv[i] = _mm512_i32gather_pd(_mm256_add_epi32(six, _mm256_set1_epi32(i)), b, 8);
+  }
+  __mmask8 ok = _mm512_cmp_pd_mask(bv[1], bv[0], _CMP_GE_OQ) & _mm512_cmp_pd_mask(bv[3], bv[2], _CMP_GE_OQ) &
+    _mm512_cmp_pd_mask(bv[5], bv[4], _CMP_GE_OQ);
+  const __m512d ex = _mm512_sub_pd(bv[1], bv[0]), ey = _mm512_sub_pd(bv[3], bv[2]), ez = _mm512_sub_pd(bv[5], bv[4]);
+  __m512d base[4], dx[4], dy[4], dz[4];
+  for (int r = 0; r < 4; ++r)
+  {
+    const double* R = C + 4 * r;
+    const __m512d r0 = _mm512_set1_pd(R[0]), r1 = _mm512_set1_pd(R[1]), r2 = _mm512_set1_pd(R[2]);
+    base[r] = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(r0, bv[0]), _mm512_mul_pd(r1, bv[2])),
+                              _mm512_mul_pd(r2, bv[4])),
+      _mm512_set1_pd(R[3]));
+    dx[r] = _mm512_mul_pd(r0, ex);
+    dy[r] = _mm512_mul_pd(r1, ey);
+    dz[r] = _mm512_mul_pd(r2, ez);
+  }
+  const __m512d absMask = _mm512_castsi512_pd(_mm512_set1_epi64(0x7fffffffffffffffll));
+  auto fabsv = [absMask](__m512d v) __attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) {
+    return _mm512_and_pd(v, absMask);
+  };
+  const __m512d wmin = _mm512_mul_pd(_mm512_set1_pd(0x1p-40),
+    _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(fabsv(base[3]), fabsv(dx[3])), fabsv(dy[3])), fabsv(dz[3])));
+  const __m512d big = _mm512_set1_pd(1e300), zero = _mm512_setzero_pd();
+  __m512d lo[3], hi[3];
+  for (int r = 0; r < 3; ++r)
+  {
+    lo[r] = _mm512_set1_pd(HUGE_VAL);
+    hi[r] = _mm512_set1_pd(-HUGE_VAL);
+  }
+  for (int k = 0; k < 8; ++k)
+  {
+    __m512d v[4];
+    for (int r = 0; r < 4; ++r)
+    {
+      v[r] = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(base[r], (k & 1) ? dx[r] : zero), (k & 2) ? dy[r] : zero),
+        (k & 4) ? dz[r] : zero);
+    }
+    ok &= _mm512_cmp_pd_mask(v[3], wmin, _CMP_GT_OQ) & _mm512_cmp_pd_mask(v[3], big, _CMP_LT_OQ);
+    const __m512d iw = _mm512_div_pd(_mm512_set1_pd(1.0), v[3]);
+    for (int r = 0; r < 3; ++r)
+    {
+      const __m512d q = _mm512_mul_pd(v[r], iw);
+      lo[r] = _mm512_min_pd(q, lo[r]);
+      hi[r] = _mm512_max_pd(q, hi[r]);
+    }
+  }
+  for (int r = 0; r < 3; ++r)
+  {
+    const __m512d slack = _mm512_mul_pd(_mm512_set1_pd(0x1p-30), _mm512_add_pd(fabsv(lo[r]), fabsv(hi[r])));
+    lo[r] = _mm512_sub_pd(lo[r], slack);
+    hi[r] = _mm512_add_pd(hi[r], slack);
+    ok &= _mm512_cmp_pd_mask(lo[r], _mm512_sub_pd(zero, big), _CMP_GT_OQ) & _mm512_cmp_pd_mask(hi[r], big, _CMP_LT_OQ);
+  }
+  auto pixel = [](__m512d q, int size, int add) __attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) {
+    const __m512d p = _mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(q, _mm512_set1_pd(0.5)), _mm512_set1_pd(0.5)),
+      _mm512_set1_pd(static_cast<double>(size)));
+    const __m512d c = _mm512_max_pd(_mm512_min_pd(p, _mm512_set1_pd(size + 4.0)), _mm512_set1_pd(-4.0));
+    const __m256i i = _mm256_add_epi32(_mm512_cvttpd_epi32(c), _mm256_set1_epi32(add));
+    return _mm256_max_epi32(_mm256_set1_epi32(-1), _mm256_min_epi32(_mm256_set1_epi32(size), i));
+  };
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(x0), pixel(lo[0], width, -2));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(x1), pixel(hi[0], width, 2));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(y0), pixel(lo[1], height, -2));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(y1), pixel(hi[1], height, 2));
+  _mm512_storeu_pd(zNear, _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(lo[2], _mm512_set1_pd(0.5)), _mm512_set1_pd(0.5)),
+                           _mm512_set1_pd(0x1p-40)));
+  return ok;
+}
+#else
+unsigned ChunkWindowBoxes8(const RasterMeshFrame&, const double*, int, int, int[8], int[8], int[8], int[8], double[8])
+{
+  return 0; // (not known: only called with AVX-512)
+}
+#endif
+
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame)
 {
   // ModelView = View * Model, with the translation formed relative to the eye:

@@ -123,6 +123,13 @@ bool ChunkRows(const RasterMeshFrame& frame, const double b[6], int height, int&
 bool ChunkWindowBox(const RasterMeshFrame& frame, const double b[6], int width, int height, int& x0,
   int& y0, int& x1, int& y1, double& zNear, bool avx512 = false);
 
+/// ChunkWindowBox of 8 chunks at once (b: their 48 doubles), one per AVX-512
+/// lane, with the same operations in the same order (the same results;
+/// the caller checks the CPU): bit k of the result tells whether chunk k's
+/// footprint is known (x0[k] .. zNear[k] set).
+unsigned ChunkWindowBoxes8(const RasterMeshFrame& frame, const double* b, int width, int height, int x0[8],
+  int y0[8], int x1[8], int y1[8], double zNear[8]);
+
 /// Outcode of a clip-space point for a width x height viewport.
 std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height);
 

@@ -1524,13 +1524,37 @@ void Rasterizer::Internals::ChunkFootprints(int t, int parts)
     const RasterMesh& mesh = scene.Meshes[m];
     std::vector<ChunkFootprint>& feet = this->ChunkFeet[m];
     const std::size_t nc = feet.size();
-    for (std::size_t c = nc * t / parts, c1 = nc * (t + 1) / parts; c < c1; ++c)
+    int bx0[8], by0[8], bx1[8], by1[8];
+    double bzn[8];
+    unsigned known = 0;
+    for (std::size_t c = nc * t / parts, c1 = nc * (t + 1) / parts, g = c; c < c1; ++c)
     {
       ChunkFootprint& f = feet[c];
       int x0, y0, x1, y1;
       double zn;
-      if (!ChunkWindowBox(this->Frames[m], mesh.ChunkBounds + 6 * c, this->Width, this->Height, x0, y0, x1, y1, zn,
-            this->UseAvx512))
+      bool ok;
+      if (this->UseAvx512 && (c - g) % 8 == 0 && c + 8 <= c1)
+      {
+        // 8 at a time (the same bounds, 8 lanes)
+        known = ChunkWindowBoxes8(
+          this->Frames[m], mesh.ChunkBounds + 6 * c, this->Width, this->Height, bx0, by0, bx1, by1, bzn);
+      }
+      if (this->UseAvx512 && c + 8 - (c - g) % 8 <= c1)
+      {
+        const std::size_t l = (c - g) % 8;
+        ok = (known >> l) & 1u;
+        x0 = bx0[l];
+        y0 = by0[l];
+        x1 = bx1[l];
+        y1 = by1[l];
+        zn = bzn[l];
+      }
+      else
+      {
+        ok = ChunkWindowBox(this->Frames[m], mesh.ChunkBounds + 6 * c, this->Width, this->Height, x0, y0, x1, y1,
+          zn, this->UseAvx512);
+      }
+      if (!ok)
       {
         f = ChunkFootprint{ 0, 0, static_cast<std::int16_t>(this->Width - 1),
           static_cast<std::int16_t>(this->Height - 1), -1.0f };

@@ -352,8 +352,28 @@ int main()
         }
       }
     }
-    std::printf("chunk footprints: %d of %zu known, %d covered pixels outside, %d nearer\n", known, nc,
-      outside, nearer);
+    // 8 at a time (AVX-512 lanes): the same results as one at a time
+    int same8 = 0, groups = 0;
+    for (std::size_t g = 0; avx512 && g + 8 <= nc; g += 8, ++groups)
+    {
+      int x0[8], y0[8], x1[8], y1[8];
+      double zn[8];
+      const unsigned ok = ChunkWindowBoxes8(fr, cb.data() + 6 * g, w, h, x0, y0, x1, y1, zn);
+      bool same = true;
+      for (int l = 0; l < 8; ++l)
+      {
+        int a0, b0, a1, b1;
+        double z;
+        const bool k = ChunkWindowBox(fr, cb.data() + 6 * (g + l), w, h, a0, b0, a1, b1, z);
+        same = same && k == (((ok >> l) & 1u) != 0) &&
+          (!k || (a0 == x0[l] && b0 == y0[l] && a1 == x1[l] && b1 == y1[l] && z == zn[l]));
+      }
+      same8 += same ? 1 : 0;
+    }
+    SL_CHECK(same8 == groups);
+    std::printf("chunk footprints: %d of %zu known, %d covered pixels outside, %d nearer; %d of %d groups of 8 "
+                "the same 8 at a time\n",
+      known, nc, outside, nearer, same8, groups);
     SL_CHECK(known == static_cast<int>(nc));
     SL_CHECK(outside == 0);
     SL_CHECK(nearer == 0);
