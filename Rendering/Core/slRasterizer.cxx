@@ -350,9 +350,10 @@ SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
 }
 
 // A reads the triangle: SmallView (one SmallArgs) or BatchView (lane j of a
-// 16-triangle setup batch, Batch16).
+// 16-triangle setup batch, Batch16). (Not inlined: in DrawBatch512 its size
+// slowed the 4 x 4 path of the isosurface's tiny triangles.)
 template <int Mode, bool Count, bool Less, int LW, class A>
-SL_AVX512 inline bool RasterSmall512Impl(const A& args)
+SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
 {
   constexpr int LH = 16 / LW;
   __mmask16 anyPass = 0;
@@ -376,19 +377,9 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
   const __m512i vo0 = lane(Sx0, Sy0), vo1 = lane(Sx1, Sy1), vo2 = lane(Sx2, Sy2);
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), v255 = _mm512_set1_ps(255.0f);
   const __m512 dzdx = _mm512_set1_ps(args.DzDx()), dzdy = _mm512_set1_ps(args.DzDy());
-  const __m512 zorig = _mm512_set1_ps(args.ZOrigin()), invA = _mm512_set1_ps(args.InvA());
+  const __m512 zorig = _mm512_set1_ps(args.ZOrigin());
   const __m512 zlow = _mm512_set1_ps(args.ZLow());
-  const __m512 iw0 = _mm512_set1_ps(args.IW(0)), iw1 = _mm512_set1_ps(args.IW(1)),
-               iw2 = _mm512_set1_ps(args.IW(2));
-  const __m512i bias1 = _mm512_set1_epi32(args.Bias(1)), bias2 = _mm512_set1_epi32(args.Bias(2));
   const __m512i vrgba0 = _mm512_set1_epi32(static_cast<int>(args.Rgba0()));
-  __m512 c0[4], d1[4], d2[4];
-  for (int c = 0; c < 4; ++c)
-  {
-    c0[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.C0(c));
-    d1[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.D1(c));
-    d2[c] = _mm512_set1_ps(Mode == 0 ? 0.0f : args.D2(c));
-  }
   for (int y = Y0; y <= Y1; y += LH)
   {
     const std::int32_t r = y - Y0;
@@ -450,13 +441,19 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
         StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(vrgba0));
         continue;
       }
-      const __m512 w1 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l1, bias1)), invA);
-      const __m512 w2 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l2, bias2)), invA);
+      // (the triangle's constants read here, not held in registers over
+      // the loop: fewer spills; asm: the compiler may not hoist the loads)
+      const A* ap = &args;
+      asm("" : "+r"(ap));
+      const __m512 invA = _mm512_set1_ps(ap->InvA());
+      const __m512 w1 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l1, _mm512_set1_epi32(ap->Bias(1)))), invA);
+      const __m512 w2 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(l2, _mm512_set1_epi32(ap->Bias(2)))), invA);
       __m512 b1 = w1, b2 = w2;
       if (!linear)
       {
         const __m512 w0 = _mm512_sub_ps(_mm512_sub_ps(one, w1), w2);
-        const __m512 q0 = _mm512_mul_ps(w0, iw0), q1 = _mm512_mul_ps(w1, iw1), q2 = _mm512_mul_ps(w2, iw2);
+        const __m512 q0 = _mm512_mul_ps(w0, _mm512_set1_ps(ap->IW(0))), q1 = _mm512_mul_ps(w1, _mm512_set1_ps(ap->IW(1))),
+                     q2 = _mm512_mul_ps(w2, _mm512_set1_ps(ap->IW(2)));
         const __m512 sc = _mm512_div_ps(one, _mm512_add_ps(_mm512_add_ps(q0, q1), q2));
         b1 = _mm512_mul_ps(q1, sc);
         b2 = _mm512_mul_ps(q2, sc);
@@ -464,8 +461,8 @@ SL_AVX512 inline bool RasterSmall512Impl(const A& args)
       __m512i packed = _mm512_setzero_si512();
       for (int c = 0; c < 4; ++c)
       {
-        const __m512 v =
-          _mm512_add_ps(c0[c], _mm512_add_ps(_mm512_mul_ps(b1, d1[c]), _mm512_mul_ps(b2, d2[c])));
+        const __m512 v = _mm512_add_ps(_mm512_set1_ps(ap->C0(c)),
+          _mm512_add_ps(_mm512_mul_ps(b1, _mm512_set1_ps(ap->D1(c))), _mm512_mul_ps(b2, _mm512_set1_ps(ap->D2(c)))));
         const __m512i q = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(v, zero), v255));
         packed = _mm512_or_si512(packed, _mm512_slli_epi32(q, 8 * c));
       }
