@@ -379,6 +379,15 @@ int main()
     SL_CHECK(nearer == 0);
   }
 
+  // (the chunk test needs AVX-512, as the rasterizer checks it: without, no
+  // chunk is skipped and only the images are compared)
+  const bool chunkTestRuns = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
+    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+    __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("bmi2");
+  if (!chunkTestRuns)
+  {
+    std::printf("no AVX-512 on this CPU: the chunk test does not run, its skip counts are not checked\n");
+  }
   std::size_t skippedTotal = 0;
   int renders = 0, differ = 0;
   for (RasterShading shading : { RasterShading::Flat, RasterShading::Gouraud })
@@ -423,7 +432,8 @@ int main()
             st.TrianglesSubmitted);
           // (1 thread at the AVX-512 level: the test must have skipped the
           // blobs behind the wall, 20 blobs of 2 chunks, most of them)
-          if (on && level == RasterSimd::Best && threads == 1)
+          SL_CHECK(chunkTestRuns || st.ChunksSkipped == 0);
+          if (on && level == RasterSimd::Best && threads == 1 && chunkTestRuns)
           {
             std::printf("%s: %zu of %zu chunks skipped (%zu triangles), %zu tied pixels\n",
               shading == RasterShading::Flat ? "flat" : "Gouraud", st.ChunksSkipped, cb.size() / 6,
@@ -436,6 +446,6 @@ int main()
     }
   }
   std::printf("%d renders, %d differ from submission order without the chunk test\n", renders, differ);
-  SL_CHECK(skippedTotal > 0);
+  SL_CHECK(!chunkTestRuns || skippedTotal > 0);
   return sortlast::test::Result();
 }
