@@ -10,9 +10,11 @@
 // VTK benchmark's exact frame: its meshes, camera and lights; zoom ignored).
 // SORTLAST_ORDER=1|2|3 forces Forward / Reverse / Sorted (default Auto).
 // SORTLAST_CHUNKTEST=0 turns RasterOptions::ChunkDepthTest off.
+// SORTLAST_HIDDENBACK=0 turns RasterOptions::CullHiddenBackfaces off.
 // SORTLAST_AZIMUTH=deg turns the scene about the vertical axis through its
 // first mesh's centre (the view benchmark's camera turns likewise).
 #include "slDemoScene.h"
+#include "slClosedSurface.h"   // IsClosedConvexSurface
 #include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
 
@@ -87,6 +89,9 @@ struct LoadedScene
       m.ColorCoordinates = nullptr;
       m.ColorTable = nullptr;
       m.ColorTableSize = 0;
+      // not trusted from the file (older files have no such field): decided
+      // again, as the adapter does
+      m.ClosedConvex = IsClosedConvexSurface(m);
       this->Scene.Meshes.push_back(m);
     }
     std::fclose(f);
@@ -279,6 +284,8 @@ int main(int argc, char** argv)
     o.Shading = sh;
     if (const char* ct = std::getenv("SORTLAST_CHUNKTEST")) // 0: RasterOptions::ChunkDepthTest off
       o.ChunkDepthTest = std::atoi(ct) != 0;
+    if (const char* hb = std::getenv("SORTLAST_HIDDENBACK")) // 0: RasterOptions::CullHiddenBackfaces off
+      o.CullHiddenBackfaces = std::atoi(hb) != 0;
     if (const char* split = std::getenv("SORTLAST_SPLIT")) // 1 ranges, 2 bands (default: auto)
       o.ThreadSplit = static_cast<RasterOptions::Split>(std::atoi(split));
     if (const char* order = std::getenv("SORTLAST_ORDER")) // 1 forward, 2 reverse, 3 sorted (default: auto)

@@ -1,5 +1,6 @@
 #include "vtkSortLastRasterizer.h"
 
+#include "slClosedSurface.h"   // IsClosedConvexSurface
 #include "slRasterTransform.h" // ComputeChunkBounds
 #include "slRasterizer.h"
 
@@ -74,6 +75,7 @@ struct Converted
   std::vector<std::uint8_t> ColorTable;
   double Bounds[6] = { 0, 0, 0, 0, 0, 0 };
   std::vector<double> ChunkBounds; // sortlast::RasterMesh::ChunkBounds, with the conversion
+  bool ClosedConvex = false;        // sortlast::RasterMesh::ClosedConvex, with the conversion
 
   // A mesh of this conversion's points and triangles (nothing else set).
   sortlast::RasterMesh Geometry() const
@@ -280,6 +282,9 @@ bool vtkSortLastRasterizer::vtkInternals::Convert(vtkActor* actor, vtkMapper* ma
   AppendCellArray(pd->GetPolys(), false, nverts + nlines, c);
   AppendCellArray(pd->GetStrips(), true, nverts + nlines + npolys, c);
   sortlast::ComputeChunkBounds(c.Geometry(), c.ChunkBounds);
+  // (of the points and triangles as read: a per-cell colour expansion below
+  // duplicates points, the surface stays the same)
+  c.ClosedConvex = sortlast::IsClosedConvexSurface(c.Geometry());
 
   // Colours through the mapper (its LUT, scalar mode, colour mode).
   bool cellColors = false;
@@ -643,6 +648,7 @@ bool vtkSortLastRasterizer::BuildScene(
       m.BackfaceCulling = p->GetBackfaceCulling() != 0;
       m.FrontfaceCulling = p->GetFrontfaceCulling() != 0 && !m.BackfaceCulling;
       m.Lighting = p->GetLighting();
+      m.ClosedConvex = c.ClosedConvex;
       scene.Meshes.push_back(m);
     }
   }
@@ -679,6 +685,7 @@ bool vtkSortLastRasterizer::RenderScene(
   options.NumberOfThreads = this->NumberOfThreads;
   options.MeasureSetup = this->MeasureSetup;
   options.ThreadSplit = static_cast<sortlast::RasterOptions::Split>(this->ThreadSplit);
+  options.CullHiddenBackfaces = this->CullHiddenBackfaces;
   sortlast::RasterStats st;
   std::string error;
   if (!in.Rasterizer.Render(scene, options, image, &st, &error))
@@ -710,6 +717,7 @@ void vtkSortLastRasterizer::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ComputePointNormals: " << this->ComputePointNormals << "\n";
   os << indent << "MeasureSetup: " << this->MeasureSetup << "\n";
   os << indent << "ThreadSplit: " << this->ThreadSplit << "\n";
+  os << indent << "CullHiddenBackfaces: " << this->CullHiddenBackfaces << "\n";
   os << indent << "NumberOfTriangles: " << this->NumberOfTriangles << "\n";
   os << indent << "NumberOfRasterizedTriangles: " << this->NumberOfRasterizedTriangles << "\n";
   os << indent << "NumberOfHiddenTriangles: " << this->NumberOfHiddenTriangles << "\n";

@@ -113,6 +113,19 @@ public:
   vtkGetMacro(ThreadSplit, int);
   ///@}
 
+  ///@{
+  /// Cull the back faces of polydata made of closed convex surfaces (each
+  /// connected piece closed, outward-wound and convex: glyphed spheres,
+  /// boxes; decided once per dataset, sortlast::IsClosedConvexSurface) in
+  /// frames where the whole dataset lies in front of the near plane: they
+  /// cannot be seen then, so the image is the same with about half the
+  /// triangles (sortlast::RasterOptions::CullHiddenBackfaces). Default on;
+  /// off draws them (tests compare the two).
+  vtkSetMacro(CullHiddenBackfaces, bool);
+  vtkGetMacro(CullHiddenBackfaces, bool);
+  vtkBooleanMacro(CullHiddenBackfaces, bool);
+  ///@}
+
   /// Rasterizes the visible opaque actors of `ren` with its active camera at
   /// aspect width/height and its lights into `image`, resized to width x
   /// height. Uncovered pixels: RGBA 0,0,0,0, depth 1. Width or height <= 0
@@ -181,6 +194,7 @@ protected:
   bool ComputePointNormals = false;
   bool MeasureSetup = false;
   int ThreadSplit = 0;
+  bool CullHiddenBackfaces = true;
 
   vtkIdType NumberOfTriangles = 0;
   vtkIdType NumberOfRejectedTriangles = 0;

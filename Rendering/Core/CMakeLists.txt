@@ -15,6 +15,7 @@ set(sortlast_rendering_core_sources
   slRasterClip.cxx
   slRasterShade.cxx
   slRasterizer.cxx
+  slClosedSurface.cxx
   slTriangleBalance.cxx)
 
 add_library(SortLastRenderingCore STATIC ${sortlast_rendering_core_sources})

@@ -100,6 +100,13 @@ struct RasterMesh
   bool FrontfaceCulling = false;
   // vtkProperty::Lighting: false draws ambient + diffuse colour, unlit.
   bool Lighting = true;
+  // The caller's promise that every connected component of the mesh is a
+  // closed, outward-wound convex surface (IsClosedConvexSurface in
+  // slClosedSurface.h decides it; cache it with the mesh). Its back faces are
+  // then hidden whenever the whole mesh lies in front of the near plane, and
+  // the rasterizer culls them (RasterOptions::CullHiddenBackfaces). A wrong
+  // promise gives a wrong image.
+  bool ClosedConvex = false;
 };
 
 struct RasterCamera

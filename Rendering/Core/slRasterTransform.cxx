@@ -49,6 +49,18 @@ void Multiply4(const double a[16], const double b[16], double c[16])
   }
 }
 
+double Det4(const double m[16])
+{
+  // Laplace expansion in 2 x 2 minors of the top and bottom row pairs.
+  const double s0 = m[0] * m[5] - m[1] * m[4], s1 = m[0] * m[6] - m[2] * m[4];
+  const double s2 = m[0] * m[7] - m[3] * m[4], s3 = m[1] * m[6] - m[2] * m[5];
+  const double s4 = m[1] * m[7] - m[3] * m[5], s5 = m[2] * m[7] - m[3] * m[6];
+  const double c5 = m[10] * m[15] - m[11] * m[14], c4 = m[9] * m[15] - m[11] * m[13];
+  const double c3 = m[9] * m[14] - m[10] * m[13], c2 = m[8] * m[15] - m[11] * m[12];
+  const double c1 = m[8] * m[14] - m[10] * m[12], c0 = m[8] * m[13] - m[9] * m[12];
+  return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+}
+
 bool Invert3(const double m[9], double inv[9])
 {
   const double c00 = m[4] * m[8] - m[5] * m[7];
@@ -486,6 +498,7 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
 
   // Trivial reject of the whole mesh from its bounding box.
   frame.Rejected = false;
+  frame.BackfacesHidden = false;
   double b[6] = { 0, 0, 0, 0, 0, 0 };
   bool haveBounds = mesh.HasBounds;
   if (haveBounds)
@@ -521,6 +534,7 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
   }
   const double* P = frame.Projection;
   std::uint16_t all = 0xffff;
+  bool allInFront = true; // every corner at w > 0 and not beyond the near plane
   for (int c = 0; c < 8; ++c)
   {
     const double p[3] = { b[(c & 1) ? 1 : 0], b[(c & 2) ? 3 : 2], b[(c & 4) ? 5 : 4] };
@@ -542,12 +556,20 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
     oc |= (r[2] < -r[3]) ? OutNear : 0;
     oc |= (r[2] > r[3]) ? OutFar : 0;
     all &= oc;
+    allInFront = allInFront && r[3] > 0 && r[2] >= -r[3];
   }
   // Only a plane all 8 corners lie beyond proves the mesh invisible (a box
   // behind the eye has w < 0 and flips the x/y tests, but never near/far:
   // a corner behind the eye is beyond the near plane in every projection
   // VTK builds, so the test stays conservative).
   frame.Rejected = (all & 0x3f) != 0;
+  // A closed convex surface wholly in front of the near plane has the eye
+  // outside it: every view ray meets a front face of it before any back face
+  // (slClosedSurface.h). The winding seen on screen is the model's when
+  // det(Projection * ModelView) < 0, as with every VTK camera (a perspective
+  // or parallel projection has det < 0, a rigid view det > 0); a mirroring
+  // model matrix flips it, and then nothing is culled.
+  frame.BackfacesHidden = mesh.ClosedConvex && allInFront && Det4(frame.ClipMatrix) < 0;
 }
 
 void TransformPoint(const RasterMesh& mesh, const RasterMeshFrame& frame, std::size_t i, double clip[4])

@@ -66,6 +66,14 @@ struct RasterMeshFrame
   std::size_t VertexBase = 0;
   std::size_t TriangleBase = 0;
   bool Rejected = false; // whole mesh outside the frustum
+  // RasterMesh::ClosedConvex and, this frame, the mesh's bounding box wholly
+  // in front of the near plane (w > 0) under a transform that keeps the
+  // winding (det(ClipMatrix) < 0, as every VTK camera): no back face of it can
+  // be seen, so culling them leaves the image as it is.
+  bool BackfacesHidden = false;
+  // The facing culls the setup applies (the mesh's own, plus back faces when
+  // the rasterizer uses BackfacesHidden); set by the rasterizer.
+  bool CullBack = false, CullFront = false;
 };
 
 /// Per-frame vertex arrays of all meshes (mesh m's vertex i is VertexBase+i).

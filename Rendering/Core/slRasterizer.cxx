@@ -1428,11 +1428,12 @@ void Rasterizer::Internals::EmitTriangle(int t, std::size_t mesh, const std::int
 {
   ThreadData& td = this->Threads[t];
   const RasterMesh& m = this->Scene->Meshes[mesh];
+  const RasterMeshFrame& fm = this->Frames[mesh];
   SetupTriangle tri;
   int order[3];
   bool back = false;
   const SetupResult r =
-    SetupFixed(fx, fy, this->Width, this->Height, m.BackfaceCulling, m.FrontfaceCulling, tri, order, back);
+    SetupFixed(fx, fy, this->Width, this->Height, fm.CullBack, fm.CullFront, tri, order, back);
   if (r != SetupResult::Ok)
   {
     if (r == SetupResult::Empty)
@@ -1703,7 +1704,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           }
           const std::int64_t a = static_cast<std::int64_t>(fx[1] - fx[0]) * (fy[2] - fy[0]) -
             static_cast<std::int64_t>(fx[2] - fx[0]) * (fy[1] - fy[0]);
-          if (a == 0 || (a < 0 ? mesh.BackfaceCulling : mesh.FrontfaceCulling))
+          if (a == 0 || (a < 0 ? fr.CullBack : fr.CullFront))
           {
             td.Culled += mine;
             return;
@@ -1878,7 +1879,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
           live = SetupBatch512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
-            mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied, setup,
+            fr.CullBack, fr.CullFront, culled, rejected, emptied, setup,
             this->NoDraw ? nullptr : box, this->NoDraw ? nullptr : OwnTiles(bt.TileMax), bt.TilesX, bt.TilesY, bandY0,
             bandY1, less, otherMax, otherLater, flatBatch ? this->FlatLit.data() + mb + tb : nullptr);
           fast = setup.Fast;
@@ -1894,7 +1895,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         else
         {
           live = ClassifyAvx512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
-            this->Width, this->Height, mesh.BackfaceCulling, mesh.FrontfaceCulling, culled, rejected, emptied);
+            this->Width, this->Height, fr.CullBack, fr.CullFront, culled, rejected, emptied);
         }
         // the lanes with something to do: set up here and to draw in this
         // band (not hidden), or for the path below (the rest of the batch
@@ -2998,6 +2999,11 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     const RasterMesh& mesh = scene.Meshes[m];
     RasterMeshFrame& fr = I.Frames[m];
     PrepareMesh(mesh, scene.Camera, fr);
+    const bool hiddenBack = fr.BackfacesHidden && options.CullHiddenBackfaces && !options.CoverageCounter &&
+      !mesh.FrontfaceCulling && !mesh.BackfaceCulling;
+    fr.CullBack = mesh.BackfaceCulling || hiddenBack;
+    fr.CullFront = mesh.FrontfaceCulling;
+    st.MeshesBackfacesHidden += hiddenBack && !fr.Rejected && mesh.NumberOfTriangles > 0;
     fr.VertexBase = nv;
     fr.TriangleBase = ntri;
     nv += mesh.NumberOfPoints;

@@ -147,6 +147,14 @@ struct RasterOptions
   // rectangle the chunk is skipped whole (RasterStats::ChunksSkipped). The
   // image is the same either way; off: every chunk is read.
   bool ChunkDepthTest = true;
+  // Cull the back faces of meshes that promise closed convex surfaces
+  // (RasterMesh::ClosedConvex) in frames where they lie wholly in front of
+  // the near plane: none of those faces can be seen then (slClosedSurface.h),
+  // so the image is the same with less work (a sphere's back half is never
+  // set up nor drawn). Not with a CoverageCounter (it counts every fragment)
+  // nor for a mesh that culls its front faces. Their triangles count as
+  // culled; off: they are drawn and lose the depth test.
+  bool CullHiddenBackfaces = true;
 };
 
 struct RasterStats
@@ -167,6 +175,8 @@ struct RasterStats
   // the counters above (Submitted excepted)
   std::size_t ChunksSkipped = 0;
   std::size_t ChunkTrianglesSkipped = 0;
+  // meshes whose back faces were culled as hidden (CullHiddenBackfaces)
+  std::size_t MeshesBackfacesHidden = 0;
   int Threads = 0;
   bool Reversed = false; // drawn last to first (RasterOptions::DrawOrder)
   bool Sorted = false;   // drawn chunk by chunk nearest first (Order::Sorted)

@@ -25,6 +25,13 @@ sortlast_add_core_test(NAME TestRasterChunkDepth
   SOURCES TestRasterChunkDepth.cxx
   LIBRARIES SortLastRenderingCore)
 
+# Back faces of closed convex meshes culled as hidden: the classification
+# against known meshes, the same depth (and colour but at exact ties) with
+# it on and off, nothing culled where back faces can be seen.
+sortlast_add_core_test(NAME TestRasterHiddenBackfaces
+  SOURCES TestRasterHiddenBackfaces.cxx
+  LIBRARIES SortLastRenderingCore)
+
 # Load balancing: plan, exchange over threads, flattening, against brute force.
 sortlast_add_core_test(NAME TestTriangleBalance
   SOURCES TestTriangleBalance.cxx
