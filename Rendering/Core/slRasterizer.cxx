@@ -75,6 +75,7 @@ struct VertexChunk
 };
 
 constexpr int MaxThreads = 63;
+constexpr std::size_t RasterChunkBlock = 2048; // chunks per task of the per-chunk passes
 constexpr int LocalBits = 26;
 constexpr std::uint32_t LocalMask = (1u << LocalBits) - 1;
 constexpr std::uint32_t PhongFlag = 1u << 30;
@@ -1319,6 +1320,21 @@ struct Rasterizer::Internals
   // others skip it: it draws nothing in their rows. Empty: every thread
   // walks every triangle.
   std::vector<std::vector<int>> ChunkOwner;
+  // The per-chunk passes over RasterMesh::ChunkBounds (ChunkOwner, the depth
+  // spread's sums, the sort keys) run as tasks of the transform's threads,
+  // RasterChunkBlock chunks each; each block's sums are its own (no shared
+  // counter), added in block order (the same sums for every thread count).
+  struct ChunkBlock
+  {
+    std::size_t Mesh = 0, Begin = 0, End = 0;
+    std::size_t Owned = 0;         // triangles in chunks one band holds
+    double E = 0, S1 = 0, S2 = 0, N = 0; // ChunkDepthSpread's sums
+  };
+  std::vector<ChunkBlock> ChunkBlocks;
+  // per mesh (ChunkDepthSpread's meshes): SortChunks' keys, unsorted
+  std::vector<std::vector<std::uint64_t>> ChunkKeys;
+  bool ChunkKeysReady = false; // ChunkKeys computed for this frame
+  void ChunkBlockPass(ChunkBlock& blk, bool owners, bool sort, int bandHeight);
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
   bool ChunkTest = false; // RasterOptions::ChunkDepthTest (and AVX-512)
   // Draw the triangles last to first with GL_LESS (RasterOptions::DrawOrder):
@@ -1387,7 +1403,7 @@ struct Rasterizer::Internals
   bool ChooseReverse(std::size_t ntri) const;
   bool ChooseSorted(const RasterOptions& options) const;
   double ChunkDepthSpread() const;
-  double SortChunks();
+  double SortChunks(bool estimate);
   std::size_t FixTies(std::vector<std::uint32_t>& pixels);
   void MergeRows(int y0, int y1);
   std::uint32_t* Counter = nullptr;
@@ -2441,31 +2457,25 @@ double Rasterizer::Internals::ChunkDepthSpread() const
   // hides no more triangles than submission order (Wavelet contour, 677k
   // triangles, 2 threads: 155k hidden in every order) and reading the
   // chunks out of memory order costs 10-15 %.
+  // (The sums: ChunkBlockPass's, a mesh's blocks added in order.)
   const RasterScene& scene = *this->Scene;
   double extents = 0, spreads = 0;
-  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  for (std::size_t i = 0; i < this->ChunkBlocks.size();)
   {
+    const std::size_t m = this->ChunkBlocks[i].Mesh;
+    double e = 0, s1 = 0, s2 = 0, n = 0;
+    for (; i < this->ChunkBlocks.size() && this->ChunkBlocks[i].Mesh == m; ++i)
+    {
+      const ChunkBlock& blk = this->ChunkBlocks[i];
+      e += blk.E;
+      s1 += blk.S1;
+      s2 += blk.S2;
+      n += blk.N;
+    }
     const RasterMesh& mesh = scene.Meshes[m];
     if (!mesh.ChunkBounds || this->Frames[m].Rejected || mesh.NumberOfTriangles <= RasterChunkTriangles)
     {
       continue;
-    }
-    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
-    const double* mv = this->Frames[m].ModelView + 8; // eye z row
-    const double ax = std::fabs(mv[0]), ay = std::fabs(mv[1]), az = std::fabs(mv[2]);
-    double e = 0, s1 = 0, s2 = 0, n = 0;
-    for (std::size_t c = 0; c < nc; ++c)
-    {
-      const double* b = mesh.ChunkBounds + 6 * c;
-      if (!(b[1] >= b[0] && b[3] >= b[2] && b[5] >= b[4])) // no point (or NaN)
-      {
-        continue;
-      }
-      const double d = mv[0] * (b[0] + b[1]) + mv[1] * (b[2] + b[3]) + mv[2] * (b[4] + b[5]); // 2 z
-      e += ax * (b[1] - b[0]) + ay * (b[3] - b[2]) + az * (b[5] - b[4]);
-      s1 += d;
-      s2 += d * d;
-      n += 1;
     }
     if (n > 0)
     {
@@ -2479,6 +2489,86 @@ double Rasterizer::Internals::ChunkDepthSpread() const
     return std::numeric_limits<double>::infinity(); // (NaN too)
   }
   return spreads > 0 ? extents / spreads : (extents > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+}
+
+namespace
+{
+// SortChunks' key of chunk c (box b): the eye-space distance of the box's
+// centre as float bits that sort as unsigned integers, then the index
+inline std::uint64_t ChunkSortKey(const double* mv, const double* b, std::size_t c)
+{
+  const double cx = 0.5 * (b[0] + b[1]), cy = 0.5 * (b[2] + b[3]), cz = 0.5 * (b[4] + b[5]);
+  float d = static_cast<float>(-(mv[0] * cx + mv[1] * cy + mv[2] * cz + mv[3]));
+  if (!(d == d))
+  {
+    d = std::numeric_limits<float>::infinity(); // NaN bounds: last
+  }
+  // (negative: flipped)
+  std::uint32_t u;
+  std::memcpy(&u, &d, 4);
+  u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+  return (static_cast<std::uint64_t>(u) << 32) | static_cast<std::uint32_t>(c);
+}
+} // namespace
+
+void Rasterizer::Internals::ChunkBlockPass(ChunkBlock& blk, bool owners, bool sort, int bandHeight)
+{
+  // chunks [Begin, End) of mesh Mesh: with owners, ChunkOwner (the one band
+  // holding every row the chunk can draw, -1 if several or not known) and the
+  // triangles of owned chunks; with sort, ChunkDepthSpread's sums and the
+  // chunks' sort keys (ChunkKeys)
+  const RasterMesh& mesh = this->Scene->Meshes[blk.Mesh];
+  const RasterMeshFrame& fr = this->Frames[blk.Mesh];
+  const int height = this->Scene->Height;
+  blk.Owned = 0;
+  blk.E = blk.S1 = blk.S2 = blk.N = 0;
+  if (owners)
+  {
+    int* own = this->ChunkOwner[blk.Mesh].data();
+    std::size_t owned = 0;
+    for (std::size_t c = blk.Begin; c < blk.End; ++c)
+    {
+      int r0 = 0, r1 = 0;
+      own[c] = -1;
+      if (ChunkRows(fr, mesh.ChunkBounds + 6 * c, height, r0, r1))
+      {
+        // rows outside the image: nothing drawn, thread 0 counts it
+        r0 = std::max(0, std::min(r0, height - 1));
+        r1 = std::max(0, std::min(r1, height - 1));
+        const int b0 = r0 / bandHeight, b1 = r1 / bandHeight;
+        own[c] = b0 == b1 ? b0 : -1;
+        owned += own[c] >= 0
+          ? std::min(RasterChunkTriangles, mesh.NumberOfTriangles - c * RasterChunkTriangles)
+          : 0;
+      }
+    }
+    blk.Owned = owned;
+  }
+  if (sort)
+  {
+    const double* mv = fr.ModelView + 8; // eye z row (the camera looks down -z)
+    const double ax = std::fabs(mv[0]), ay = std::fabs(mv[1]), az = std::fabs(mv[2]);
+    std::uint64_t* keys = this->ChunkKeys[blk.Mesh].data();
+    double e = 0, s1 = 0, s2 = 0, n = 0;
+    for (std::size_t c = blk.Begin; c < blk.End; ++c)
+    {
+      const double* b = mesh.ChunkBounds + 6 * c;
+      keys[c] = ChunkSortKey(mv, b, c);
+      if (!(b[1] >= b[0] && b[3] >= b[2] && b[5] >= b[4])) // no point (or NaN)
+      {
+        continue;
+      }
+      const double d = mv[0] * (b[0] + b[1]) + mv[1] * (b[2] + b[3]) + mv[2] * (b[4] + b[5]); // 2 z
+      e += ax * (b[1] - b[0]) + ay * (b[3] - b[2]) + az * (b[5] - b[4]);
+      s1 += d;
+      s2 += d * d;
+      n += 1;
+    }
+    blk.E = e;
+    blk.S1 = s1;
+    blk.S2 = s2;
+    blk.N = n;
+  }
 }
 
 bool Rasterizer::Internals::ChooseSorted(const RasterOptions& options) const
@@ -2657,55 +2747,108 @@ void RadixSortHigh(std::vector<std::uint64_t>& keys, std::vector<std::uint64_t>&
 }
 } // namespace
 
-double Rasterizer::Internals::SortChunks()
+// SortChunks(estimate): a mesh of at least this many chunks has its rank
+// correlation estimated first from RasterSortedSample evenly spaced chunks;
+// above RasterSortedSkipOrder (every such mesh) the full sort is skipped
+constexpr std::size_t RasterSortedSample = 1024;
+constexpr double RasterSortedSkipOrder = 0.75;
+
+double Rasterizer::Internals::SortChunks(bool estimate)
 {
   // Per mesh with chunk bounds, its chunks by the eye-space distance of
   // their boxes' centres, nearest first (only the speed depends on this
   // order: the tied pixels of a Sorted frame are drawn again, FixTies).
   // Returns how ordered the submission already was: the rank correlation
   // (Spearman) of chunk index and sorted place, |rho| weighted by chunks.
+  // With estimate, when every mesh is large and the sample estimate of that
+  // (the sample's own rank correlation; standard error ~0.03) is above
+  // RasterSortedSkipOrder, returns the estimate and sorts nothing (the
+  // caller does not sort above RasterSortedMaxOrder = 0.5): an isosurface's
+  // slabs, rho ~1, saved the sort (0.3 ms for 21k chunks).
   const RasterScene& scene = *this->Scene;
   this->ChunkOrder.resize(scene.Meshes.size());
-  std::vector<std::uint64_t> keys;
+  this->ChunkKeys.resize(scene.Meshes.size());
+  auto sorts = [&](std::size_t m) {
+    const RasterMesh& mesh = scene.Meshes[m];
+    return mesh.ChunkBounds && !this->Frames[m].Rejected && mesh.NumberOfTriangles > RasterChunkTriangles;
+  };
+  for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
+  {
+    this->ChunkOrder[m].clear();
+    const RasterMesh& mesh = scene.Meshes[m];
+    std::vector<std::uint64_t>& keys = this->ChunkKeys[m];
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    if (sorts(m) && (!this->ChunkKeysReady || keys.size() != nc))
+    {
+      // (not computed by the transform's threads: here)
+      const double* mv = this->Frames[m].ModelView + 8;
+      keys.resize(nc);
+      for (std::size_t c = 0; c < nc; ++c)
+      {
+        keys[c] = ChunkSortKey(mv, mesh.ChunkBounds + 6 * c, c);
+      }
+    }
+  }
+  auto rank = [](const std::vector<std::uint64_t>& sorted, double n) {
+    double d2 = 0;
+    for (std::size_t c = 0; c < sorted.size(); ++c)
+    {
+      const double d = static_cast<double>(c) - static_cast<double>(static_cast<std::uint32_t>(sorted[c]));
+      d2 += d * d;
+    }
+    return std::fabs(1.0 - 6.0 * d2 / (n * (n * n - 1.0)));
+  };
+  if (estimate)
+  {
+    double rhoSum = 0, weight = 0;
+    bool all = true;
+    std::vector<std::uint64_t> sample(RasterSortedSample);
+    for (std::size_t m = 0; m < scene.Meshes.size() && all; ++m)
+    {
+      if (!sorts(m))
+      {
+        continue;
+      }
+      const std::vector<std::uint64_t>& keys = this->ChunkKeys[m];
+      const std::size_t nc = keys.size(), S = RasterSortedSample;
+      if (nc < 4 * S)
+      {
+        all = false;
+        break;
+      }
+      for (std::size_t i = 0; i < S; ++i)
+      {
+        // the sample's own index in the low bits (its rank in chunk order)
+        sample[i] = (keys[nc * (2 * i + 1) / (2 * S)] & 0xffffffff00000000ull) | i;
+      }
+      std::sort(sample.begin(), sample.end());
+      const double n = static_cast<double>(nc);
+      rhoSum += n * rank(sample, static_cast<double>(S));
+      weight += n;
+    }
+    if (all && weight > 0 && rhoSum / weight > RasterSortedSkipOrder)
+    {
+      return rhoSum / weight;
+    }
+  }
   double rhoSum = 0, weight = 0;
   for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
   {
-    const RasterMesh& mesh = scene.Meshes[m];
-    std::vector<std::uint32_t>& order = this->ChunkOrder[m];
-    order.clear();
-    if (!mesh.ChunkBounds || this->Frames[m].Rejected || mesh.NumberOfTriangles <= RasterChunkTriangles)
+    if (!sorts(m))
     {
       continue;
     }
-    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
-    const double* mv = this->Frames[m].ModelView + 8; // eye z row (the camera looks down -z)
-    keys.resize(nc);
-    for (std::size_t c = 0; c < nc; ++c)
-    {
-      const double* b = mesh.ChunkBounds + 6 * c;
-      const double cx = 0.5 * (b[0] + b[1]), cy = 0.5 * (b[2] + b[3]), cz = 0.5 * (b[4] + b[5]);
-      float d = static_cast<float>(-(mv[0] * cx + mv[1] * cy + mv[2] * cz + mv[3]));
-      if (!(d == d))
-      {
-        d = std::numeric_limits<float>::infinity(); // NaN bounds: last
-      }
-      // float bits made to sort as unsigned integers (negative: flipped)
-      std::uint32_t u;
-      std::memcpy(&u, &d, 4);
-      u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
-      keys[c] = (static_cast<std::uint64_t>(u) << 32) | static_cast<std::uint32_t>(c);
-    }
+    std::vector<std::uint32_t>& order = this->ChunkOrder[m];
+    std::vector<std::uint64_t>& keys = this->ChunkKeys[m];
+    const std::size_t nc = keys.size();
     RadixSortHigh(keys, this->SortScratch);
     order.resize(nc);
-    double d2 = 0;
     for (std::size_t c = 0; c < nc; ++c)
     {
       order[c] = static_cast<std::uint32_t>(keys[c]);
-      const double d = static_cast<double>(c) - static_cast<double>(order[c]);
-      d2 += d * d;
     }
     const double n = static_cast<double>(nc);
-    rhoSum += n * std::fabs(1.0 - 6.0 * d2 / (n * (n * n - 1.0)));
+    rhoSum += n * rank(keys, n);
     weight += n;
   }
   return weight > 0 ? rhoSum / weight : 1.0;
@@ -3021,11 +3164,60 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   }
   PrepareLighting(scene, I.Lighting);
   I.V.Resize(nv);
+  // How setup + raster will be shared (see below), known already: the
+  // per-chunk passes (ChunkOwner for bands; the depth spread and sort keys
+  // for Sorted) then run as more tasks of the transform's threads.
+  const std::size_t npix = static_cast<std::size_t>(scene.Width) * scene.Height;
+  // a few thousand triangles per thread at least: each costs a buffer clear
+  const int splits = static_cast<int>(std::max<std::size_t>(1,
+    std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
+  const bool bandsPossible = splits > 1 && I.UseAvx512 && options.ThreadSplit != RasterOptions::Split::Ranges;
+  const int bandHeight = 8 * ((scene.Height + 8 * splits - 1) / (8 * splits));
+  const bool sortPossible = I.ChooseSorted(options);
+  I.ChunkBlocks.clear();
+  I.ChunkOwner.resize(nm);
+  I.ChunkKeys.resize(nm);
+  I.ChunkKeysReady = sortPossible;
+  for (std::size_t m = 0; m < nm; ++m)
   {
+    const RasterMesh& mesh = scene.Meshes[m];
+    I.ChunkOwner[m].clear();
+    if (!mesh.ChunkBounds || I.Frames[m].Rejected || !(bandsPossible || sortPossible))
+    {
+      continue;
+    }
+    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
+    if (bandsPossible)
+    {
+      I.ChunkOwner[m].resize(nc);
+    }
+    if (sortPossible && mesh.NumberOfTriangles > RasterChunkTriangles)
+    {
+      I.ChunkKeys[m].resize(nc);
+    }
+    for (std::size_t c = 0; c < nc; c += RasterChunkBlock)
+    {
+      Internals::ChunkBlock blk;
+      blk.Mesh = m;
+      blk.Begin = c;
+      blk.End = std::min(nc, c + RasterChunkBlock);
+      I.ChunkBlocks.push_back(blk);
+    }
+  }
+  {
+    // (~20 ns a chunk: with the vertex chunks, after them)
     std::atomic<std::size_t> next(0);
+    const std::size_t tasks = chunks.size() + I.ChunkBlocks.size();
     RunThreads(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
-      for (std::size_t c; (c = next.fetch_add(1)) < chunks.size();)
+      for (std::size_t c; (c = next.fetch_add(1)) < tasks;)
       {
+        if (c >= chunks.size())
+        {
+          Internals::ChunkBlock& blk = I.ChunkBlocks[c - chunks.size()];
+          I.ChunkBlockPass(blk, bandsPossible, sortPossible &&
+            scene.Meshes[blk.Mesh].NumberOfTriangles > RasterChunkTriangles, bandHeight);
+          continue;
+        }
         const VertexChunk& k = chunks[c];
         TransformVertices(scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, k.Begin,
           k.End, I.V, I.UseAvx512);
@@ -3128,52 +3320,13 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   // triangle in order, no buffer to clear or merge. Else each thread takes
   // a contiguous range of triangles into its own buffers, then merged (see
   // Targets). Both give what one thread gives.
-  const std::size_t npix = image.NumberOfPixels();
-  // a few thousand triangles per thread at least: each costs a buffer clear
-  const int splits = static_cast<int>(std::max<std::size_t>(1,
-    std::min<std::size_t>(static_cast<std::size_t>(nt), ntri / 4096)));
   // Bands: per chunk with bounds (RasterMesh::ChunkBounds), the one thread
-  // whose band holds all the rows it can draw (-1: several or not known)
-  const bool bandsPossible = splits > 1 && I.UseAvx512 && options.ThreadSplit != RasterOptions::Split::Ranges;
-  const int bandHeight = 8 * ((scene.Height + 8 * splits - 1) / (8 * splits));
+  // whose band holds all the rows it can draw (-1: several or not known):
+  // ChunkOwner, computed with the transform (ChunkBlockPass)
   std::size_t ownedTriangles = 0;
-  I.ChunkOwner.resize(nm);
-  for (std::size_t m = 0; m < nm; ++m)
+  for (const Internals::ChunkBlock& blk : I.ChunkBlocks)
   {
-    const RasterMesh& mesh = scene.Meshes[m];
-    std::vector<int>& own = I.ChunkOwner[m];
-    own.clear();
-    if (!bandsPossible || !mesh.ChunkBounds || I.Frames[m].Rejected)
-    {
-      continue;
-    }
-    const std::size_t nc = (mesh.NumberOfTriangles + RasterChunkTriangles - 1) / RasterChunkTriangles;
-    own.resize(nc);
-    // (~20 ns a chunk: in parallel for large meshes)
-    const int parts = nc >= 4096 ? splits : 1;
-    std::vector<std::size_t> owned(parts, 0);
-    RunThreads(parts, [&](int t) {
-      for (std::size_t c = nc * t / parts, c1 = nc * (t + 1) / parts; c < c1; ++c)
-      {
-        int r0 = 0, r1 = 0;
-        own[c] = -1;
-        if (ChunkRows(I.Frames[m], mesh.ChunkBounds + 6 * c, scene.Height, r0, r1))
-        {
-          // rows outside the image: nothing drawn, thread 0 counts it
-          r0 = std::max(0, std::min(r0, scene.Height - 1));
-          r1 = std::max(0, std::min(r1, scene.Height - 1));
-          const int b0 = r0 / bandHeight, b1 = r1 / bandHeight;
-          own[c] = b0 == b1 ? b0 : -1;
-          owned[t] += own[c] >= 0
-            ? std::min(RasterChunkTriangles, mesh.NumberOfTriangles - c * RasterChunkTriangles)
-            : 0;
-        }
-      }
-    });
-    for (std::size_t n : owned)
-    {
-      ownedTriangles += n;
-    }
+    ownedTriangles += blk.Owned;
   }
   // Auto: bands when there are at most as many triangles as pixels, or when
   // at least half the triangles lie in chunks one band holds (the setup is
@@ -3211,7 +3364,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     // order: |rho| ~0); one close to it (isosurface slabs seen along them)
     // keeps its memory order, forward or reverse: reading the chunks out of
     // order costs more than the few more hidden triangles gain
-    const double rho = I.SortChunks();
+    const double rho = I.SortChunks(options.DrawOrder == RasterOptions::Order::Auto);
     if (options.DrawOrder == RasterOptions::Order::Auto && rho > RasterSortedMaxOrder)
     {
       I.Sorted = false;
