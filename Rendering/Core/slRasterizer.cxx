@@ -15,10 +15,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #if defined(__SSE2__)
@@ -40,26 +43,131 @@ double Ms(Clock::time_point a, Clock::time_point b)
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-template <class F>
-void RunThreads(int n, F&& f)
+// Worker threads kept between frames. Run(n, f) calls f(0) .. f(n - 1)
+// once each, in parallel on the calling thread and at most n - 1 workers,
+// each call claimed by whichever thread is free first, and returns when
+// every call has returned. A worker that starts late (on a loaded machine:
+// a time slice or more) finds the calls taken and leaves no one waiting
+// for it; with a thread started per call (before), every stage waited at
+// its join for the last thread to be scheduled, and a thread's start cost
+// tens of microseconds in every stage of every frame.
+class WorkerTeam
 {
-  if (n <= 1)
+public:
+  WorkerTeam() = default;
+  WorkerTeam(const WorkerTeam&) = delete;
+  WorkerTeam& operator=(const WorkerTeam&) = delete;
+  ~WorkerTeam()
   {
-    f(0);
-    return;
+    {
+      std::lock_guard<std::mutex> lock(this->M);
+      this->Stop = true;
+    }
+    this->Wake.notify_all();
+    for (std::thread& w : this->Workers)
+    {
+      w.join();
+    }
   }
-  std::vector<std::thread> pool;
-  pool.reserve(n - 1);
-  for (int t = 1; t < n; ++t)
+  template <class F>
+  void Run(int n, F&& f)
   {
-    pool.emplace_back([&f, t]() { f(t); });
+    if (n <= 1)
+    {
+      f(0);
+      return;
+    }
+    using G = typename std::remove_reference<F>::type;
+    this->Start(n, [](void* c, int t) { (*static_cast<G*>(c))(t); },
+      const_cast<void*>(static_cast<const void*>(&f)));
   }
-  f(0);
-  for (auto& th : pool)
+
+private:
+  using Call = void (*)(void*, int);
+  std::mutex M;
+  std::condition_variable Wake, Finished;
+  std::vector<std::thread> Workers;
+  bool Stop = false;
+  // the current job (written under M): a worker copies it when it wakes
+  std::uint32_t Generation = 0;
+  Call CallF = nullptr;
+  void* Ctx = nullptr;
+  int N = 0;
+  // the job's generation (high half) and next call (low half): a worker
+  // still holding an older generation never claims a newer job's call
+  std::atomic<std::uint64_t> Ticket{ 0 };
+  std::atomic<int> Done{ 0 }; // calls returned, of this job
+
+  void Start(int n, Call call, void* ctx)
   {
-    th.join();
+    std::uint32_t gen;
+    {
+      std::lock_guard<std::mutex> lock(this->M);
+      while (static_cast<int>(this->Workers.size()) < n - 1)
+      {
+        const int index = static_cast<int>(this->Workers.size());
+        this->Workers.emplace_back([this, index]() { this->Loop(index); });
+      }
+      this->CallF = call;
+      this->Ctx = ctx;
+      this->N = n;
+      this->Done.store(0, std::memory_order_relaxed);
+      gen = ++this->Generation;
+      this->Ticket.store(static_cast<std::uint64_t>(gen) << 32, std::memory_order_release);
+    }
+    this->Wake.notify_all();
+    this->Work(gen, call, ctx, n);
+    if (this->Done.load(std::memory_order_acquire) != n)
+    {
+      std::unique_lock<std::mutex> lock(this->M);
+      this->Finished.wait(lock, [&] { return this->Done.load(std::memory_order_acquire) == n; });
+    }
   }
-}
+  void Work(std::uint32_t gen, Call call, void* ctx, int n)
+  {
+    for (;;)
+    {
+      std::uint64_t v = this->Ticket.load(std::memory_order_acquire);
+      do
+      {
+        if (static_cast<std::uint32_t>(v >> 32) != gen || static_cast<int>(v & 0xffffffffu) >= n)
+        {
+          return;
+        }
+      } while (!this->Ticket.compare_exchange_weak(v, v + 1, std::memory_order_acq_rel, std::memory_order_acquire));
+      call(ctx, static_cast<int>(v & 0xffffffffu));
+      if (this->Done.fetch_add(1, std::memory_order_acq_rel) + 1 == n)
+      {
+        std::lock_guard<std::mutex> lock(this->M);
+        this->Finished.notify_all();
+      }
+    }
+  }
+  void Loop(int index)
+  {
+    std::uint32_t seen = 0;
+    std::unique_lock<std::mutex> lock(this->M);
+    for (;;)
+    {
+      this->Wake.wait(lock, [&] { return this->Stop || this->Generation != seen; });
+      if (this->Stop)
+      {
+        return;
+      }
+      seen = this->Generation;
+      if (index + 1 >= this->N)
+      {
+        continue; // a job for fewer threads
+      }
+      const Call call = this->CallF;
+      void* ctx = this->Ctx;
+      const int n = this->N;
+      lock.unlock();
+      this->Work(seen, call, ctx, n);
+      lock.lock();
+    }
+  }
+};
 
 struct PhongRecord
 {
@@ -1266,6 +1374,7 @@ bool InactiveCanonical(const ImageRGBAZ& image, const ImageBounds& b)
 
 struct Rasterizer::Internals
 {
+  WorkerTeam Team; // every parallel stage's threads (Run)
   RasterVertices V;
   std::vector<RasterMeshFrame> Frames;
   std::vector<RasterShadeMaterial> Materials;
@@ -3208,7 +3317,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     // (~20 ns a chunk: with the vertex chunks, after them)
     std::atomic<std::size_t> next(0);
     const std::size_t tasks = chunks.size() + I.ChunkBlocks.size();
-    RunThreads(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
+    I.Team.Run(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
       for (std::size_t c; (c = next.fetch_add(1)) < tasks;)
       {
         if (c >= chunks.size())
@@ -3232,7 +3341,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   {
     std::atomic<std::size_t> next(0);
     const bool parallel = scene.Camera.Parallel;
-    RunThreads(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
+    I.Team.Run(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
       for (std::size_t c; (c = next.fetch_add(1)) < chunks.size();)
       {
         const VertexChunk& k = chunks[c];
@@ -3268,7 +3377,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     {
       I.FlatLit.resize(ntri);
       std::atomic<std::size_t> next(0);
-      RunThreads(std::min<int>(nt, static_cast<int>(tchunks.size())), [&](int) {
+      I.Team.Run(std::min<int>(nt, static_cast<int>(tchunks.size())), [&](int) {
         std::vector<float> fn, fc;
         std::vector<std::uint32_t> fb;
         for (std::size_t c; (c = next.fetch_add(1)) < tchunks.size();)
@@ -3388,7 +3497,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   {
     // (~10 ns a chunk: in parallel for many)
     const int parts = footChunks >= 8192 ? splits : 1;
-    RunThreads(parts, [&](int t) { I.ChunkFootprints(t, parts); });
+    I.Team.Run(parts, [&](int t) { I.ChunkFootprints(t, parts); });
   }
   auto resetThreads = [&I]() {
     for (auto& td : I.Threads)
@@ -3450,7 +3559,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   {
     // the same setup once more, drawing nothing, to time it alone
     I.NoDraw = true;
-    RunThreads(splits, [&](int t) {
+    I.Team.Run(splits, [&](int t) {
       I.SetupRange(t, bands ? 0 : ntri * t / splits, bands ? ntri : ntri * (t + 1) / splits);
     });
     I.NoDraw = false;
@@ -3470,7 +3579,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
         I.TileMax[t].assign(tiles, (t > 0 && !bands) || I.ClearsTo2() ? 2.0f : 1.0f);
       }
     }
-    RunThreads(splits, [&](int t) {
+    I.Team.Run(splits, [&](int t) {
       if (bands)
       {
         const int y0 = t * I.RasterBandHeight, y1 = std::min(scene.Height, (t + 1) * I.RasterBandHeight);
@@ -3495,7 +3604,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     {
       // (each range drawn in reverse with GL_LESS equals it drawn forward, so
       // the merge is the same either way)
-      RunThreads(splits, [&](int t) {
+      I.Team.Run(splits, [&](int t) {
         I.MergeRows(scene.Height * t / splits, scene.Height * (t + 1) / splits);
         if (I.Reverse)
         {
@@ -3583,7 +3692,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
   if (options.Shading == RasterShading::Phong)
   {
     std::atomic<int> next(0);
-    RunThreads(std::min(nt, I.NumBands), [&](int) {
+    I.Team.Run(std::min(nt, I.NumBands), [&](int) {
       for (int b; (b = next.fetch_add(1)) < I.NumBands;)
       {
         I.ShadeBand(b);
