@@ -41,9 +41,12 @@
 //   shade      Phong only: a deferred pass lights each covered pixel from the
 //              visibility buffer (triangle id + barycentrics) (parallel over bands)
 // Threads are std::thread, NumberOfThreads (0 = all cores; at most one per
-// 4096 triangles). The output does not depend on the thread count nor on
-// the SIMD level (RasterOptions::Simd): every vector loop does the scalar
-// loop's arithmetic in its order, without fused multiply-add (tested).
+// 4096 triangles), kept by the Rasterizer between frames: each stage's
+// parts (vertex chunks, bands or ranges) are taken by whichever thread is
+// free first, so a thread the system schedules late holds no stage up.
+// The output does not depend on the thread count nor on the SIMD level
+// (RasterOptions::Simd): every vector loop does the scalar loop's
+// arithmetic in its order, without fused multiply-add (tested).
 //
 // Flat shading lights each triangle once at its centroid with its face
 // normal; a mesh without normals is drawn that way in every mode (VTK's
@@ -131,7 +134,9 @@ struct RasterOptions
   // rows seen along them, ~30, which sorting would not hide more of) and
   // the submission order is far from depth order (rank correlation of chunk
   // index and depth order at most 0.5: atoms in chain order, not isosurface
-  // slabs), else Forward or Reverse as above.
+  // slabs; for meshes of 4096 chunks or more first estimated from 1024 evenly
+  // spaced chunks, the sort skipped when that estimate is above 0.75), else
+  // Forward or Reverse as above.
   enum class Order : int
   {
     Auto = 0,

@@ -6,7 +6,8 @@
 //  - watertightness: a jittered grid covering the viewport (every pixel hit
 //    exactly once), a fan around a point, and a closed icosphere in
 //    perspective (every pixel hit 0 or 2 times);
-//  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images;
+//  - the same result with 1, 2 and 3 threads; 1x1 and 0x0 images; 1 to 4
+//    threads in turn in one rasterizer (its kept threads);
 //  - the same counts and bytes from the scalar, AVX2 and AVX-512 pixel and
 //    vertex loops, and from the scalar and AVX-512 vertex shader.
 #include "TestRasterCommon.h"
@@ -1660,6 +1661,154 @@ void TestSortedAutoSpread()
   }
 }
 
+// The Auto order's estimate (RasterOptions::DrawOrder; meshes of at least
+// 4096 chunks): the rank correlation of chunk index and depth order is
+// first taken from 1024 evenly spaced chunks, the full sort skipped when it
+// is high. Chunks as small blobs with depths increasing along the index
+// (slabs: in depth order already, not sorted) or shuffled (sorted), the
+// centre depths spread much wider than a blob (sortable); the same image as
+// Forward in every order, forced Sorted sorts both.
+void TestSortedEstimate()
+{
+  std::mt19937 rng(47);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int w = 96, h = 80, chunks = 4200;
+  for (bool shuffled : { false, true })
+  {
+    std::vector<double> pts;
+    std::vector<float> nrm;
+    std::vector<std::uint8_t> col;
+    std::vector<std::uint32_t> tri;
+    std::vector<int> slot(chunks);
+    for (int c = 0; c < chunks; ++c)
+    {
+      slot[c] = c;
+    }
+    if (shuffled)
+    {
+      std::shuffle(slot.begin(), slot.end(), rng);
+    }
+    for (int c = 0; c < chunks; ++c)
+    {
+      // depth from 1.5 (near) to -1.5 along slot: first chunks nearest
+      const double cx = 1.1 * U(rng), cy = 0.8 * U(rng), cz = 1.5 - 3.0 * slot[c] / (chunks - 1);
+      for (int t = 0; t < static_cast<int>(RasterChunkTriangles); ++t)
+      {
+        const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
+        for (int k = 0; k < 3; ++k)
+        {
+          pts.insert(pts.end(), { cx + 0.03 * U(rng), cy + 0.03 * U(rng), cz + 0.03 * U(rng) });
+          nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
+          col.insert(col.end(), { cr, cg, std::uint8_t(c), 255 });
+          tri.push_back(static_cast<std::uint32_t>(tri.size()));
+        }
+      }
+    }
+    const double eye[3] = { 0.0, 0.0, 4.5 };
+    RasterScene s = BlobScene(w, h, eye, pts, tri, nrm, col);
+    std::vector<double> cb;
+    ComputeChunkBounds(s.Meshes[0], cb);
+    s.Meshes[0].ChunkBounds = cb.data();
+    Rasterizer r;
+    RasterOptions o;
+    o.NumberOfThreads = 1;
+    o.DrawOrder = RasterOptions::Order::Forward;
+    ImageRGBAZ ref;
+    SL_CHECK(r.Render(s, o, ref));
+    for (int threads : { 1, 2 })
+    {
+      for (RasterOptions::Order order : { RasterOptions::Order::Auto, RasterOptions::Order::Sorted })
+      {
+        RasterOptions os = o;
+        os.NumberOfThreads = threads;
+        os.DrawOrder = order;
+        ImageRGBAZ im;
+        RasterStats st;
+        SL_CHECK(r.Render(s, os, im, &st));
+        const bool sorted = st.Sorted || st.SortFallback;
+        std::printf("sorted order estimate, %s chunks, %d threads, %s: drawn %s, %zu differing pixels\n",
+          shuffled ? "shuffled" : "in depth order", threads, order == RasterOptions::Order::Auto ? "auto" : "forced",
+          sorted ? "sorted" : "in memory order", DifferingPixels(im, ref));
+        SL_CHECK(DifferingPixels(im, ref) == 0);
+        SL_CHECK(sorted == (order == RasterOptions::Order::Sorted || shuffled));
+      }
+    }
+  }
+}
+
+// One Rasterizer's threads are kept between frames (its WorkerTeam): frames
+// with 1 to 4 threads (more than the cores, too), bands and ranges, in a
+// changing sequence, and a second Rasterizer rendering in between, all give
+// the one-thread image and statistics.
+void TestThreadTeam()
+{
+  std::mt19937 rng(53);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> pts;
+  std::vector<float> nrm;
+  std::vector<std::uint8_t> col;
+  std::vector<std::uint32_t> tri;
+  for (int t = 0; t < 24000; ++t)
+  {
+    // small triangles all over the view, random depths (many overlaps)
+    const double c[3] = { 1.4 * U(rng), U(rng), U(rng) };
+    const std::uint8_t cr = std::uint8_t(rng()), cg = std::uint8_t(rng());
+    for (int k = 0; k < 3; ++k)
+    {
+      pts.insert(pts.end(), { c[0] + 0.06 * U(rng), c[1] + 0.06 * U(rng), c[2] + 0.06 * U(rng) });
+      nrm.insert(nrm.end(), { 0.0f, 0.0f, 1.0f });
+      col.insert(col.end(), { cr, cg, 128, 255 });
+      tri.push_back(static_cast<std::uint32_t>(tri.size()));
+    }
+  }
+  const double eye[3] = { 0.0, 0.0, 4.0 };
+  RasterScene s = BlobScene(150, 120, eye, pts, tri, nrm, col);
+  std::vector<double> cb;
+  ComputeChunkBounds(s.Meshes[0], cb);
+  s.Meshes[0].ChunkBounds = cb.data();
+  RasterOptions o;
+  o.NumberOfThreads = 1;
+  o.Shading = RasterShading::Gouraud;
+  ImageRGBAZ ref;
+  RasterStats refStats;
+  {
+    Rasterizer one;
+    SL_CHECK(one.Render(s, o, ref, &refStats));
+  }
+  Rasterizer r, other;
+  const int seq[] = { 2, 4, 1, 3, 2, 2, 4, 1, 1, 3, 4, 2 };
+  std::size_t bad = 0, frames = 0;
+  for (int round = 0; round < 3; ++round)
+  {
+    for (int threads : seq)
+    {
+      RasterOptions ot = o;
+      ot.NumberOfThreads = threads;
+      ot.ThreadSplit = static_cast<RasterOptions::Split>((frames + round) % 3);
+      ot.Shading = frames % 5 == 4 ? RasterShading::Phong : RasterShading::Gouraud;
+      ImageRGBAZ im, im2;
+      RasterStats st;
+      SL_CHECK(r.Render(s, ot, im, &st));
+      ++frames;
+      if (ot.Shading == RasterShading::Gouraud)
+      {
+        bad += DifferingPixels(im, ref) != 0 || st.Threads != threads ||
+          st.TrianglesRasterized != refStats.TrianglesRasterized || st.TrianglesEmpty != refStats.TrianglesEmpty ||
+          st.TrianglesCulled != refStats.TrianglesCulled;
+      }
+      if (threads == 3)
+      {
+        RasterOptions o2 = o;
+        o2.NumberOfThreads = 2;
+        SL_CHECK(other.Render(s, o2, im2));
+        bad += DifferingPixels(im2, ref) != 0;
+      }
+    }
+  }
+  std::printf("thread team: %zu frames with 1-4 threads in one rasterizer, %zu differing from one thread\n", frames, bad);
+  SL_CHECK(bad == 0);
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1677,5 +1826,7 @@ int main()
   TestChunkBands();
   TestSortedOrder();
   TestSortedAutoSpread();
+  TestSortedEstimate();
+  TestThreadTeam();
   return sortlast::test::Result();
 }
