@@ -266,6 +266,68 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) bool CornerQuotientsAv
   }
   return true;
 }
+
+// ChunkRows for 8 chunks: lane by lane its operations in its order
+__attribute__((target("avx2,avx512f,avx512vl,avx512dq"))) void ChunkRows8(
+  const double* C, const double* b, int height, std::int32_t* rows)
+{
+  const __m512i idx = _mm512_mullo_epi64(_mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7), _mm512_set1_epi64(6));
+  __m512d lo[3], hi[3];
+  for (int k = 0; k < 3; ++k)
+  {
+    lo[k] = _mm512_i64gather_pd(idx, b + 2 * k, 8);
+    hi[k] = _mm512_i64gather_pd(idx, b + 2 * k + 1, 8);
+  }
+  const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
+  __m512d c[3], e[3];
+  __mmask8 ok = 0xff;
+  for (int k = 0; k < 3; ++k)
+  {
+    c[k] = _mm512_mul_pd(half, _mm512_add_pd(lo[k], hi[k]));
+    e[k] = _mm512_mul_pd(half, _mm512_sub_pd(hi[k], lo[k]));
+    ok &= _mm512_cmp_pd_mask(e[k], zero, _CMP_GE_OQ);
+  }
+#define bc(v) _mm512_set1_pd(v)
+#define ab(v) _mm512_set1_pd(std::fabs(v))
+  const __m512d yc = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(bc(C[4]), c[0]),
+    _mm512_mul_pd(bc(C[5]), c[1])), _mm512_mul_pd(bc(C[6]), c[2])), bc(C[7]));
+  const __m512d yr = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ab(C[4]), e[0]), _mm512_mul_pd(ab(C[5]), e[1])),
+    _mm512_mul_pd(ab(C[6]), e[2]));
+  const __m512d wc = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(bc(C[12]), c[0]),
+    _mm512_mul_pd(bc(C[13]), c[1])), _mm512_mul_pd(bc(C[14]), c[2])), bc(C[15]));
+  const __m512d wr = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ab(C[12]), e[0]), _mm512_mul_pd(ab(C[13]), e[1])),
+    _mm512_mul_pd(ab(C[14]), e[2]));
+  const __m512d slack = _mm512_mul_pd(bc(0x1p-40),
+    _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_abs_pd(yc), yr), _mm512_abs_pd(wc)), wr));
+  const __m512d wlo = _mm512_sub_pd(_mm512_sub_pd(wc, wr), slack), whi = _mm512_add_pd(_mm512_add_pd(wc, wr), slack);
+  const __m512d ylo = _mm512_sub_pd(_mm512_sub_pd(yc, yr), slack), yhi = _mm512_add_pd(_mm512_add_pd(yc, yr), slack);
+  const __m512d big = bc(1e300), nbig = bc(-1e300);
+  ok &= _mm512_cmp_pd_mask(wlo, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(whi, big, _CMP_LT_OQ) &
+    _mm512_cmp_pd_mask(ylo, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(yhi, big, _CMP_LT_OQ);
+  // std::min(a, b) is b < a ? b : a; std::max(a, b) is a < b ? b : a
+  const __m512d a0 = _mm512_div_pd(ylo, wlo), a1 = _mm512_div_pd(ylo, whi);
+  const __m512d qlo = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a1, a0, _CMP_LT_OQ), a0, a1);
+  const __m512d b0 = _mm512_div_pd(yhi, wlo), b1 = _mm512_div_pd(yhi, whi);
+  const __m512d qhi = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(b0, b1, _CMP_LT_OQ), b0, b1);
+  const __m512d lim = bc(height + 4.0), m4 = bc(-4.0), h = bc(static_cast<double>(height));
+  auto clampRow = [&](__m512d q) __attribute__((target("avx512f"))) {
+    const __m512d v = _mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(q, half), half), h);
+    const __m512d mn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(v, lim, _CMP_LT_OQ), lim, v); // std::min(lim, v)
+    return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(m4, mn, _CMP_LT_OQ), m4, mn);             // std::max(-4, mn)
+  };
+  const __m512d y0 = clampRow(qlo), y1 = clampRow(qhi);
+  ok &= _mm512_cmp_pd_mask(y0, y1, _CMP_LE_OQ);
+  const __m256i r0 = _mm256_max_epi32(_mm256_set1_epi32(-1),
+    _mm256_min_epi32(_mm256_set1_epi32(height), _mm256_sub_epi32(_mm512_cvttpd_epi32(y0), _mm256_set1_epi32(3))));
+  const __m256i r1 = _mm256_max_epi32(_mm256_set1_epi32(-1),
+    _mm256_min_epi32(_mm256_set1_epi32(height), _mm256_add_epi32(_mm512_cvttpd_epi32(y1), _mm256_set1_epi32(3))));
+  const __m256i none = _mm256_set1_epi32(std::numeric_limits<std::int32_t>::min());
+  const __m256i o0 = _mm256_mask_blend_epi32(ok, none, r0), o1 = _mm256_mask_blend_epi32(ok, none, r1);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(rows), _mm256_unpacklo_epi32(o0, o1));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(rows + 8), _mm256_unpackhi_epi32(o0, o1));
+#undef bc
+#undef ab
+}
 } // namespace
 #endif
 
@@ -437,6 +499,38 @@ unsigned ChunkWindowBoxes8(const RasterMeshFrame&, const double*, int, int, int[
   return 0; // (not known: only called with AVX-512)
 }
 #endif
+
+void ChunkRowsMany(const RasterMeshFrame& frame, const double* bounds, std::size_t count, int height,
+  std::int32_t* rows, bool avx512)
+{
+  std::size_t i = 0;
+#if SL_TRANSFORM_AVX512
+  if (avx512)
+  {
+    alignas(32) std::int32_t r[16];
+    for (; i + 8 <= count; i += 8)
+    {
+      ChunkRows8(frame.ClipMatrix, bounds + 6 * i, height, r);
+      // (unpacklo / unpackhi work within 128-bit halves: lanes 0 1 4 5, 2 3 6 7)
+      static const int order[8] = { 0, 1, 4, 5, 2, 3, 6, 7 };
+      for (int k = 0; k < 8; ++k)
+      {
+        rows[2 * (i + order[k])] = r[2 * k];
+        rows[2 * (i + order[k]) + 1] = r[2 * k + 1];
+      }
+    }
+  }
+#else
+  (void)avx512;
+#endif
+  for (; i < count; ++i)
+  {
+    int r0 = 0, r1 = 0;
+    const bool known = ChunkRows(frame, bounds + 6 * i, height, r0, r1);
+    rows[2 * i] = known ? r0 : std::numeric_limits<std::int32_t>::min();
+    rows[2 * i + 1] = known ? r1 : std::numeric_limits<std::int32_t>::min();
+  }
+}
 
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame)
 {

@@ -138,6 +138,13 @@ bool ChunkWindowBox(const RasterMeshFrame& frame, const double b[6], int width, 
 unsigned ChunkWindowBoxes8(const RasterMeshFrame& frame, const double* b, int width, int height, int x0[8],
   int y0[8], int x1[8], int y1[8], double zNear[8]);
 
+/// ChunkRows of count chunks (bounds: 6 doubles each, in a row): for chunk
+/// i, rows[2 i] and rows[2 i + 1] are row0 and row1, or both INT32_MIN when
+/// not known. The same values as ChunkRows (with avx512, 8 chunks a step in
+/// AVX-512: the same operations in the same order).
+void ChunkRowsMany(const RasterMeshFrame& frame, const double* bounds, std::size_t count, int height,
+  std::int32_t* rows, bool avx512 = false);
+
 /// Outcode of a clip-space point for a width x height viewport.
 std::uint16_t ComputeOutcode(double x, double y, double z, double w, int width, int height);
 

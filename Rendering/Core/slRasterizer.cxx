@@ -1443,9 +1443,11 @@ struct Rasterizer::Internals
   // per mesh (ChunkDepthSpread's meshes): SortChunks' keys, unsorted
   std::vector<std::vector<std::uint64_t>> ChunkKeys;
   bool ChunkKeysReady = false; // ChunkKeys computed for this frame
+  std::vector<std::int32_t> FixRows, FixCols; // FixTies' chunk rows and columns (ChunkRowsMany)
   void ChunkBlockPass(ChunkBlock& blk, bool owners, bool sort, int bandHeight);
   bool NoDraw = false; // MeasureSetup's extra pass: set up, draw nothing
   bool ChunkTest = false; // RasterOptions::ChunkDepthTest (and AVX-512)
+  bool FixingTies = false; // FixTies' pass: thread 0 alone, its tiles the bands' (no neighbour test)
   // Draw the triangles last to first with GL_LESS (RasterOptions::DrawOrder):
   // every target's depth is then cleared to 2 (a fragment at depth 1 must
   // pass), set back to 1 after drawing (FinishReverse).
@@ -1972,7 +1974,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       // triangle ranges: the HiZ test also reads a neighbour's tiles
       const std::atomic<float>* otherMax = nullptr;
       bool otherLater = false;
-      if (bt.TileMax && nrt == 1 && this->Targets.size() > 1 && !this->NoDraw)
+      if (bt.TileMax && nrt == 1 && this->Targets.size() > 1 && !this->NoDraw && !this->FixingTies)
       {
         const std::size_t u = static_cast<std::size_t>(t) + 1 < this->Targets.size() ? t + 1 : t - 1;
         otherMax = this->TileMax[u].data();
@@ -2635,11 +2637,13 @@ void Rasterizer::Internals::ChunkBlockPass(ChunkBlock& blk, bool owners, bool so
   {
     int* own = this->ChunkOwner[blk.Mesh].data();
     std::size_t owned = 0;
+    std::int32_t rows[2 * RasterChunkBlock];
+    ChunkRowsMany(fr, mesh.ChunkBounds + 6 * blk.Begin, blk.End - blk.Begin, height, rows, this->UseAvx512);
     for (std::size_t c = blk.Begin; c < blk.End; ++c)
     {
-      int r0 = 0, r1 = 0;
+      int r0 = rows[2 * (c - blk.Begin)], r1 = rows[2 * (c - blk.Begin) + 1];
       own[c] = -1;
-      if (ChunkRows(fr, mesh.ChunkBounds + 6 * c, height, r0, r1))
+      if (r0 != std::numeric_limits<std::int32_t>::min())
       {
         // rows outside the image: nothing drawn, thread 0 counts it
         r0 = std::max(0, std::min(r0, height - 1));
@@ -2734,15 +2738,25 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
   {
     own.clear();
   }
-  if (this->UseAvx512)
+  if (this->UseAvx512 && !this->TileMax.empty() && !this->TileMax[0].empty())
   {
-    // no HiZ rejection in this pass: its tests assume the first draw's
-    // thread layout (a neighbour's tiles with triangle ranges)
-    for (auto& tiles : this->TileMax)
+    // The HiZ test on the first draw's tiles: each band's own (8-row
+    // aligned: every tile lies in one band) gathered into thread 0's, which
+    // draws this pass. They hold at least the farthest depth of their
+    // pixels, and a triangle dropped by them has every fragment behind the
+    // stored depth (the test is strict with GL_LEQUAL): it could not tie
+    // nor win anywhere. Not the neighbour test of triangle ranges (FixingTies).
+    const int tilesX = W / 8, tilesY = H / 8;
+    for (int b = 1; savedThreads > 1 && b < savedThreads && b < static_cast<int>(this->TileMax.size()); ++b)
     {
-      tiles.assign(tiles.N, 2.0f);
+      const int ty0 = std::min(tilesY, b * savedBand / 8), ty1 = std::min(tilesY, (b + 1) * savedBand / 8);
+      for (std::size_t k = static_cast<std::size_t>(ty0) * tilesX; k < static_cast<std::size_t>(ty1) * tilesX; ++k)
+      {
+        this->TileMax[0].V[k].store(this->TileMax[b].V[k].load(std::memory_order_relaxed), std::memory_order_relaxed);
+      }
     }
   }
+  this->FixingTies = true;
   for (std::size_t m = 0; m < scene.Meshes.size(); ++m)
   {
     const RasterMesh& mesh = scene.Meshes[m];
@@ -2760,14 +2774,25 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
     const std::uint32_t rowMin = pixels.front() / static_cast<std::uint32_t>(W);
     const std::uint32_t rowMax = pixels.back() / static_cast<std::uint32_t>(W);
     // (the chunk depth test's footprints, when this frame has them: the
-    // same kind of bound, already computed)
+    // same kind of bound, already computed; else the chunks' rows and
+    // columns first, 8 a step with AVX-512)
     const bool feet = m < this->ChunkFeet.size() && this->ChunkFeet[m].size() == nc;
+    std::size_t runBegin = 0, runEnd = 0;
+    if (!feet)
+    {
+      this->FixRows.resize(2 * nc);
+      this->FixCols.resize(2 * nc);
+      ChunkRowsMany(fr, mesh.ChunkBounds, nc, H, this->FixRows.data(), this->UseAvx512);
+      ChunkRowsMany(cols, mesh.ChunkBounds, nc, W, this->FixCols.data(), this->UseAvx512);
+    }
     for (std::size_t c = 0; c < nc; ++c)
     {
+      constexpr std::int32_t unknown = std::numeric_limits<std::int32_t>::min();
       const double* b = mesh.ChunkBounds + 6 * c;
       int r0 = -1, r1 = H, c0 = -1, c1 = W;
       bool known;
-      if (feet && this->ChunkFeet[m][c].ZNear >= 0.0f)
+      const bool foot = feet && this->ChunkFeet[m][c].ZNear >= 0.0f;
+      if (foot)
       {
         const ChunkFootprint& f = this->ChunkFeet[m][c];
         known = true;
@@ -2776,15 +2801,39 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
         c0 = f.X0;
         c1 = f.X1;
       }
-      else
+      else if (feet)
       {
         known = ChunkRows(fr, b, H, r0, r1);
+      }
+      else
+      {
+        known = this->FixRows[2 * c] != unknown;
+        if (known)
+        {
+          r0 = this->FixRows[2 * c];
+          r1 = this->FixRows[2 * c + 1];
+        }
       }
       if (known && (r1 < 0 || static_cast<std::uint32_t>(r1) < rowMin || r0 > static_cast<int>(rowMax)))
       {
         continue; // known rows, none of them tied
       }
-      known = known && (feet && this->ChunkFeet[m][c].ZNear >= 0.0f ? true : ChunkRows(cols, b, W, c0, c1));
+      if (known && !foot)
+      {
+        if (feet)
+        {
+          known = ChunkRows(cols, b, W, c0, c1);
+        }
+        else
+        {
+          known = this->FixCols[2 * c] != unknown;
+          if (known)
+          {
+            c0 = this->FixCols[2 * c];
+            c1 = this->FixCols[2 * c + 1];
+          }
+        }
+      }
       bool covers = !known;
       for (std::size_t k = 0; known && k < pixels.size() && !covers; ++k)
       {
@@ -2794,11 +2843,26 @@ std::size_t Rasterizer::Internals::FixTies(std::vector<std::uint32_t>& pixels)
       }
       if (covers)
       {
+        // (neighbouring covering chunks drawn as one range: the same order)
         const std::size_t gb = fr.TriangleBase + c * RasterChunkTriangles;
-        this->SetupRange(0, gb, std::min(gb + RasterChunkTriangles, fr.TriangleBase + mesh.NumberOfTriangles));
+        const std::size_t ge = std::min(gb + RasterChunkTriangles, fr.TriangleBase + mesh.NumberOfTriangles);
+        if (runEnd != gb)
+        {
+          if (runEnd > runBegin)
+          {
+            this->SetupRange(0, runBegin, runEnd);
+          }
+          runBegin = gb;
+        }
+        runEnd = ge;
       }
     }
+    if (runEnd > runBegin)
+    {
+      this->SetupRange(0, runBegin, runEnd);
+    }
   }
+  this->FixingTies = false;
   this->Threads = saved;
   this->RasterThreads = savedThreads;
   this->RasterBandHeight = savedBand;

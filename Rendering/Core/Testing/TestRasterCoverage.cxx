@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 using namespace sortlast;
@@ -1809,6 +1810,85 @@ void TestThreadTeam()
   SL_CHECK(bad == 0);
 }
 
+// ChunkRowsMany (the rows each chunk box can draw, 8 boxes a step with
+// AVX-512) against ChunkRows box by box, and ChunkRows against points of
+// the box: random boxes in front of, around and behind the camera, inverted
+// and NaN ones, random sizes and heights.
+void TestChunkRowsMany()
+{
+  std::mt19937 rng(59);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::size_t boxes = 0, mismatches = 0, outside = 0, known = 0;
+  for (int cam = 0; cam < 12; ++cam)
+  {
+    const double eye[3] = { 3 * U(rng), 3 * U(rng), 4 + 2 * U(rng) };
+    const int h = cam % 3 == 0 ? 1 : 37 + static_cast<int>(500 * (1 + U(rng)));
+    std::vector<double> pts = { 0, 0, 0 };
+    std::vector<std::uint32_t> tri = { 0, 0, 0 };
+    std::vector<float> nrm = { 0, 0, 1 };
+    std::vector<std::uint8_t> col = { 255, 255, 255, 255 };
+    RasterScene s = BlobScene(h + 13, h, eye, pts, tri, nrm, col);
+    RasterMeshFrame fr;
+    PrepareMesh(s.Meshes[0], s.Camera, fr);
+    const std::size_t n = 203; // (not a multiple of 8)
+    std::vector<double> b(6 * n);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const double size = std::pow(10.0, 2 * U(rng) - 1.5);
+      for (int k = 0; k < 3; ++k)
+      {
+        const double c = 2.5 * U(rng), e = size * (1 + U(rng));
+        b[6 * i + 2 * k] = c - e;
+        b[6 * i + 2 * k + 1] = c + e;
+      }
+      if (i % 17 == 3)
+      {
+        std::swap(b[6 * i + 2], b[6 * i + 3]); // inverted (no point)
+      }
+      if (i % 23 == 5)
+      {
+        b[6 * i + 4] = std::nan("");
+      }
+    }
+    std::vector<std::int32_t> many(2 * n), one(2 * n);
+    ChunkRowsMany(fr, b.data(), n, h, many.data(), true);
+    ChunkRowsMany(fr, b.data(), n, h, one.data(), false);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      int r0 = 0, r1 = 0;
+      const bool k = ChunkRows(fr, &b[6 * i], h, r0, r1);
+      const std::int32_t none = std::numeric_limits<std::int32_t>::min();
+      ++boxes;
+      mismatches += many[2 * i] != one[2 * i] || many[2 * i + 1] != one[2 * i + 1] ||
+        one[2 * i] != (k ? r0 : none) || one[2 * i + 1] != (k ? r1 : none);
+      if (!k)
+      {
+        continue;
+      }
+      ++known;
+      // points of the box: their window rows lie within [r0, r1] (or beyond
+      // the image, where r0 / r1 are clamped)
+      for (int q = 0; q < 40; ++q)
+      {
+        double p[3];
+        for (int j = 0; j < 3; ++j)
+        {
+          const double t = q < 8 ? ((q >> j) & 1) : 0.5 * (1 + U(rng));
+          p[j] = b[6 * i + 2 * j] + t * (b[6 * i + 2 * j + 1] - b[6 * i + 2 * j]);
+        }
+        const double* C = fr.ClipMatrix;
+        const double y = C[4] * p[0] + C[5] * p[1] + C[6] * p[2] + C[7];
+        const double w = C[12] * p[0] + C[13] * p[1] + C[14] * p[2] + C[15];
+        const double row = (y / w * 0.5 + 0.5) * h;
+        outside += (row < r0 && r0 > -1) || (row > r1 + 1 && r1 < h);
+      }
+    }
+  }
+  std::printf("chunk rows: %zu boxes (%zu known), %zu AVX-512 / scalar / ChunkRows mismatches, %zu box points "
+              "outside their rows\n", boxes, known, mismatches, outside);
+  SL_CHECK(mismatches == 0 && outside == 0 && known > boxes / 4 && known < boxes);
+}
+
 int main()
 {
   TestRandomTriangles();
@@ -1828,5 +1908,6 @@ int main()
   TestSortedAutoSpread();
   TestSortedEstimate();
   TestThreadTeam();
+  TestChunkRowsMany();
   return sortlast::test::Result();
 }
