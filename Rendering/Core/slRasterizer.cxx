@@ -414,8 +414,14 @@ __attribute__((target("avx2"))) void RasterSmallAvx2(const SmallArgs& args)
 // pixels (4 x 4 for boxes up to 4 pixels wide, 8 x 2 up to 8, else 16 x 1),
 // so small triangles use most lanes. Same arithmetic as the scalar loop.
 #define SL_AVX512 __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq")))
+// A block's rows are read and written only up to its last row in the box
+// (rows: how many): past the image's last row the memory may not be mapped,
+// and a masked row store compiled as VEXTRACTF32X4 m128 {k} (GCC folds the
+// extract into the store) faults there even with an empty mask (no memory
+// fault suppression for that instruction: seen as a SIGSEGV on a 64 x 64
+// image at the heap's end).
 template <int LW>
-SL_AVX512 inline __m512 LoadBlock(const float* p, int W, __mmask16 m)
+SL_AVX512 inline __m512 LoadBlock(const float* p, int W, __mmask16 m, int rows)
 {
   if (LW == 16)
   {
@@ -424,21 +430,24 @@ SL_AVX512 inline __m512 LoadBlock(const float* p, int W, __mmask16 m)
   else if (LW == 8)
   {
     const __m256 a = _mm256_maskz_loadu_ps(static_cast<__mmask8>(m), p);
-    const __m256 b = _mm256_maskz_loadu_ps(static_cast<__mmask8>(m >> 8), p + W);
+    const __m256 b = rows > 1 ? _mm256_maskz_loadu_ps(static_cast<__mmask8>(m >> 8), p + W) : _mm256_setzero_ps();
     return _mm512_insertf32x8(_mm512_castps256_ps512(a), b, 1);
   }
   else
   {
     __m512 v = _mm512_castps128_ps512(_mm_maskz_loadu_ps(static_cast<__mmask8>(m & 0xf), p));
-    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 4) & 0xf), p + W), 1);
-    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 8) & 0xf), p + 2 * W), 2);
-    v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>(m >> 12), p + 3 * W), 3);
+    if (rows > 1)
+      v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 4) & 0xf), p + W), 1);
+    if (rows > 2)
+      v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>((m >> 8) & 0xf), p + 2 * W), 2);
+    if (rows > 3)
+      v = _mm512_insertf32x4(v, _mm_maskz_loadu_ps(static_cast<__mmask8>(m >> 12), p + 3 * W), 3);
     return v;
   }
 }
 
 template <int LW>
-SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
+SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v, int rows)
 {
   if (LW == 16)
   {
@@ -447,14 +456,18 @@ SL_AVX512 inline void StoreBlock(float* p, int W, __mmask16 m, __m512 v)
   else if (LW == 8)
   {
     _mm256_mask_storeu_ps(p, static_cast<__mmask8>(m), _mm512_castps512_ps256(v));
-    _mm256_mask_storeu_ps(p + W, static_cast<__mmask8>(m >> 8), _mm512_extractf32x8_ps(v, 1));
+    if (rows > 1)
+      _mm256_mask_storeu_ps(p + W, static_cast<__mmask8>(m >> 8), _mm512_extractf32x8_ps(v, 1));
   }
   else
   {
     _mm_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xf), _mm512_castps512_ps128(v));
-    _mm_mask_storeu_ps(p + W, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(v, 1));
-    _mm_mask_storeu_ps(p + 2 * W, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(v, 2));
-    _mm_mask_storeu_ps(p + 3 * W, static_cast<__mmask8>(m >> 12), _mm512_extractf32x4_ps(v, 3));
+    if (rows > 1)
+      _mm_mask_storeu_ps(p + W, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(v, 1));
+    if (rows > 2)
+      _mm_mask_storeu_ps(p + 2 * W, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(v, 2));
+    if (rows > 3)
+      _mm_mask_storeu_ps(p + 3 * W, static_cast<__mmask8>(m >> 12), _mm512_extractf32x4_ps(v, 3));
   }
 }
 
@@ -498,6 +511,7 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
     const __m512 zrow = _mm512_add_ps(zorig, _mm512_mul_ps(dzdy, _mm512_cvtepi32_ps(yl)));
     const __mmask16 rowsValid =
       _mm512_cmplt_epi32_mask(ly, _mm512_set1_epi32(Y1 - y + 1));
+    const int blockRows = Y1 - y + 1; // (LoadBlock / StoreBlock: at least this block's LH rows, or fewer)
     const std::size_t rowBase = static_cast<std::size_t>(y) * W;
     for (int xs = X0; xs <= X1; xs += LW)
     {
@@ -521,7 +535,7 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
       const __m512i xi = _mm512_add_epi32(_mm512_set1_epi32(off), lx);
       __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(dzdx, _mm512_cvtepi32_ps(xi)));
       z = _mm512_min_ps(_mm512_max_ps(z, zlow), one);
-      const __m512 d = LoadBlock<LW>(depth + i, W, cov);
+      const __m512 d = LoadBlock<LW>(depth + i, W, cov, blockRows);
       const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
       if (!pass)
       {
@@ -530,7 +544,7 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
         // VTK molecules frame 26.2 -> 25.4 ms CPU)
         continue;
       }
-      StoreBlock<LW>(depth + i, W, pass, z);
+      StoreBlock<LW>(depth + i, W, pass, z, blockRows);
       anyPass |= pass;
       if (!Less)
       {
@@ -543,11 +557,11 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
       float* cp = reinterpret_cast<float*>(color + 4 * i);
       if (phongFrame)
       {
-        StoreBlock<LW>(reinterpret_cast<float*>(visibility + i), W, pass, zero);
+        StoreBlock<LW>(reinterpret_cast<float*>(visibility + i), W, pass, zero, blockRows);
       }
       if (Mode == 0)
       {
-        StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(vrgba0));
+        StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(vrgba0), blockRows);
         continue;
       }
       // (the triangle's constants read here, not held in registers over
@@ -575,7 +589,7 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
         const __m512i q = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(v, zero), v255));
         packed = _mm512_or_si512(packed, _mm512_slli_epi32(q, 8 * c));
       }
-      StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed));
+      StoreBlock<LW>(cp, W, pass, _mm512_castsi512_ps(packed), blockRows);
     }
   }
   return anyPass != 0;
@@ -887,19 +901,20 @@ SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16&
   {
     return false;
   }
+  const int rows4 = h; // (LoadBlock / StoreBlock)
   const std::size_t i = static_cast<std::size_t>(Y0) * W + X0;
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
   const __m512i yl = _mm512_add_epi32(_mm512_set1_epi32(Y0 - b.MinY[j]), ly);
   const __m512 zrow = _mm512_add_ps(_mm512_set1_ps(b.ZOrigin[j]), _mm512_mul_ps(_mm512_set1_ps(b.DzDy[j]), _mm512_cvtepi32_ps(yl)));
   __m512 z = _mm512_add_ps(zrow, _mm512_mul_ps(_mm512_set1_ps(b.DzDx[j]), _mm512_cvtepi32_ps(lx)));
   z = _mm512_min_ps(_mm512_max_ps(z, _mm512_set1_ps(b.ZLow[j])), one);
-  const __m512 d = LoadBlock<4>(depth + i, W, cov);
+  const __m512 d = LoadBlock<4>(depth + i, W, cov, rows4);
   const __mmask16 pass = _mm512_mask_cmp_ps_mask(cov, z, d, Less ? _CMP_LT_OQ : _CMP_LE_OQ);
   if (!pass)
   {
     return false;
   }
-  StoreBlock<4>(depth + i, W, pass, z);
+  StoreBlock<4>(depth + i, W, pass, z, rows4);
   if (!Less)
   {
     for (unsigned m = _mm512_mask_cmp_ps_mask(pass, z, d, _CMP_EQ_OQ); m; m &= m - 1)
@@ -911,7 +926,7 @@ SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16&
   float* cp = reinterpret_cast<float*>(target.Color + 4 * i);
   if (Mode == 0)
   {
-    StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(_mm512_set1_epi32(static_cast<int>(b.Rgba0[j]))));
+    StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(_mm512_set1_epi32(static_cast<int>(b.Rgba0[j]))), rows4);
     return true;
   }
   const __m512 invA = _mm512_set1_ps(b.InvA[j]);
@@ -936,7 +951,7 @@ SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16&
     const __m512i q = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(v, zero), v255));
     packed = _mm512_or_si512(packed, _mm512_slli_epi32(q, 8 * c));
   }
-  StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(packed));
+  StoreBlock<4>(cp, W, pass, _mm512_castsi512_ps(packed), rows4);
   return true;
 }
 
