@@ -277,7 +277,7 @@ struct SmallArgs
   std::uint32_t* Visibility;
   float* Bary;
   std::uint32_t* Counter;
-  int Width;
+  int Width, Height; // (Height: whether a block's rows lie in the buffer)
   bool PhongFrame;
   bool Linear;
   int X0, X1, Y0, Y1;
@@ -511,7 +511,9 @@ SL_AVX512 __attribute__((noinline)) bool RasterSmall512Impl(const A& args)
     const __m512 zrow = _mm512_add_ps(zorig, _mm512_mul_ps(dzdy, _mm512_cvtepi32_ps(yl)));
     const __mmask16 rowsValid =
       _mm512_cmplt_epi32_mask(ly, _mm512_set1_epi32(Y1 - y + 1));
-    const int blockRows = Y1 - y + 1; // (LoadBlock / StoreBlock: at least this block's LH rows, or fewer)
+    // (LoadBlock / StoreBlock: all LH rows, as masked rows past the box's
+    // last one change nothing, unless they pass the buffer's end)
+    const int blockRows = y + LH <= args.Height() ? LH : Y1 - y + 1;
     const std::size_t rowBase = static_cast<std::size_t>(y) * W;
     for (int xs = X0; xs <= X1; xs += LW)
     {
@@ -603,6 +605,7 @@ struct SmallView
   std::uint32_t* Visibility() const { return S.Visibility; }
   std::uint32_t* Counter() const { return S.Counter; }
   int Width() const { return S.Width; }
+  int Height() const { return S.Height; }
   int X0() const { return S.X0; }
   int X1() const { return S.X1; }
   int Y0() const { return S.Y0; }
@@ -792,6 +795,7 @@ struct BatchTarget
   std::uint32_t* DirtyList;
   std::size_t* DirtyCount;
   TieList* Ties; // SmallArgs::Ties
+  int Height;    // (RasterBlock4: whether a block's 4 rows lie in the buffer)
 };
 
 static_assert(sizeof(std::atomic<float>) == sizeof(float) && alignof(std::atomic<float>) == alignof(float),
@@ -847,6 +851,7 @@ struct BatchView
   std::uint32_t* Visibility() const { return nullptr; }
   std::uint32_t* Counter() const { return T.Counter; }
   int Width() const { return T.Width; }
+  int Height() const { return T.Height; }
   int X0() const { return B.X0[J]; }
   int X1() const { return B.X1[J]; }
   int Y0() const { return B.Y0[J]; }
@@ -901,7 +906,9 @@ SL_AVX512 inline __attribute__((always_inline)) bool RasterBlock4(const Batch16&
   {
     return false;
   }
-  const int rows4 = h; // (LoadBlock / StoreBlock)
+  // (LoadBlock / StoreBlock: all 4 rows, as masked rows past the box's
+  // last one change nothing, unless they pass the buffer's end)
+  const int rows4 = Y0 + 4 <= target.Height ? 4 : h;
   const std::size_t i = static_cast<std::size_t>(Y0) * W + X0;
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
   const __m512i yl = _mm512_add_epi32(_mm512_set1_epi32(Y0 - b.MinY[j]), ly);
@@ -1984,7 +1991,7 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
       const BatchTarget bt{ target.Color, target.Depth, target.Counter, this->Width,
         (this->TileMax[t].empty() || target.Counter) ? nullptr : this->TileMax[t].data(), this->Width / 8,
         this->Height / 8, this->TileDirty[t].data(), this->TileDirtyList[t].data(), &dirtyCount,
-        &td.Ties };
+        &td.Ties, this->Height };
       alignas(64) Batch16 setup;
       // triangle ranges: the HiZ test also reads a neighbour's tiles
       const std::atomic<float>* otherMax = nullptr;
@@ -2231,6 +2238,7 @@ void Rasterizer::Internals::RasterTriangle(int t, const SetupTriangle& tri, int 
       a.Bary = target.Bary;
       a.Counter = target.Counter;
       a.Width = this->Width;
+      a.Height = this->Height;
       a.PhongFrame = this->Shading == RasterShading::Phong;
       const float iw0 = tri.InvW[0], iw1 = tri.InvW[1], iw2 = tri.InvW[2];
       const float wmin = std::min(iw0, std::min(iw1, iw2)), wmax = std::max(iw0, std::max(iw1, iw2));
