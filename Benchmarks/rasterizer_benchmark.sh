@@ -152,10 +152,14 @@ L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thre
          "whole 32-triangle chunks behind the tiles before reading them: those are in neither column); "
          "order = the drawing order the rasterizer chose (reverse: last to first with GL_LESS, same image, "
          "when the triangle sequence runs away from the camera; sorted: 32-triangle chunks nearest first, "
-         "tied pixels drawn again in submission order, same image):")
+         "tied pixels drawn again in submission order, same image); "
+         "culled = NaN, zero-area and facing-culled triangles, among them the back faces of meshes made of closed "
+         "convex surfaces (the molecules' atoms), which cannot be seen from outside and are culled when the whole "
+         "mesh lies in front of the near plane (RasterOptions::CullHiddenBackfaces; same depth buffer, same image "
+         "but at exact depth ties on silhouettes; llvmpipe draws them, VTK does not cull by default):")
 L.append("")
-L.append("| scene | threads | transform | shade | setup | raster | total | rasterized | hidden | order |")
-L.append("|---|---|---|---|---|---|---|---|---|---|")
+L.append("| scene | threads | transform | shade | setup | raster | total | rasterized | hidden | culled | order |")
+L.append("|---|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
     if r["lp_num_threads"] != r["threads"]:
         continue  # our side of the LP_NUM_THREADS=0 run: the 1-thread row again
@@ -163,6 +167,7 @@ for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['transform_ms'] * k:.1f} | {r['shade_ms'] * k:.1f} | "
              f"{r['setup_ms'] * k:.1f} | {r['raster_ms'] * k:.1f} | {r['ours_ms'] * k:.1f} | {r['rasterized']} | "
              f"{r.get('hidden', 0)} ({100.0 * r.get('hidden', 0) / max(1, r['rasterized']):.0f} %) | "
+             f"{r.get('culled', 0)} | "
              f"{'sorted' if r.get('sorted') else ('reverse' if r.get('reversed') else 'forward')} |")
 L.append("")
 L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and raster; the setup "
