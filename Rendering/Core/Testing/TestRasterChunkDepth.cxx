@@ -284,13 +284,7 @@ int main()
   WallCell(m, 11, 12, WallZ + 1e-6, 250, 250, 40); // a hair in front of it: visible
   m.PadChunk(eye);
 
-  RasterScene s;
-  s.Width = w;
-  s.Height = h;
-  const double at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
-  rtest::LookAt(eye, at, up, s.Camera.View);
-  std::copy(eye, eye + 3, s.Camera.Position);
-  rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
+  RasterScene s = rtest::LookAtOriginScene(w, h, eye, 40, 0.5, 10);
   RasterMesh mesh;
   mesh.PointsDouble = m.P.data();
   mesh.NumberOfPoints = m.P.size() / 3;

@@ -95,6 +95,23 @@ inline void PixelCamera(sortlast::RasterScene& s, int w, int h)
 
 /// One mesh of window-coordinate triangles (double points, 3 per triangle
 /// index triple) under PixelCamera. The scene points into pts and tri.
+/// A w x h scene without meshes or lights, seen from eye towards the origin
+/// (+y up) through a perspective of fovy degrees from near n to far f.
+inline sortlast::RasterScene LookAtOriginScene(int w, int h, const double eye[3], double fovy, double n, double f)
+{
+  sortlast::RasterScene s;
+  s.Width = w;
+  s.Height = h;
+  const double at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
+  LookAt(eye, at, up, s.Camera.View);
+  for (int k = 0; k < 3; ++k)
+  {
+    s.Camera.Position[k] = eye[k];
+  }
+  Perspective(fovy, double(w) / h, n, f, s.Camera.Projection);
+  return s;
+}
+
 inline sortlast::RasterScene ScreenScene(
   int w, int h, const std::vector<double>& pts, const std::vector<std::uint32_t>& tri)
 {

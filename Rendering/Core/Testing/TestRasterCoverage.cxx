@@ -1316,13 +1316,7 @@ void TestInsideCanonical()
 RasterScene BlobScene(int w, int h, const double eye[3], const std::vector<double>& pts,
   const std::vector<std::uint32_t>& tri, const std::vector<float>& nrm, const std::vector<std::uint8_t>& col)
 {
-  RasterScene s;
-  s.Width = w;
-  s.Height = h;
-  const double at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
-  rtest::LookAt(eye, at, up, s.Camera.View);
-  std::copy(eye, eye + 3, s.Camera.Position);
-  rtest::Perspective(40, double(w) / h, 0.5, 10, s.Camera.Projection);
+  RasterScene s = rtest::LookAtOriginScene(w, h, eye, 40, 0.5, 10);
   RasterMesh m;
   m.PointsDouble = pts.data();
   m.NumberOfPoints = pts.size() / 3;

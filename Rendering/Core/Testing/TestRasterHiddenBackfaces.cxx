@@ -178,13 +178,7 @@ Spheres MakeSpheres(int count, std::mt19937& rng)
 
 RasterScene SceneOf(const Spheres& sp, const double eye[3], int w, int h)
 {
-  RasterScene s;
-  s.Width = w;
-  s.Height = h;
-  const double at[3] = { 0, 0, 0 }, up[3] = { 0, 1, 0 };
-  rtest::LookAt(eye, at, up, s.Camera.View);
-  std::copy(eye, eye + 3, s.Camera.Position);
-  rtest::Perspective(45, double(w) / h, 0.05, 20, s.Camera.Projection);
+  RasterScene s = rtest::LookAtOriginScene(w, h, eye, 45, 0.05, 20);
   RasterMesh m;
   m.PointsFloat = sp.P.data();
   m.NumberOfPoints = sp.P.size() / 3;
