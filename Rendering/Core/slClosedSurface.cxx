@@ -48,12 +48,9 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
   };
   const std::uint32_t* T = mesh.Triangles;
 
-  // Closed: the directed edges of the triangles with three distinct indices,
-  // each present once and its reverse present too.
+  // Components of the triangles with three distinct indices (union-find).
   std::vector<std::uint32_t> parent(np);
   std::iota(parent.begin(), parent.end(), 0u);
-  std::vector<std::uint64_t> edges;
-  edges.reserve(3 * nt);
   std::vector<std::size_t> live;
   live.reserve(nt);
   for (std::size_t t = 0; t < nt; ++t)
@@ -68,10 +65,6 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
       continue;
     }
     live.push_back(t);
-    for (int k = 0; k < 3; ++k)
-    {
-      edges.push_back((static_cast<std::uint64_t>(v[k]) << 32) | v[(k + 1) % 3]);
-    }
     Unite(parent, v[0], v[1]);
     Unite(parent, v[1], v[2]);
   }
@@ -79,20 +72,7 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
   {
     return false;
   }
-  std::sort(edges.begin(), edges.end());
-  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end())
-  {
-    return false; // an edge run the same way twice: not one consistent surface
-  }
-  for (const std::uint64_t e : edges)
-  {
-    if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32)))
-    {
-      return false; // an open edge
-    }
-  }
-
-  // Components: their points (finite, at most maxComponentPoints) and triangles.
+  // Their points (finite, at most maxComponentPoints per component).
   constexpr std::uint32_t None = 0xffffffffu;
   std::vector<std::uint32_t> component(np, None); // of each point the triangles use
   std::vector<std::uint32_t> rootComponent(np, None); // of each root of the union-find
@@ -126,6 +106,31 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
       }
     }
   }
+  // Closed: the directed edges of those triangles, each present once and
+  // its reverse present too. (After the cheap component test: a large isosurface is
+  // refused there without sorting its edges)
+  std::vector<std::uint64_t> edges;
+  edges.reserve(3 * live.size());
+  for (const std::size_t t : live)
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      edges.push_back((static_cast<std::uint64_t>(T[3 * t + k]) << 32) | T[3 * t + (k + 1) % 3]);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end())
+  {
+    return false; // an edge run the same way twice: not one consistent surface
+  }
+  for (const std::uint64_t e : edges)
+  {
+    if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32)))
+    {
+      return false; // an open edge
+    }
+  }
+
   const std::size_t nc = pointCount.size();
   std::vector<std::size_t> pointStart(nc + 1, 0), triStart(nc + 1, 0);
   for (std::size_t c = 0; c < nc; ++c)
