@@ -77,6 +77,7 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
   std::vector<std::uint32_t> component(np, None); // of each point the triangles use
   std::vector<std::uint32_t> rootComponent(np, None); // of each root of the union-find
   std::vector<std::size_t> pointCount;
+  std::vector<std::uint32_t> used; // the points the triangles use, each once
   for (const std::size_t t : live)
   {
     for (int k = 0; k < 3; ++k)
@@ -100,6 +101,7 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
         pointCount.push_back(0);
       }
       component[v] = rootComponent[root];
+      used.push_back(v);
       if (++pointCount[component[v]] > maxComponentPoints)
       {
         return false;
@@ -156,19 +158,13 @@ bool IsClosedConvexSurface(const RasterMesh& mesh, std::size_t maxComponentPoint
   {
     std::vector<std::size_t> pfill(pointStart.begin(), pointStart.end() - 1);
     std::vector<std::size_t> tfill(triStart.begin(), triStart.end() - 1);
-    std::vector<char> placed(np, 0);
     for (const std::size_t t : live)
     {
       tris[tfill[component[T[3 * t]]]++] = t;
-      for (int k = 0; k < 3; ++k)
-      {
-        const std::uint32_t v = T[3 * t + k];
-        if (!placed[v])
-        {
-          placed[v] = 1;
-          points[pfill[component[v]]++] = v;
-        }
-      }
+    }
+    for (const std::uint32_t v : used)
+    {
+      points[pfill[component[v]]++] = v;
     }
   }
 
