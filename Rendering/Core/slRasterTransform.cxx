@@ -729,7 +729,7 @@ __attribute__((target("avx512f"))) inline __m512d Mad4(const __m512d* m, __m512d
 // of 8); the caller finishes the rest.
 __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::size_t TransformAvx512(
   const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height, std::size_t begin,
-  std::size_t end, RasterVertices& out)
+  std::size_t end, RasterVertices& out, const RasterVertexScratch* scratch)
 {
   if (end - begin < 8 || 3 * end > 0x7fffffffu)
   {
@@ -767,9 +767,12 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
   std::int32_t* const outFixed = out.Fixed.data();
   float* const outWindowZ = out.WindowZ.data();
   float* const outInvW = out.InvW.data();
-  float* const outEyePosition = out.EyePosition.data();
-  float* const outEyeNormal = out.EyeNormal.data();
-  std::uint32_t* const outRgba = out.Rgba.data();
+  // (eye positions, normals and base colours into scratch instead, vertex
+  // i at i - begin, when given)
+  const std::size_t localBase = scratch ? begin : 0;
+  float* const outEyePosition = scratch ? scratch->EyePosition : out.EyePosition.data() + 3 * frame.VertexBase;
+  float* const outEyeNormal = scratch ? scratch->EyeNormal : out.EyeNormal.data() + 3 * frame.VertexBase;
+  std::uint32_t* const outRgba = scratch ? scratch->Rgba : out.Rgba.data() + frame.VertexBase;
   const double* const pointsD = mesh.PointsDouble;
   const float* const pointsF = mesh.PointsFloat;
   const float* const normals = mesh.Normals;
@@ -856,9 +859,10 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
       epy = _mm512_cvtpd_ps(_mm512_mul_pd(ey, iew));
       epz = _mm512_cvtpd_ps(_mm512_mul_pd(ez, iew));
     }
-    float* ep = outEyePosition + 3 * o;
+    const std::size_t lo = i - localBase;
+    float* ep = outEyePosition + 3 * lo;
     StoreAos8(ep, epx, epy, epz);
-    float* en = outEyeNormal + 3 * o;
+    float* en = outEyeNormal + 3 * lo;
     if (normals)
     {
       const float* nb = normals + 3 * i;
@@ -882,11 +886,11 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
     }
     if (colors)
     {
-      std::memcpy(outRgba + o, colors + 4 * i, 32); // RGBA8 little-endian = the packed word
+      std::memcpy(outRgba + lo, colors + 4 * i, 32); // RGBA8 little-endian = the packed word
     }
     else
     {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(outRgba + o), _mm256_set1_epi32(static_cast<int>(constant)));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(outRgba + lo), _mm256_set1_epi32(static_cast<int>(constant)));
     }
   }
   return i - begin;
@@ -895,12 +899,13 @@ __attribute__((target("avx2,avx512f,avx512vl,avx512dq,avx512bw,bmi2"))) std::siz
 #endif
 
 void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
-  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512)
+  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512, const RasterVertexScratch* scratch)
 {
+  const std::size_t localBase = begin;
 #if SL_TRANSFORM_AVX512
   if (avx512)
   {
-    begin += TransformAvx512(mesh, frame, width, height, begin, end, out);
+    begin += TransformAvx512(mesh, frame, width, height, begin, end, out, scratch);
   }
 #else
   (void)avx512;
@@ -961,11 +966,12 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
         out.WindowZ[o], out.InvW[o]);
     }
     const double iew = affineMV ? 1.0 : ((ew != 0) ? 1.0 / ew : 0.0);
-    float* ep = &out.EyePosition[3 * o];
+    float* ep = scratch ? scratch->EyePosition + 3 * (i - localBase) : &out.EyePosition[3 * o];
     ep[0] = static_cast<float>(ex * iew);
     ep[1] = static_cast<float>(ey * iew);
     ep[2] = static_cast<float>(ez * iew);
-    float* en = &out.EyeNormal[3 * o];
+    float* en = scratch ? scratch->EyeNormal + 3 * (i - localBase) : &out.EyeNormal[3 * o];
+    std::uint32_t& rgbaOut = scratch ? scratch->Rgba[i - localBase] : out.Rgba[o];
     if (mesh.Normals)
     {
       const float* n = mesh.Normals + 3 * i;
@@ -985,12 +991,12 @@ void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int
     if (mesh.Colors)
     {
       const std::uint8_t* c = mesh.Colors + 4 * i;
-      out.Rgba[o] = static_cast<std::uint32_t>(c[0]) | (static_cast<std::uint32_t>(c[1]) << 8) |
+      rgbaOut = static_cast<std::uint32_t>(c[0]) | (static_cast<std::uint32_t>(c[1]) << 8) |
         (static_cast<std::uint32_t>(c[2]) << 16) | (static_cast<std::uint32_t>(c[3]) << 24);
     }
     else
     {
-      out.Rgba[o] = constant;
+      rgbaOut = constant;
     }
   }
 }

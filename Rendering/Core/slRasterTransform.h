@@ -90,6 +90,17 @@ struct RasterVertices
   void Resize(std::size_t n);
 };
 
+/// Where TransformVertices may put a block's eye positions (3 floats), eye
+/// normals (3) and base colours instead of RasterVertices (vertex i of
+/// [begin, end) at i - begin): a small buffer the caller lights at once
+/// (ShadeVertices) while it is in cache, when nothing else reads them.
+struct RasterVertexScratch
+{
+  float* EyePosition;
+  float* EyeNormal;
+  std::uint32_t* Rgba;
+};
+
 /// Composes the matrices and does the whole-mesh trivial reject.
 void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshFrame& frame);
 
@@ -97,7 +108,8 @@ void PrepareMesh(const RasterMesh& mesh, const RasterCamera& camera, RasterMeshF
 /// for a width x height viewport. avx512: 8 vertices at a time in AVX-512
 /// (the caller checks the CPU); every output bit is the same either way.
 void TransformVertices(const RasterMesh& mesh, const RasterMeshFrame& frame, int width, int height,
-  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512 = false);
+  std::size_t begin, std::size_t end, RasterVertices& out, bool avx512 = false,
+  const RasterVertexScratch* scratch = nullptr);
 
 /// Clip coordinates of mesh point i in double (the clipper recomputes them
 /// rather than storing them per vertex).

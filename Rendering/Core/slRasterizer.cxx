@@ -3400,11 +3400,26 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
       I.ChunkBlocks.push_back(blk);
     }
   }
+  // Gouraud meshes lit per vertex: each block of vertices is lit as soon as
+  // it is transformed, its eye positions, normals and base colours kept in
+  // a small buffer in cache (nothing else reads them in such a frame:
+  // the clipper's interpolated ones feed Phong and flat only), instead of
+  // stored for the whole mesh and read back in a pass of its own (the
+  // isosurface's 1.09M vertices: ~80 MB less memory traffic per frame)
+  const bool gouraud = options.Shading == RasterShading::Gouraud;
+  const int transformThreads = std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size())));
+  double shadeSum = 0; // ms, over the threads
   {
     // (~20 ns a chunk: with the vertex chunks, after them)
     std::atomic<std::size_t> next(0);
+    std::mutex shadeLock;
     const std::size_t tasks = chunks.size() + I.ChunkBlocks.size();
-    I.Team.Run(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
+    const bool parallel = scene.Camera.Parallel;
+    I.Team.Run(transformThreads, [&](int) {
+      constexpr std::size_t block = 1024;
+      std::vector<float> ep, en;
+      std::vector<std::uint32_t> rgba;
+      double shadeMs = 0;
       for (std::size_t c; (c = next.fetch_add(1)) < tasks;)
       {
         if (c >= chunks.size())
@@ -3415,35 +3430,41 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
           continue;
         }
         const VertexChunk& k = chunks[c];
-        TransformVertices(scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, k.Begin,
-          k.End, I.V, I.UseAvx512);
+        if (!gouraud || I.UseFlat[k.Mesh])
+        {
+          TransformVertices(scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, k.Begin,
+            k.End, I.V, I.UseAvx512);
+          continue;
+        }
+        if (ep.empty())
+        {
+          ep.resize(3 * block);
+          en.resize(3 * block);
+          rgba.resize(block);
+        }
+        const RasterVertexScratch local{ ep.data(), en.data(), rgba.data() };
+        const RasterShadeMaterial& mat = I.Materials[k.Mesh];
+        const RasterLighting& lighting = I.LightingOf(k.Mesh);
+        for (std::size_t b = k.Begin; b < k.End; b += block)
+        {
+          const std::size_t e = std::min(k.End, b + block);
+          TransformVertices(
+            scene.Meshes[k.Mesh], I.Frames[k.Mesh], scene.Width, scene.Height, b, e, I.V, I.UseAvx512, &local);
+          const auto s0 = Clock::now();
+          ShadeVertices(lighting, mat, parallel, ep.data(), en.data(), rgba.data(),
+            &I.V.Lit[I.Frames[k.Mesh].VertexBase + b], e - b, I.UseAvx512);
+          shadeMs += Ms(s0, Clock::now());
+        }
       }
+      std::lock_guard<std::mutex> lock(shadeLock);
+      shadeSum += shadeMs;
     });
   }
   const auto t1 = Clock::now();
-  st.TransformMs = Ms(t0, t1);
+  // (the lighting done with the transform: its share of the stage)
+  const double fusedShadeMs = std::min(Ms(t0, t1), shadeSum / transformThreads);
+  st.TransformMs = Ms(t0, t1) - fusedShadeMs;
 
-  // ---- per-vertex lighting (Gouraud)
-  if (options.Shading == RasterShading::Gouraud)
-  {
-    std::atomic<std::size_t> next(0);
-    const bool parallel = scene.Camera.Parallel;
-    I.Team.Run(std::min<int>(nt, static_cast<int>(std::max<std::size_t>(1, chunks.size()))), [&](int) {
-      for (std::size_t c; (c = next.fetch_add(1)) < chunks.size();)
-      {
-        const VertexChunk& k = chunks[c];
-        if (I.UseFlat[k.Mesh])
-        {
-          continue;
-        }
-        const RasterShadeMaterial& mat = I.Materials[k.Mesh];
-        const RasterLighting& lighting = I.LightingOf(k.Mesh);
-        const std::size_t base = I.Frames[k.Mesh].VertexBase + k.Begin;
-        ShadeVertices(lighting, mat, parallel, &I.V.EyePosition[3 * base], &I.V.EyeNormal[3 * base],
-          &I.V.Rgba[base], &I.V.Lit[base], k.End - k.Begin, I.UseAvx512);
-      }
-    });
-  }
   // ---- flat meshes (AVX-512, not Phong): one lit colour per triangle, so
   // the batched setup draws them (same colours as EmitTriangle's)
   I.HaveFlatLit = false;
@@ -3499,7 +3520,7 @@ bool Rasterizer::Render(const RasterScene& scene, const RasterOptions& options, 
     }
   }
   const auto t2 = Clock::now();
-  st.ShadeMs = Ms(t1, t2);
+  st.ShadeMs = fusedShadeMs + Ms(t1, t2);
 
   // ---- drawing order. Triangles last to first with a strict depth test
   // (GL_LESS) leave exactly what first to last with GL_LEQUAL leaves: in
