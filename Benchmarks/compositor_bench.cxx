@@ -373,10 +373,11 @@ int main(int argc, char* argv[])
   // each inactive pixel, read (or write) its colour: 8 bytes per pixel. Timed
   // as the compositor's own canonicalisation kernel over a canonical copy of
   // rank 0's image (read only: nothing to fix), beside the limit.
-  sortlast::ImageRGBAZ rootScratch = mine;
+  sortlast::ImageRGBAZ rootCanonical = mine;
   const std::uint8_t rootBackground[4] = { 0, 0, 0, 0 };
-  sortlast::CanonicalizeBackground(
-    rootScratch.Color.data(), rootScratch.Depth.data(), rootScratch.NumberOfPixels(), rootBackground);
+  sortlast::CanonicalizeBackground(rootCanonical.Color.data(), rootCanonical.Depth.data(),
+    rootCanonical.NumberOfPixels(), rootBackground);
+  sortlast::ImageRGBAZ rootScratch = rootCanonical;
 
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
@@ -471,12 +472,19 @@ int main(int argc, char* argv[])
         double scan = 0;
         if (sparse)
         {
+          // One read of the depth buffer at the machine's speed
+          // (CountActivePixels: AVX-512 / AVX2 compare masks + popcount,
+          // chosen at run time), over a fresh copy of the input made the way
+          // each frame's is (outside the timing): the same cache state as
+          // the compositor's input, not a buffer last touched long ago.
+          im = source;
           volatile std::size_t sink = 0;
-          scan = Timed([&] { sink = mine.CountActivePixels(); }).Ms;
+          scan = Timed([&] { sink = im.CountActivePixels(); }).Ms;
           (void)sink;
         }
         if (mode == 1)
         {
+          rootScratch = rootCanonical; // fresh, like the input (see above)
           const double root = Timed([&] {
             if (rank == 0)
             {

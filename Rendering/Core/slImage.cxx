@@ -1,7 +1,16 @@
 #include "slImage.h"
 
+#include "slZMerge.h"
+
 #include <algorithm>
 #include <cstring>
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define SL_IMAGE_SIMD 1
+#include <immintrin.h>
+#define SL_TARGET_AVX2 __attribute__((target("avx2")))
+#define SL_TARGET_AVX512 __attribute__((target("avx512f,avx512bw")))
+#endif
 
 namespace sortlast
 {
@@ -111,10 +120,78 @@ void ImageRGBAZ::FillOutsideBounds()
   this->Bounds.OutsideImplied = false;
 }
 
+namespace
+{
+std::size_t CountBelowOneScalar(const float* z, std::size_t n)
+{
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    count += z[i] < 1.0f;
+  }
+  return count;
+}
+
+#if SL_IMAGE_SIMD
+// The same comparison (ordered, so NaN is not below 1), 64 depths a step:
+// compare masks and a population count, no per-element work.
+SL_TARGET_AVX512 std::size_t CountBelowOneAvx512(const float* z, std::size_t n)
+{
+  const __m512 one = _mm512_set1_ps(1.0f);
+  std::size_t count = 0, i = 0;
+  for (; i + 64 <= n; i += 64)
+  {
+    const std::uint64_t m =
+      static_cast<std::uint64_t>(_mm512_cmp_ps_mask(_mm512_loadu_ps(z + i), one, _CMP_LT_OQ)) |
+      static_cast<std::uint64_t>(_mm512_cmp_ps_mask(_mm512_loadu_ps(z + i + 16), one, _CMP_LT_OQ)) << 16 |
+      static_cast<std::uint64_t>(_mm512_cmp_ps_mask(_mm512_loadu_ps(z + i + 32), one, _CMP_LT_OQ)) << 32 |
+      static_cast<std::uint64_t>(_mm512_cmp_ps_mask(_mm512_loadu_ps(z + i + 48), one, _CMP_LT_OQ)) << 48;
+    count += static_cast<std::size_t>(__builtin_popcountll(m));
+  }
+  for (; i < n; i += 16)
+  {
+    const std::size_t c = n - i < 16 ? n - i : 16;
+    const __mmask16 valid = static_cast<__mmask16>(c == 16 ? 0xffffu : (1u << c) - 1u);
+    const __m512 v = _mm512_maskz_loadu_ps(valid, z + i);
+    count += static_cast<std::size_t>(
+      __builtin_popcount(static_cast<unsigned>(_mm512_mask_cmp_ps_mask(valid, v, one, _CMP_LT_OQ))));
+  }
+  return count;
+}
+
+SL_TARGET_AVX2 std::size_t CountBelowOneAvx2(const float* z, std::size_t n)
+{
+  const __m256 one = _mm256_set1_ps(1.0f);
+  std::size_t count = 0, i = 0;
+  for (; i + 32 <= n; i += 32)
+  {
+    const unsigned m0 = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(z + i), one, _CMP_LT_OQ)));
+    const unsigned m1 = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(z + i + 8), one, _CMP_LT_OQ)));
+    const unsigned m2 = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(z + i + 16), one, _CMP_LT_OQ)));
+    const unsigned m3 = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(z + i + 24), one, _CMP_LT_OQ)));
+    count += static_cast<std::size_t>(__builtin_popcount(m0 | (m1 << 8) | (m2 << 16) | (m3 << 24)));
+  }
+  return count + CountBelowOneScalar(z + i, n - i);
+}
+#endif
+} // namespace
+
 std::size_t ImageRGBAZ::CountActivePixels() const
 {
-  return static_cast<std::size_t>(
-    std::count_if(this->Depth.begin(), this->Depth.end(), [](float z) { return z < 1.0f; }));
+  const float* z = this->Depth.data();
+  const std::size_t n = this->Depth.size();
+#if SL_IMAGE_SIMD
+  const int width = KernelSimdWidth();
+  if (width == 2)
+  {
+    return CountBelowOneAvx512(z, n);
+  }
+  if (width == 1)
+  {
+    return CountBelowOneAvx2(z, n);
+  }
+#endif
+  return CountBelowOneScalar(z, n);
 }
 
 } // namespace sortlast

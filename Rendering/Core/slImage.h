@@ -90,7 +90,10 @@ struct ImageRGBAZ
   /// hold what the bounds define. Nothing when Bounds is not known.
   void FillOutsideBounds();
 
-  /// Pixels whose depth is below 1 (something was drawn there).
+  /// Pixels whose depth is below 1 (something was drawn there; a NaN is
+  /// not). A read of the depth buffer at the machine's speed: AVX-512 or
+  /// AVX2 compare masks where the CPU has them (slZMerge.h SetKernelSimd
+  /// chooses), else a scalar loop; the same count at every level.
   std::size_t CountActivePixels() const;
 };
 

@@ -10,7 +10,7 @@
 #define SL_SPARSE_AVX2 1
 #include <immintrin.h>
 #define SL_TARGET_AVX2 __attribute__((target("avx2")))
-#include <atomic>
+#define SL_TARGET_AVX512 __attribute__((target("avx512f,avx512bw")))
 #endif
 
 namespace sortlast
@@ -18,20 +18,79 @@ namespace sortlast
 
 namespace
 {
-#if SL_SPARSE_AVX2
-std::atomic<int> SparseSimdLevel{ static_cast<int>(SparseSimd::Best) };
-#endif
-
-// Whether the AVX2 kernels run (the CPU has AVX2 and SetSparseSimd allows it).
+// Whether the AVX2 / AVX-512 kernels run (the CPU has them and
+// SetSparseSimd / SetKernelSimd allows them).
 inline bool UseAvx2()
 {
-#if SL_SPARSE_AVX2
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has && SparseSimdLevel.load(std::memory_order_relaxed) == static_cast<int>(SparseSimd::Best);
-#else
-  return false;
-#endif
+  return KernelSimdWidth() >= 1;
 }
+inline bool UseAvx512()
+{
+  return KernelSimdWidth() >= 2;
+}
+
+#if SL_SPARSE_AVX2
+// Bit k set when depth k of the 64 at z is active (integer compare of the
+// bits: DepthIsActive).
+SL_TARGET_AVX512 inline std::uint64_t ActiveMask64Avx512(const float* z)
+{
+  const __m512i one = _mm512_set1_epi32(0x3f800000);
+  return static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(_mm512_loadu_si512(z), one)) |
+    static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(_mm512_loadu_si512(z + 16), one)) << 16 |
+    static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(_mm512_loadu_si512(z + 32), one)) << 32 |
+    static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(_mm512_loadu_si512(z + 48), one)) << 48;
+}
+// The same for cnt < 64 depths (masked loads: nothing past z + cnt is read).
+SL_TARGET_AVX512 inline std::uint64_t ActiveMaskTailAvx512(const float* z, std::size_t cnt)
+{
+  const __m512i one = _mm512_set1_epi32(0x3f800000);
+  std::uint64_t mask = 0;
+  for (std::size_t k = 0; k < cnt; k += 16)
+  {
+    const std::size_t c = cnt - k < 16 ? cnt - k : 16;
+    const __mmask16 valid = static_cast<__mmask16>(c == 16 ? 0xffffu : (1u << c) - 1u);
+    const __m512i u = _mm512_maskz_loadu_epi32(valid, z + k);
+    mask |= static_cast<std::uint64_t>(_mm512_mask_cmplt_epi32_mask(valid, u, one)) << k;
+  }
+  return mask;
+}
+// First index in [i, n) whose depth is active (n if none), 64 at a time.
+SL_TARGET_AVX512 std::size_t SkipInactiveAvx512(const float* z, std::size_t i, std::size_t n)
+{
+  for (; i + 64 <= n; i += 64)
+  {
+    const std::uint64_t m = ActiveMask64Avx512(z + i);
+    if (m)
+    {
+      return i + static_cast<std::size_t>(__builtin_ctzll(m));
+    }
+  }
+  if (i < n)
+  {
+    const std::uint64_t m = ActiveMaskTailAvx512(z + i, n - i);
+    return m ? i + static_cast<std::size_t>(__builtin_ctzll(m)) : n;
+  }
+  return n;
+}
+// Last active index in [0, n) plus one (0 if none), 64 at a time from the end.
+SL_TARGET_AVX512 std::size_t LastActiveEndAvx512(const float* z, std::size_t n)
+{
+  for (; n >= 64; n -= 64)
+  {
+    const std::uint64_t m = ActiveMask64Avx512(z + n - 64);
+    if (m)
+    {
+      return n - static_cast<std::size_t>(__builtin_clzll(m));
+    }
+  }
+  if (n > 0)
+  {
+    const std::uint64_t m = ActiveMaskTailAvx512(z, n);
+    return m ? 64 - static_cast<std::size_t>(__builtin_clzll(m)) : 0;
+  }
+  return 0;
+}
+#endif
 // Bit k set when pixel k of the cnt (<= 64) depths at z is active.
 inline std::uint64_t ActiveMask(const float* z, std::size_t cnt)
 {
@@ -87,6 +146,12 @@ inline bool AnyActive16(const float* z)
 // tested at once (a vectorizable OR-reduction), then one by one.
 inline std::size_t SkipInactive(const float* z, std::size_t i, std::size_t n)
 {
+#if SL_SPARSE_AVX2
+  if (i < n && n - i >= 16 && UseAvx512())
+  {
+    return SkipInactiveAvx512(z, i, n);
+  }
+#endif
   while (i + 16 <= n && !AnyActive16(z + i))
   {
     i += 16;
@@ -126,6 +191,12 @@ inline std::size_t SkipActive(const float* z, std::size_t i, std::size_t n)
 // Last active index in [0, n) plus one, scanning from the end (0 if none).
 inline std::size_t LastActiveEnd(const float* z, std::size_t n)
 {
+#if SL_SPARSE_AVX2
+  if (n >= 16 && UseAvx512())
+  {
+    return LastActiveEndAvx512(z, n);
+  }
+#endif
   while (n >= 16 && !AnyActive16(z + n - 16))
   {
     n -= 16;
@@ -140,11 +211,7 @@ inline std::size_t LastActiveEnd(const float* z, std::size_t n)
 
 void SetSparseSimd(SparseSimd level)
 {
-#if SL_SPARSE_AVX2
-  SparseSimdLevel.store(static_cast<int>(level), std::memory_order_relaxed);
-#else
-  (void)level;
-#endif
+  SetKernelSimd(static_cast<KernelSimd>(static_cast<int>(level)));
 }
 
 bool SparseSimdUsesAvx2()
@@ -438,14 +505,16 @@ struct OpaqueBuilder : RunTracker
     constexpr std::size_t npos = ~std::size_t(0);
     std::size_t open = npos;
 #if SL_SPARSE_AVX2
-    const bool avx2 = UseAvx2();
+    const int width = KernelSimdWidth();
 #endif
     for (std::size_t base = 0; base < n; base += 64)
     {
       const std::size_t cnt = std::min<std::size_t>(64, n - base);
 #if SL_SPARSE_AVX2
-      const std::uint64_t mask =
-        cnt == 64 && avx2 ? ActiveMask64Avx2(z + base) : ActiveMask(z + base, cnt);
+      const std::uint64_t mask = width == 2
+        ? (cnt == 64 ? ActiveMask64Avx512(z + base) : ActiveMaskTailAvx512(z + base, cnt))
+        : cnt == 64 && width == 1 ? ActiveMask64Avx2(z + base)
+                                  : ActiveMask(z + base, cnt);
 #else
       const std::uint64_t mask = ActiveMask(z + base, cnt);
 #endif

@@ -10,8 +10,53 @@
 #define SL_MULTIVERSION
 #endif
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#define SL_ZMERGE_AVX512 1
+#include <atomic>
+#include <immintrin.h>
+#define SL_TARGET_AVX512 __attribute__((target("avx512f,avx512bw")))
+#endif
+
 namespace sortlast
 {
+
+namespace
+{
+#if SL_ZMERGE_AVX512
+std::atomic<int> KernelSimdLevel{ static_cast<int>(KernelSimd::Best) };
+int CpuSimdWidth()
+{
+  static const int width = !__builtin_cpu_supports("avx2") ? 0
+    : (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw")) ? 2
+                                                                              : 1;
+  return width;
+}
+#endif
+} // namespace
+
+void SetKernelSimd(KernelSimd level)
+{
+#if SL_ZMERGE_AVX512
+  KernelSimdLevel.store(static_cast<int>(level), std::memory_order_relaxed);
+#else
+  (void)level;
+#endif
+}
+
+int KernelSimdWidth()
+{
+#if SL_ZMERGE_AVX512
+  const int level = KernelSimdLevel.load(std::memory_order_relaxed);
+  const int cpu = CpuSimdWidth();
+  if (level == static_cast<int>(KernelSimd::Portable))
+  {
+    return 0;
+  }
+  return level == static_cast<int>(KernelSimd::Avx2) ? (cpu < 1 ? cpu : 1) : cpu;
+#else
+  return 0;
+#endif
+}
 
 SL_MULTIVERSION
 void KeysFromImage(const std::uint8_t* rgba, const float* depth, std::size_t n, PixelKey* keys)
@@ -215,11 +260,100 @@ void WriteKeysToImage(std::uint8_t* color, float* depth, const PixelKey* in, std
   }
 }
 
+#if SL_ZMERGE_AVX512
+namespace
+{
+// Of 16 pixels (depth bits u, colours c): the inactive ones not (bg, 1.0f).
+SL_TARGET_AVX512 inline __mmask16 NotCanonical16(__m512i u, __m512i c, __m512i one, __m512i bgv)
+{
+  const __mmask16 inactive = _mm512_cmpge_epi32_mask(u, one);
+  const __mmask16 ok = _mm512_mask_cmpeq_epi32_mask(_mm512_cmpeq_epi32_mask(u, one), c, bgv);
+  return static_cast<__mmask16>(inactive & ~ok);
+}
+
+// CanonicalizeBackground (and the extent of the active pixels when first is
+// given), 16 pixels a step with masked loads for the tail: every length in
+// one loop, writing only the pixels that need it (masked stores).
+SL_TARGET_AVX512 void CanonicalizeAvx512(std::uint8_t* color, float* depth, std::size_t n,
+  std::uint32_t bg, std::size_t* first, std::size_t* last)
+{
+  const __m512i one = _mm512_set1_epi32(0x3f800000);
+  const __m512i bgv = _mm512_set1_epi32(static_cast<int>(bg));
+  std::size_t fa = n, la = 0;
+  std::size_t i = 0;
+  // Four blocks of 16 at a time (one branch per 64 pixels: usually nothing
+  // to fix, so only loads and compares).
+  for (; i + 64 <= n; i += 64)
+  {
+    __m512i u[4];
+    __mmask16 fix[4];
+    for (int k = 0; k < 4; ++k)
+    {
+      u[k] = _mm512_loadu_si512(depth + i + 16 * k);
+      const __m512i c = _mm512_loadu_si512(color + 4 * (i + 16 * k));
+      fix[k] = NotCanonical16(u[k], c, one, bgv);
+    }
+    if ((fix[0] | fix[1] | fix[2] | fix[3]) != 0)
+    {
+      for (int k = 0; k < 4; ++k)
+      {
+        _mm512_mask_storeu_epi32(depth + i + 16 * k, fix[k], one);
+        _mm512_mask_storeu_epi32(color + 4 * (i + 16 * k), fix[k], bgv);
+      }
+    }
+    if (first)
+    {
+      const std::uint64_t act = static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(u[0], one)) |
+        static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(u[1], one)) << 16 |
+        static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(u[2], one)) << 32 |
+        static_cast<std::uint64_t>(_mm512_cmplt_epi32_mask(u[3], one)) << 48;
+      if (act)
+      {
+        fa = fa == n ? i + static_cast<std::size_t>(__builtin_ctzll(act)) : fa;
+        la = i + 64 - static_cast<std::size_t>(__builtin_clzll(act));
+      }
+    }
+  }
+  for (; i < n; i += 16)
+  {
+    const std::size_t cnt = n - i < 16 ? n - i : 16;
+    const __mmask16 valid = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i u = _mm512_maskz_loadu_epi32(valid, depth + i);
+    const __m512i c = _mm512_maskz_loadu_epi32(valid, color + 4 * i);
+    const __mmask16 fix = static_cast<__mmask16>(NotCanonical16(u, c, one, bgv) & valid);
+    if (fix)
+    {
+      _mm512_mask_storeu_epi32(depth + i, fix, one);
+      _mm512_mask_storeu_epi32(color + 4 * i, fix, bgv);
+    }
+    const unsigned act = static_cast<unsigned>(_mm512_mask_cmplt_epi32_mask(valid, u, one));
+    if (first && act)
+    {
+      fa = fa == n ? i + static_cast<std::size_t>(__builtin_ctz(act)) : fa;
+      la = i + 32 - static_cast<std::size_t>(__builtin_clz(act));
+    }
+  }
+  if (first)
+  {
+    *first = fa;
+    *last = fa == n ? 0 : la;
+  }
+}
+} // namespace
+#endif
+
 SL_MULTIVERSION
 void CanonicalizeBackground(
   std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4])
 {
   const std::uint32_t bg = LoadBits32(background);
+#if SL_ZMERGE_AVX512
+  if (n >= 16 && KernelSimdWidth() == 2)
+  {
+    CanonicalizeAvx512(color, depth, n, bg, nullptr, nullptr);
+    return;
+  }
+#endif
   std::size_t i = 0;
   // Blocks of 16: usually already canonical (the renderer cleared to the
   // background), so only read; fix a block only when some pixel needs it.
@@ -283,6 +417,13 @@ void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t
   const std::uint8_t background[4], std::size_t* first, std::size_t* last)
 {
   const std::uint32_t bg = LoadBits32(background);
+#if SL_ZMERGE_AVX512
+  if (n >= 16 && KernelSimdWidth() == 2)
+  {
+    CanonicalizeAvx512(color, depth, n, bg, first, last);
+    return;
+  }
+#endif
   // fb: start of the first block holding an active pixel; lb: end of the last
   // one (exact for pixels of the scalar loop); refined below.
   std::size_t fb = n, lb = 0;

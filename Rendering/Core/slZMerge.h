@@ -135,6 +135,22 @@ void CanonicalizeBackgroundExtent(std::uint8_t* color, float* depth, std::size_t
 /// Every pixel becomes (background, 1.0f).
 void FillBackground(std::uint8_t* color, float* depth, std::size_t n, const std::uint8_t background[4]);
 
+/// Vector code the compositing kernels may use (here, slSparseImage.h and
+/// slImage.h ImageRGBAZ::CountActivePixels): Best = AVX-512 (F + BW) where
+/// the CPU has it (checked at run time; the build assumes only SSE2), else
+/// AVX2, else SSE2 / scalar; Avx2 = at most AVX2; Portable = SSE2 / scalar
+/// only (what a CPU without AVX2 runs). Process-wide, for tests and
+/// benchmarks: every level gives the same bytes.
+enum class KernelSimd : int
+{
+  Best = 0,
+  Portable = 1,
+  Avx2 = 2
+};
+void SetKernelSimd(KernelSimd level);
+/// What runs now: 0 = SSE2 / scalar, 1 = AVX2, 2 = AVX-512.
+int KernelSimdWidth();
+
 } // namespace sortlast
 
 #endif

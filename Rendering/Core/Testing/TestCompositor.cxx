@@ -930,6 +930,165 @@ void TestSimdLevels()
   SetSparseSimd(SparseSimd::Best);
 }
 
+// The depth-scanning kernels at every SIMD level (slZMerge.h KernelSimd:
+// AVX-512 masks with masked tails, AVX2, SSE2 / scalar) against brute-force
+// definitions: ActiveRect, GrowActiveBounds, CanonicalizeRowExtents,
+// CanonicalizeBackground(Extent), CanonicalizeRange with tracking,
+// CountActivePixels, and the encoding (the same bytes at every level). Images
+// 1x1, 997x1, 1x997, 64x1, 65x3, 509x503 and random sizes; all background
+// (canonical or not), all active, sparse random, a blob, single pixels at
+// the row ends; -0, negative, -NaN active; 1, 1.5, +inf, +NaN inactive.
+void TestKernelLevels()
+{
+  std::mt19937 g(77);
+  const std::uint8_t bg[4] = { 3, 1, 4, 1 };
+  std::uint32_t bgWord;
+  std::memcpy(&bgWord, bg, 4);
+  auto negNaN = [] {
+    const std::uint32_t u = 0xffc00001u;
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+  };
+  const float activeValues[] = { 0.0f, -0.0f, 0.5f, 0.99999994f, -2.0f, negNaN() };
+  const float inactiveValues[] = { 1.0f, 1.5f, std::numeric_limits<float>::infinity(),
+    std::numeric_limits<float>::quiet_NaN() };
+  auto active = [](float z) {
+    std::int32_t s;
+    std::memcpy(&s, &z, 4);
+    return s < 0x3f800000;
+  };
+  std::vector<std::pair<int, int>> sizes = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 64, 1 }, { 65, 3 },
+    { 509, 503 }, { 16, 2 }, { 15, 1 }, { 17, 1 }, { 128, 2 } };
+  for (int k = 0; k < 12; ++k)
+  {
+    sizes.emplace_back(1 + static_cast<int>(g() % 300), 1 + static_cast<int>(g() % 40));
+  }
+  const KernelSimd levels[] = { KernelSimd::Portable, KernelSimd::Avx2, KernelSimd::Best };
+  int cases = 0;
+  for (const auto& wh : sizes)
+  {
+    const int w = wh.first, h = wh.second;
+    const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    // pattern: 0 background canonical, 1 background not canonical, 2 all
+    // active, 3 sparse random, 4 blob, 5 one pixel at each row end
+    for (int pattern = 0; pattern < 6; ++pattern)
+    {
+      SoA im;
+      im.C.resize(4 * n);
+      im.Z.resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const int x = static_cast<int>(i % static_cast<std::size_t>(w));
+        const int y = static_cast<int>(i / static_cast<std::size_t>(w));
+        bool on = pattern == 2 || (pattern == 3 && g() % 13 == 0) ||
+          (pattern == 4 && x > w / 3 && x <= w / 2 && y >= h / 4 && y <= h / 2) ||
+          (pattern == 5 && (x == 0 || x == w - 1) && y % 3 == 1);
+        const std::uint32_t c = pattern == 0 ? bgWord : static_cast<std::uint32_t>(g());
+        std::memcpy(&im.C[4 * i], &c, 4);
+        im.Z[i] = on ? activeValues[g() % 6] : (pattern == 0 ? 1.0f : inactiveValues[g() % 4]);
+      }
+      // References.
+      PixelRect rect;
+      std::size_t count = 0;
+      std::vector<std::int32_t> refFirst(static_cast<std::size_t>(h)), refLast(static_cast<std::size_t>(h));
+      for (int y = 0; y < h; ++y)
+      {
+        refFirst[static_cast<std::size_t>(y)] = w;
+        refLast[static_cast<std::size_t>(y)] = 0;
+        for (int x = 0; x < w; ++x)
+        {
+          const float z = im.Z[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)];
+          if (active(z))
+          {
+            rect = UnionRect(rect, PixelRect{ x, y, x + 1, y + 1 });
+            refFirst[static_cast<std::size_t>(y)] = std::min(refFirst[static_cast<std::size_t>(y)], x);
+            refLast[static_cast<std::size_t>(y)] = x + 1;
+          }
+          count += z < 1.0f;
+        }
+      }
+      SoA canon = im;
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        if (!active(canon.Z[i]))
+        {
+          canon.Z[i] = 1.0f;
+          std::memcpy(&canon.C[4 * i], bg, 4);
+        }
+      }
+      std::vector<PixelKey> enc0, enc;
+      std::vector<std::uint32_t> runs;
+      std::size_t bytes0 = 0;
+      for (KernelSimd level : levels)
+      {
+        SetKernelSimd(level);
+        ++cases;
+        const PixelRect r = ActiveRect(im.Z.data(), w, h);
+        SL_CHECK(r.X0 == rect.X0 && r.Y0 == rect.Y0 && r.X1 == rect.X1 && r.Y1 == rect.Y1);
+        PixelRect grown;
+        GrowActiveBounds(im.Z.data(), w, 0, n, &grown);
+        SL_CHECK(grown.X0 == rect.X0 && grown.Y0 == rect.Y0 && grown.X1 == rect.X1 && grown.Y1 == rect.Y1);
+        ImageRGBAZ asImage;
+        asImage.Width = w;
+        asImage.Height = h;
+        asImage.Depth = im.Z;
+        asImage.Color = im.C;
+        SL_CHECK(asImage.CountActivePixels() == count);
+        SoA x = im;
+        CanonicalizeBackground(x.C.data(), x.Z.data(), n, bg);
+        SL_CHECK(x == canon);
+        x = im;
+        std::size_t f = 0, l = 0;
+        CanonicalizeBackgroundExtent(x.C.data(), x.Z.data(), n, bg, &f, &l);
+        SL_CHECK(x == canon);
+        std::size_t rf = n, rl = 0;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          if (active(im.Z[i]))
+          {
+            rf = std::min(rf, i);
+            rl = i + 1;
+          }
+        }
+        SL_CHECK(f == rf && l == rl);
+        x = im;
+        PixelRect tracked;
+        CanonicalizeRange(x.C.data(), x.Z.data(), w, 0, n, bg, nullptr, &tracked);
+        SL_CHECK(x == canon);
+        SL_CHECK(tracked.X0 == rect.X0 && tracked.Y0 == rect.Y0 && tracked.X1 == rect.X1 && tracked.Y1 == rect.Y1);
+        // Row extents: outside [first, last) the pixels stay as they were.
+        x = im;
+        std::vector<std::int32_t> first(static_cast<std::size_t>(h)), last(static_cast<std::size_t>(h));
+        PixelRect rows;
+        CanonicalizeRowExtents(x.C.data(), x.Z.data(), w, 0, h, bg, first.data(), last.data(), &rows);
+        SL_CHECK(first == refFirst && last == refLast);
+        SL_CHECK(rows.X0 == rect.X0 && rows.Y0 == rect.Y0 && rows.X1 == rect.X1 && rows.Y1 == rect.Y1);
+        bool rowsOk = true;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          const std::int32_t xx = static_cast<std::int32_t>(i % static_cast<std::size_t>(w));
+          const std::size_t y = i / static_cast<std::size_t>(w);
+          const SoA& want = (xx >= refFirst[y] && xx < refLast[y]) ? canon : im;
+          rowsOk = rowsOk && std::memcmp(&x.Z[i], &want.Z[i], 4) == 0 && std::memcmp(&x.C[4 * i], &want.C[4 * i], 4) == 0;
+        }
+        SL_CHECK(rowsOk);
+        // The encoding: the same bytes at every level.
+        const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, 0, n, PixelRect{ 0, 0, w, h }, enc, runs);
+        if (level == KernelSimd::Portable)
+        {
+          enc0 = enc;
+          bytes0 = bytes;
+        }
+        SL_CHECK(bytes == bytes0 && std::memcmp(enc.data(), enc0.data(), bytes) == 0);
+      }
+    }
+  }
+  SetKernelSimd(KernelSimd::Best);
+  std::printf("TestKernelLevels: %d cases (AVX-512 %s on this CPU)\n", cases,
+    KernelSimdWidth() == 2 ? "runs" : "does NOT run");
+}
+
 void TestSizes()
 {
   const std::uint8_t bg[4] = { 10, 20, 30, 0 };
@@ -1442,10 +1601,17 @@ int main(int argc, char* argv[])
   SetSparseSimd(SparseSimd::Portable); // the fallback kernels, as a CPU without AVX2 runs them
   TestSparseCodec();
   TestFusedCanonicalEncode();
+  TestCanonicalizeExtent();
   SetSparseSimd(SparseSimd::Best);
   TestSparseCodec();
   TestFusedCanonicalEncode();
   TestCanonicalizeExtent();
+  SetSparseSimd(SparseSimd::Avx2); // AVX2 without AVX-512
+  TestSparseCodec();
+  TestFusedCanonicalEncode();
+  TestCanonicalizeExtent();
+  SetSparseSimd(SparseSimd::Best);
+  TestKernelLevels();
   TestSimdLevels();
   TestSizes();
   TestReuseAndSwitch();
