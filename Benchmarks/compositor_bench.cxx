@@ -378,6 +378,7 @@ int main(int argc, char* argv[])
   sortlast::CanonicalizeBackground(rootCanonical.Color.data(), rootCanonical.Depth.data(),
     rootCanonical.NumberOfPixels(), rootBackground);
   sortlast::ImageRGBAZ rootScratch = rootCanonical;
+  sortlast::ImageRGBAZ scanCopy; // the depth scan's fresh copy of the input
 
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
@@ -477,9 +478,9 @@ int main(int argc, char* argv[])
           // chosen at run time), over a fresh copy of the input made the way
           // each frame's is (outside the timing): the same cache state as
           // the compositor's input, not a buffer last touched long ago.
-          im = source;
+          scanCopy = source; // not im: it holds the composite, hashed below
           volatile std::size_t sink = 0;
-          scan = Timed([&] { sink = im.CountActivePixels(); }).Ms;
+          scan = Timed([&] { sink = scanCopy.CountActivePixels(); }).Ms;
           (void)sink;
         }
         if (mode == 1)
