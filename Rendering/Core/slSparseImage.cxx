@@ -495,10 +495,108 @@ struct OpaqueBuilder : RunTracker
     this->NumberOfActive += len;
   }
 
+#if SL_SPARSE_AVX2
+  // Scan with AVX-512: per 64 pixels one activity mask (4 compares); the
+  // runs come from its bit transitions, and the active pixels of each 16 go
+  // out with one compress each (ordered depth bits, and RGB triples packed
+  // from the compressed colours): no per-run calls, no scalar tails, and
+  // the colour of 16 pixels without an active one is never read.
+  SL_TARGET_AVX512 void ScanAvx512(const std::uint8_t* c, const float* z, std::size_t n,
+    std::size_t x, std::size_t y)
+  {
+    const __m512i one = _mm512_set1_epi32(0x3f800000);
+    const __m512i hi = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+    const __m512i shuf = _mm512_broadcast_i32x4(
+      _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128, -128));
+    const __m512i pack = _mm512_setr_epi32(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 15, 15, 15, 15);
+    __m512i alpha = _mm512_set1_epi32(-1);
+    unsigned char* d = this->D;
+    std::uint8_t* o = this->RGB;
+    std::size_t na = this->NumberOfActive;
+    std::size_t rowMin = ~std::size_t(0), rowMax = 0;
+    for (std::size_t base = 0; base < n; base += 64)
+    {
+      const std::size_t cnt = n - base < 64 ? n - base : 64;
+      const std::uint64_t valid = cnt == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << cnt) - 1;
+      const std::uint64_t mask =
+        cnt == 64 ? ActiveMask64Avx512(z + base) : ActiveMaskTailAvx512(z + base, cnt);
+      if (this->CanonBg && (mask & valid) != valid)
+      {
+        CanonicalizeBackground(const_cast<std::uint8_t*>(c + 4 * base), const_cast<float*>(z + base),
+          cnt, this->CanonBg);
+      }
+      if (!mask)
+      {
+        this->Inactive(cnt);
+        continue;
+      }
+      rowMin = rowMin == ~std::size_t(0) ? base + static_cast<std::size_t>(__builtin_ctzll(mask)) : rowMin;
+      rowMax = base + 64 - static_cast<std::size_t>(__builtin_clzll(mask));
+      // Runs: alternate stretches of inactive / active bits.
+      std::size_t pos = 0;
+      while (pos < cnt)
+      {
+        const std::uint64_t above = valid & (~std::uint64_t(0) << pos);
+        const std::uint64_t act = mask & above;
+        if (!act)
+        {
+          this->Inactive(cnt - pos);
+          break;
+        }
+        const std::size_t t = static_cast<std::size_t>(__builtin_ctzll(act));
+        if (t > pos)
+        {
+          this->Inactive(t - pos);
+        }
+        const std::uint64_t inv = ~mask & valid & (~std::uint64_t(0) << t);
+        const std::size_t e = inv ? static_cast<std::size_t>(__builtin_ctzll(inv)) : cnt;
+        this->A += static_cast<std::uint32_t>(e - t);
+        pos = e;
+      }
+      // The active pixels, 16 at a time.
+      for (std::size_t k = 0; k < cnt; k += 16)
+      {
+        const __mmask16 mk = static_cast<__mmask16>(mask >> k);
+        if (!mk)
+        {
+          continue;
+        }
+        const std::size_t m = static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mk)));
+        const __m512i u = _mm512_maskz_loadu_epi32(mk, z + base + k);
+        const __m512i ord = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), hi));
+        const __mmask16 out = static_cast<__mmask16>(m == 16 ? 0xffffu : (1u << m) - 1u);
+        _mm512_mask_storeu_epi32(d + 4 * na, out, _mm512_maskz_compress_epi32(mk, ord));
+        const __m512i px = _mm512_maskz_loadu_epi32(mk, c + 4 * (base + k));
+        alpha = _mm512_mask_and_epi32(alpha, mk, alpha, px);
+        const __m512i packed =
+          _mm512_permutexvar_epi32(pack, _mm512_shuffle_epi8(_mm512_maskz_compress_epi32(mk, px), shuf));
+        _mm512_mask_storeu_epi8(o + 3 * na, (std::uint64_t(1) << (3 * m)) - 1, packed);
+        na += m;
+      }
+    }
+    this->NumberOfActive = na;
+    this->AlphaAnd &= static_cast<std::uint32_t>(_mm512_reduce_and_epi32(alpha));
+    if (rowMax)
+    {
+      this->BX0 = std::min(this->BX0, x + rowMin);
+      this->BX1 = std::max(this->BX1, x + rowMax);
+      this->BY0 = std::min(this->BY0, y);
+      this->BY1 = std::max(this->BY1, y + 1);
+    }
+  }
+#endif
+
   // Pixels [a, a + n) of the image arrays: one row piece starting at (x, y).
   void Scan(const std::uint8_t* color, const float* depth, std::size_t a, std::size_t n,
     std::size_t x, std::size_t y)
   {
+#if SL_SPARSE_AVX2
+    if (UseAvx512())
+    {
+      this->ScanAvx512(color + 4 * a, depth + a, n, x, y);
+      return;
+    }
+#endif
     const float* z = depth + a;
     const std::uint8_t* c = color + 4 * a;
     std::size_t rowMin = ~std::size_t(0), rowMax = 0;
