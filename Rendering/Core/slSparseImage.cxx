@@ -1048,6 +1048,62 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
 }
 #endif
 
+#if SL_SPARSE_AVX2
+// Up to 16 RGB triples at c (exactly 3 cnt bytes read, masked) -> RGBA
+// words with alpha 255.
+SL_TARGET_AVX512 inline __m512i LoadRgb16Avx512(const unsigned char* c, std::size_t cnt)
+{
+  const __m512i spread = _mm512_setr_epi32(0, 1, 2, 0, 3, 4, 5, 0, 6, 7, 8, 0, 9, 10, 11, 0);
+  const __m512i shuf = _mm512_broadcast_i32x4(
+    _mm_setr_epi8(0, 1, 2, -128, 3, 4, 5, -128, 6, 7, 8, -128, 9, 10, 11, -128));
+  const __m512i raw = _mm512_maskz_loadu_epi8((std::uint64_t(1) << (3 * cnt)) - 1, c);
+  return _mm512_or_si512(_mm512_shuffle_epi8(_mm512_permutexvar_epi32(spread, raw), shuf),
+    _mm512_set1_epi32(static_cast<int>(0xff000000u)));
+}
+
+// MergeOpaque, 16 pixels a step, the tail masked (any l).
+SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l)
+{
+  const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+  const __m512i belowOne = _mm512_set1_epi32(0x3f7fffff);
+  for (std::size_t j = 0; j < l; j += 16)
+  {
+    const std::size_t cnt = l - j < 16 ? l - j : 16;
+    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i mi = _mm512_maskz_loadu_epi32(m, d + 4 * j);
+    const __m512i ci = LoadRgb16Avx512(c + 3 * j, cnt);
+    const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
+    const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
+    const __m512i mo = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), sign));
+    const __mmask16 take = static_cast<__mmask16>(m &
+      (_mm512_cmpgt_epi32_mask(u, belowOne) | _mm512_cmplt_epu32_mask(mi, mo) |
+        (_mm512_cmpeq_epi32_mask(mi, mo) & _mm512_cmplt_epu32_mask(ci, oc))));
+    const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
+    const __m512i z = _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign));
+    _mm512_mask_storeu_epi32(depth + j, take, z);
+    _mm512_mask_storeu_epi32(color + 4 * j, take, ci);
+  }
+}
+
+// WriteOpaque, 16 pixels a step, the tail masked.
+SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l)
+{
+  const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+  for (std::size_t j = 0; j < l; j += 16)
+  {
+    const std::size_t cnt = l - j < 16 ? l - j : 16;
+    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i mi = _mm512_maskz_loadu_epi32(m, d + 4 * j);
+    const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
+    _mm512_mask_storeu_epi32(
+      depth + j, m, _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign)));
+    _mm512_mask_storeu_epi32(color + 4 * j, m, LoadRgb16Avx512(c + 3 * j, cnt));
+  }
+}
+#endif
+
 // z-merge of l opaque incoming pixels (ordered depth bits d, RGB triples c)
 // into (color, depth): the smaller key wins (slZMerge.h), every incoming
 // pixel is active.
@@ -1056,6 +1112,11 @@ inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* 
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
+  if (UseAvx512())
+  {
+    MergeOpaqueAvx512(color, depth, d, c, l);
+    return;
+  }
   if (l >= 8 && UseAvx2())
   {
     j0 = MergeOpaqueAvx2(color, depth, d, c, l);
@@ -1079,6 +1140,11 @@ inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* 
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
+  if (UseAvx512())
+  {
+    WriteOpaqueAvx512(color, depth, d, c, l);
+    return;
+  }
   if (l >= 8 && UseAvx2())
   {
     j0 = WriteOpaqueAvx2(color, depth, d, c, l);

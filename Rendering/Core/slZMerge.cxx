@@ -348,7 +348,7 @@ void CanonicalizeBackground(
 {
   const std::uint32_t bg = LoadBits32(background);
 #if SL_ZMERGE_AVX512
-  if (n >= 16 && KernelSimdWidth() == 2)
+  if (n >= 4 && KernelSimdWidth() == 2)
   {
     CanonicalizeAvx512(color, depth, n, bg, nullptr, nullptr);
     return;
