@@ -54,6 +54,34 @@ SL_TARGET_AVX512 inline std::uint64_t ActiveMaskTailAvx512(const float* z, std::
   }
   return mask;
 }
+// ActiveMask64Avx512 / ActiveMaskTailAvx512 of cnt <= 64 pixels that also
+// makes every inactive one canonical (CanonicalizeBackground with the
+// background word bg) in the same reads: EncodeSparseCanonicalize's scan.
+SL_TARGET_AVX512 inline std::uint64_t CanonicalActiveMaskAvx512(
+  std::uint8_t* c, float* z, std::size_t cnt, std::uint32_t bg)
+{
+  const __m512i one = _mm512_set1_epi32(0x3f800000);
+  const __m512i bgv = _mm512_set1_epi32(static_cast<int>(bg));
+  std::uint64_t mask = 0;
+  for (std::size_t k = 0; k < cnt; k += 16)
+  {
+    const std::size_t n = cnt - k < 16 ? cnt - k : 16;
+    const __mmask16 valid = static_cast<__mmask16>(n == 16 ? 0xffffu : (1u << n) - 1u);
+    const __m512i u = _mm512_maskz_loadu_epi32(valid, z + k);
+    const __m512i col = _mm512_maskz_loadu_epi32(valid, c + 4 * k);
+    const __mmask16 act = _mm512_mask_cmplt_epi32_mask(valid, u, one);
+    const __mmask16 ok = _mm512_mask_cmpeq_epi32_mask(_mm512_cmpeq_epi32_mask(u, one), col, bgv);
+    const __mmask16 fix = static_cast<__mmask16>(valid & ~act & ~ok);
+    if (fix)
+    {
+      _mm512_mask_storeu_epi32(z + k, fix, one);
+      _mm512_mask_storeu_epi32(c + 4 * k, fix, bgv);
+    }
+    mask |= static_cast<std::uint64_t>(act) << k;
+  }
+  return mask;
+}
+
 // First index in [i, n) whose depth is active (n if none), 64 at a time.
 SL_TARGET_AVX512 std::size_t SkipInactiveAvx512(const float* z, std::size_t i, std::size_t n)
 {
@@ -514,17 +542,16 @@ struct OpaqueBuilder : RunTracker
     std::uint8_t* o = this->RGB;
     std::size_t na = this->NumberOfActive;
     std::size_t rowMin = ~std::size_t(0), rowMax = 0;
+    const bool canonBg = this->CanonBg != nullptr;
+    const std::uint32_t bg = canonBg ? LoadBits32(this->CanonBg) : 0u;
     for (std::size_t base = 0; base < n; base += 64)
     {
       const std::size_t cnt = n - base < 64 ? n - base : 64;
       const std::uint64_t valid = cnt == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << cnt) - 1;
-      const std::uint64_t mask =
-        cnt == 64 ? ActiveMask64Avx512(z + base) : ActiveMaskTailAvx512(z + base, cnt);
-      if (this->CanonBg && (mask & valid) != valid)
-      {
-        CanonicalizeBackground(const_cast<std::uint8_t*>(c + 4 * base), const_cast<float*>(z + base),
-          cnt, this->CanonBg);
-      }
+      const std::uint64_t mask = canonBg
+        ? CanonicalActiveMaskAvx512(const_cast<std::uint8_t*>(c + 4 * base), const_cast<float*>(z + base), cnt, bg)
+        : cnt == 64 ? ActiveMask64Avx512(z + base)
+                    : ActiveMaskTailAvx512(z + base, cnt);
       if (!mask)
       {
         this->Inactive(cnt);
