@@ -53,6 +53,17 @@ bool CompositeBinarySwap::Run()
     ok = this->ReceiveSpan(rank + p2, TagFold, 0, this->N, SparseDecode::Merge) && ok;
   }
 
+  // Without a hint, a rank other than 0 finds its active rectangle first
+  // (one read of its depths, AVX-512 where the CPU has it): every encode of
+  // the swap rounds and the gather then scans only inside it, where
+  // otherwise each encode scanned its whole span and the gather scanned the
+  // final span a second time. Rank 0 keeps the scan fused with its encodes
+  // (they canonicalise what it gives away, MayFuseCanonical).
+  if (this->Options->Sparse && rank != 0 && !this->RectKnown && this->ImageValid && p2 > 1)
+  {
+    this->LearnRect();
+  }
+
   // Sparse spans follow the interlaced row order.
   if (this->Options->Sparse && p2 > 1 && this->Height > 1)
   {
@@ -69,9 +80,13 @@ bool CompositeBinarySwap::Run()
   std::size_t lo = 0, hi = this->N;
   ok = this->Exchange(rank, p2, &lo, &hi) && ok;
 
-  // Gather to rank 0.
+  // Gather to rank 0. Rank 0 is still busy with its own last merge (the
+  // one that canonicalises) or with the ranks before this one, so the span
+  // is encoded whole before the first chunk goes (EncodeAhead): the chunks
+  // then leave as fast as rank 0 takes them.
   if (rank != 0)
   {
+    this->EncodeAhead = true;
     return this->SendSpan(0, TagGather, lo, hi) && ok;
   }
   const SparseDecode gather = this->GatherMode();

@@ -55,6 +55,7 @@ bool Compositor::Composite(
     this->TrackOwnRect = false;
     this->OwnActiveRect = PixelRect();
     this->LazyRows = false;
+    this->EncodeAhead = false;
     this->LazyRect = PixelRect();
     this->CanonicalSpans.clear();
     this->ReceivedRect = PixelRect();
@@ -302,15 +303,24 @@ bool Compositor::ReceiveBytes(void* data, std::size_t capacity, int source, int 
   return ok;
 }
 
+void Compositor::LearnRect()
+{
+  StageTimer t(this->Stats.EncodeMs);
+  this->Rect = ActiveRect(this->Depth, this->Width, this->Height);
+  this->RectKnown = true;
+}
+
 bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
 {
   const std::size_t n = end - begin;
+  const bool ahead = this->EncodeAhead;
+  this->EncodeAhead = false;
   if (!this->Options->Sparse)
   {
     return this->SendBytes(this->Color + 4 * begin, 4 * n, dest, tag) &&
       this->SendBytes(this->Depth + begin, 4 * n, dest, tag);
   }
-  return this->SendSparseChunks(dest, tag, begin, end);
+  return this->SendSparseChunks(dest, tag, begin, end, ahead);
 }
 
 namespace
@@ -406,18 +416,40 @@ std::size_t Compositor::EncodeChunk(
   return bytes;
 }
 
-bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end)
+bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end, bool ahead)
 {
   PixelRect scan, exact;
   bool learn = false;
   this->PlanChunks(begin, end, this->ChunkBounds, &scan, &learn);
   const bool single = this->ChunkBounds.size() == 2 && !learn;
   bool ok = true;
-  for (std::size_t k = 0; k + 1 < this->ChunkBounds.size(); ++k)
+  const std::size_t chunks = this->ChunkBounds.size() - 1;
+  if (ahead && chunks > 1)
   {
-    const std::size_t bytes =
-      this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
-    ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
+    if (this->AheadBuffers.size() < chunks)
+    {
+      this->AheadBuffers.resize(chunks);
+    }
+    this->AheadBytes.resize(chunks);
+    for (std::size_t k = 0; k < chunks; ++k)
+    {
+      this->AheadBytes[k] =
+        this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
+      this->SendBuffer.swap(this->AheadBuffers[k]);
+    }
+    for (std::size_t k = 0; k < chunks; ++k)
+    {
+      ok = this->SendBytes(this->AheadBuffers[k].data(), this->AheadBytes[k], dest, tag) && ok;
+    }
+  }
+  else
+  {
+    for (std::size_t k = 0; k < chunks; ++k)
+    {
+      const std::size_t bytes =
+        this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
+      ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
+    }
   }
   if (learn && this->ChunkBounds.front() == 0 && this->ChunkBounds.back() == this->N && !this->RowMap)
   {

@@ -189,6 +189,15 @@ protected:
   /// Rank 0, BoundedResult: canonicalises what of the result's rectangle is
   /// not canonical yet and writes the result's Bounds into image.
   void FinishBounds(ImageRGBAZ& image);
+  /// Sparse mode, no rectangle known yet: Rect = the exact active rectangle
+  /// of the whole image (slSparseImage.h ActiveRect, one read of the depths),
+  /// RectKnown; later encodes scan only inside it.
+  void LearnRect();
+  /// Set for one SendSpan: a sparse span's chunks are all encoded before the
+  /// first is sent (for a receiver known to be busy: the chunks then go as
+  /// fast as it takes them, instead of each waiting for its encode). Reset
+  /// by SendSpan.
+  bool EncodeAhead = false;
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
   bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
@@ -272,7 +281,7 @@ private:
   /// its own pixel count; the first and last chunks half as tall), so that
   /// the receiver decodes chunk k while the sender encodes chunk k + 1. The
   /// receiver learns each chunk's size from its header.
-  bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end);
+  bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end, bool ahead);
   /// The chunk boundaries of a sparse span (bounds[0] = begin, last = end),
   /// the rectangle to scan, and whether the scan learns the exact rectangle
   /// (whole image, none known yet).
@@ -283,6 +292,9 @@ private:
   std::size_t EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan, bool single,
     PixelRect* exact);
   std::vector<std::size_t> ChunkBounds;
+  /// EncodeAhead: chunk k's encoding and its size.
+  std::vector<std::vector<PixelKey>> AheadBuffers;
+  std::vector<std::size_t> AheadBytes;
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
   bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
