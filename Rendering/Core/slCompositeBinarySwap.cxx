@@ -82,8 +82,7 @@ bool CompositeBinarySwap::Run()
 
   // Gather to rank 0. Rank 0 is still busy with its own last merge (the
   // one that canonicalises) or with the ranks before this one, so the span
-  // is encoded whole before the first chunk goes (EncodeAhead): the chunks
-  // then leave as fast as rank 0 takes them.
+  // is encoded whole meanwhile and sent as one message (EncodeAhead).
   if (rank != 0)
   {
     this->EncodeAhead = true;

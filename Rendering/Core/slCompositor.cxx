@@ -401,8 +401,8 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
   }
 }
 
-std::size_t Compositor::EncodeChunk(
-  std::size_t a, std::size_t b, const PixelRect& scan, bool single, PixelRect* exact)
+std::size_t Compositor::EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan,
+  bool single, PixelRect* exact, std::vector<PixelKey>& out)
 {
   if (single)
   {
@@ -410,8 +410,8 @@ std::size_t Compositor::EncodeChunk(
   }
   StageTimer t(this->Stats.EncodeMs);
   PixelRect bounds;
-  const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan,
-    this->SendBuffer, this->RunsScratch, this->RowMap, &bounds);
+  const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, out,
+    this->RunsScratch, this->RowMap, &bounds);
   *exact = UnionRect(*exact, bounds);
   return bytes;
 }
@@ -426,28 +426,19 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
   const std::size_t chunks = this->ChunkBounds.size() - 1;
   if (ahead && chunks > 1)
   {
-    if (this->AheadBuffers.size() < chunks)
-    {
-      this->AheadBuffers.resize(chunks);
-    }
-    this->AheadBytes.resize(chunks);
-    for (std::size_t k = 0; k < chunks; ++k)
-    {
-      this->AheadBytes[k] =
-        this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
-      this->SendBuffer.swap(this->AheadBuffers[k]);
-    }
-    for (std::size_t k = 0; k < chunks; ++k)
-    {
-      ok = this->SendBytes(this->AheadBuffers[k].data(), this->AheadBytes[k], dest, tag) && ok;
-    }
+    // Encoded whole before anything is sent: chunks would only add hand-offs
+    // (a blocking send waits for its receive, which comes after the previous
+    // chunk's decode), so one encoding, one message.
+    this->ChunkBounds.assign({ begin, end });
+    const std::size_t bytes = this->EncodeChunk(begin, end, scan, false, &exact, this->SendBuffer);
+    ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
   }
   else
   {
     for (std::size_t k = 0; k < chunks; ++k)
     {
-      const std::size_t bytes =
-        this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
+      const std::size_t bytes = this->EncodeChunk(
+        this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact, this->SendBuffer);
       ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
     }
   }

@@ -193,10 +193,10 @@ protected:
   /// of the whole image (slSparseImage.h ActiveRect, one read of the depths),
   /// RectKnown; later encodes scan only inside it.
   void LearnRect();
-  /// Set for one SendSpan: a sparse span's chunks are all encoded before the
-  /// first is sent (for a receiver known to be busy: the chunks then go as
-  /// fast as it takes them, instead of each waiting for its encode). Reset
-  /// by SendSpan.
+  /// Set for one SendSpan: a sparse span is encoded whole and sent as one
+  /// message instead of chunks pipelined with the receiver's decodes (for a
+  /// receiver known to be busy: the encode overlaps its work, and the span
+  /// then goes in one hand-off). Reset by SendSpan.
   bool EncodeAhead = false;
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
@@ -287,14 +287,12 @@ private:
   /// (whole image, none known yet).
   void PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
     PixelRect* scan, bool* learn);
-  /// Encodes [a, b) into SendBuffer: through Encode() when `single`, else
-  /// inside `scan`, growing *exact by the chunk's bounds. Returns the bytes.
+  /// Encodes [a, b): through Encode() into SendBuffer when `single`, else
+  /// inside `scan` into `out`, growing *exact by the chunk's bounds. Returns
+  /// the bytes. (Buffers keep their size between frames: no page faults.)
   std::size_t EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan, bool single,
-    PixelRect* exact);
+    PixelRect* exact, std::vector<PixelKey>& out);
   std::vector<std::size_t> ChunkBounds;
-  /// EncodeAhead: chunk k's encoding and its size.
-  std::vector<std::vector<PixelKey>> AheadBuffers;
-  std::vector<std::size_t> AheadBytes;
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
   bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
