@@ -2035,6 +2035,28 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
         if (batch)
         {
           int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
+          if (np > 0)
+          {
+            // the vertex data of the batch 6 on (in drawing order) fetched
+            // ahead, for its first triangle's vertices: they lie in the 2-3
+            // places (isosurface: this slice and the previous one) where
+            // the batches' vertices move along; the hardware's own prefetch
+            // misses many of these lines (the first gather of a batch was
+            // its slowest instruction)
+            constexpr std::size_t dist = 6;
+            const std::size_t ta = reverse ? (tb >= ti + 16u * dist ? tb - 16u * dist : ti)
+                                           : std::min(tb + 16u * dist, tEnd - 16u);
+            const std::uint32_t* ia = mesh.Triangles + 3 * ta;
+            for (int q = 0; q < 3; ++q)
+            {
+              const std::size_t v = vb + std::min(ia[q], np - 1);
+              __builtin_prefetch(V.Fixed.data() + 2 * v);
+              __builtin_prefetch(V.WindowZ.data() + v);
+              __builtin_prefetch(V.Outcode.data() + v);
+              __builtin_prefetch(V.InvW.data() + v);
+              __builtin_prefetch(V.Lit.data() + v);
+            }
+          }
           live = SetupBatch512(mesh.Triangles + 3 * tb, np, V.Outcode.data() + vb, V.Fixed.data() + 2 * vb,
             V.WindowZ.data() + vb, V.InvW.data() + vb, V.Lit.data() + vb, this->Width, this->Height,
             fr.CullBack, fr.CullFront, culled, rejected, emptied, setup,
