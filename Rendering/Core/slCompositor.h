@@ -216,9 +216,11 @@ protected:
   float* Depth = nullptr;
   PixelRect Rect;
   /// Rect is learnt by the first sparse encode of the whole image (fused
-  /// with it), never by a separate pass: without a hint, an encode of part of
-  /// the image scans that part whole (its own pass), so ranks that never
-  /// send, or send each pixel once, read their depths only once.
+  /// with it): without a hint, an encode of part of the image scans that part
+  /// whole (its own pass), so ranks that never send, or send each pixel once,
+  /// read their depths only once. The exception: binary swap / direct send
+  /// ranks other than 0 send their pixels twice (swap, then the gather of the
+  /// merged final span) and learn it by one pass first (LearnRect).
   bool RectKnown = false;
   /// The image's bounds hint (slImage.h ImageBounds), clipped: HintKnown when
   /// given; OutsideCanonical when, besides, its clear colour is the
