@@ -2038,18 +2038,19 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           if (np > 0)
           {
             // the vertex data of the batch 6 on (in drawing order) fetched
-            // ahead, for its first triangle's vertices: they lie in the 2-3
-            // places (isosurface: this slice and the previous one) where
-            // the batches' vertices move along; the hardware's own prefetch
-            // misses many of these lines (the first gather of a batch was
-            // its slowest instruction)
+            // ahead, for the vertices of its triangles 0 and 14: they lie in
+            // the 2-3 places (isosurface: this slice and the previous one)
+            // where the batches' vertices move along; the hardware's own
+            // prefetch misses many of these lines (the first gather of a
+            // batch was its slowest instruction). (Triangle 0 alone: ~1 ms
+            // less gained; 0, 7 and 14: ~1 ms less)
             constexpr std::size_t dist = 6;
             const std::size_t ta = reverse ? (tb >= ti + 16u * dist ? tb - 16u * dist : ti)
                                            : std::min(tb + 16u * dist, tEnd - 16u);
             const std::uint32_t* ia = mesh.Triangles + 3 * ta;
-            for (int q = 0; q < 3; ++q)
+            for (int q = 0; q < 6; ++q)
             {
-              const std::size_t v = vb + std::min(ia[q], np - 1);
+              const std::size_t v = vb + std::min(ia[q < 3 ? q : 3 * 14 + q - 3], np - 1);
               __builtin_prefetch(V.Fixed.data() + 2 * v);
               __builtin_prefetch(V.WindowZ.data() + v);
               __builtin_prefetch(V.Outcode.data() + v);
