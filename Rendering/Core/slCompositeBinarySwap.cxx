@@ -80,12 +80,19 @@ bool CompositeBinarySwap::Run()
   std::size_t lo = 0, hi = this->N;
   ok = this->Exchange(rank, p2, &lo, &hi) && ok;
 
-  // Gather to rank 0. Rank 0 is still busy with its own last merge (the
-  // one that canonicalises) or with the ranks before this one, so the span
-  // is encoded whole meanwhile and sent as one message (EncodeAhead).
+  // Gather to rank 0. When this rank's active rectangle covers at most half
+  // the image, rank 0's canonicalising last merge (8 bytes per pixel of its
+  // span, active or not) outlasts this encode: the span is encoded whole
+  // meanwhile and sent as one message (EncodeAhead). With a larger
+  // rectangle (a view full of geometry) the encode is the longer part and
+  // the chunks stay pipelined with rank 0's decodes.
   if (rank != 0)
   {
-    this->EncodeAhead = true;
+    const std::size_t area = this->RectKnown && !this->Rect.Empty()
+      ? static_cast<std::size_t>(this->Rect.X1 - this->Rect.X0) *
+        static_cast<std::size_t>(this->Rect.Y1 - this->Rect.Y0)
+      : this->N;
+    this->EncodeAhead = 2 * area <= this->N;
     return this->SendSpan(0, TagGather, lo, hi) && ok;
   }
   const SparseDecode gather = this->GatherMode();
