@@ -19,7 +19,7 @@ namespace sortlast
 namespace
 {
 // Whether the AVX2 / AVX-512 kernels run (the CPU has them and
-// SetSparseSimd / SetKernelSimd allows them).
+// slZMerge.h SetKernelSimd allows them).
 inline bool UseAvx2()
 {
   return KernelSimdWidth() >= 1;
@@ -236,16 +236,6 @@ inline std::size_t LastActiveEnd(const float* z, std::size_t n)
   return n;
 }
 } // namespace
-
-void SetSparseSimd(SparseSimd level)
-{
-  SetKernelSimd(static_cast<KernelSimd>(static_cast<int>(level)));
-}
-
-bool SparseSimdUsesAvx2()
-{
-  return UseAvx2();
-}
 
 std::vector<std::int32_t> InterlacedRowMap(int h, int p2)
 {

@@ -120,22 +120,9 @@ void CanonicalizeRowExtents(std::uint8_t* color, float* depth, int width, int y0
 void CanonicalizeOutsideExtents(std::uint8_t* color, float* depth, int width, const PixelRect& rect,
   const std::uint8_t background[4], const std::int32_t* first, const std::int32_t* last);
 
-/// Vector code the sparse kernels (EncodeSparse, DecodeSparse, ActiveRect)
-/// may use. Best: AVX-512 / AVX2 versions where the CPU has them (checked at
-/// run time; the build itself assumes only SSE2), else SSE2. Avx2: at most
-/// AVX2. Portable: SSE2 / scalar only (what a CPU without AVX2 runs; the
-/// tests run every level). Process-wide, the same switch as slZMerge.h
-/// SetKernelSimd; encodings and decoded images are byte-identical at every
-/// level.
-enum class SparseSimd : int
-{
-  Best = 0,
-  Portable = 1,
-  Avx2 = 2
-};
-void SetSparseSimd(SparseSimd level);
-/// True when the AVX2 kernels are the ones running now.
-bool SparseSimdUsesAvx2();
+/// The vector code these kernels (EncodeSparse, DecodeSparse, ActiveRect)
+/// run is chosen by slZMerge.h SetKernelSimd (process-wide; encodings and
+/// decoded images are byte-identical at every level).
 
 /// Row order that interlaces an image of h rows for p2 (a power of two) final
 /// spans: rows sorted by (bit-reversed (row mod p2), row / p2), so contiguous

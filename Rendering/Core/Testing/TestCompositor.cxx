@@ -607,7 +607,7 @@ void TestSparseCodec()
   SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 10, 0, 100, SparseDecode::Merge, bg));
 }
 
-// The AVX2 sparse kernels (slSparseImage.h SparseSimd::Best) against the
+// The AVX2 sparse kernels (slZMerge.h KernelSimd::Best) against the
 // portable ones and the scalar reference: byte-identical encodings and
 // decoded images, on images with long runs (the vector loops), negative and
 // tied depths, one translucent pixel deep inside a long opaque run (the
@@ -848,7 +848,7 @@ void TestCanonicalizeExtent()
 void TestSimdLevels()
 {
   std::printf("TestSimdLevels: AVX2 kernels %s on this CPU\n",
-    [] { SetSparseSimd(SparseSimd::Best); return SparseSimdUsesAvx2(); }() ? "run" : "do NOT run (portable only)");
+    [] { SetKernelSimd(KernelSimd::Best); return KernelSimdWidth() >= 1; }() ? "run" : "do NOT run (portable only)");
   std::mt19937 g(5);
   const std::uint8_t bg[4] = { 9, 8, 7, 6 };
   std::vector<PixelKey> encP, encB;
@@ -896,9 +896,9 @@ void TestSimdLevels()
     const PixelRect rect = (trial % 3) ? ActiveRect(im.Z.data(), w, h) : PixelRect{ 0, 0, w, h };
     const std::size_t b = (trial % 4 == 3) ? g() % (n + 1) : 0;
     const std::size_t e = b + g() % (n - b + 1);
-    SetSparseSimd(SparseSimd::Portable);
+    SetKernelSimd(KernelSimd::Portable);
     const std::size_t bytesP = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encP, runs);
-    SetSparseSimd(SparseSimd::Best);
+    SetKernelSimd(KernelSimd::Best);
     const std::size_t bytesB = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encB, runs);
     SL_CHECK(bytesP == bytesB && std::memcmp(encP.data(), encB.data(), bytesP) == 0);
     const std::size_t m = e - b;
@@ -919,15 +919,15 @@ void TestSimdLevels()
       {
         RefMerge(ref.C.data(), ref.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m, mode == 1 ? bg : nullptr);
       }
-      SetSparseSimd(SparseSimd::Portable);
+      SetKernelSimd(KernelSimd::Portable);
       SL_CHECK(DecodeSparse(encP.data(), bytesP, xP.C.data(), xP.Z.data(), w, 0, m, dm, bg));
-      SetSparseSimd(SparseSimd::Best);
+      SetKernelSimd(KernelSimd::Best);
       SL_CHECK(DecodeSparse(encB.data(), bytesB, xB.C.data(), xB.Z.data(), w, 0, m, dm, bg));
       SL_CHECK(xP == ref);
       SL_CHECK(xB == ref);
     }
   }
-  SetSparseSimd(SparseSimd::Best);
+  SetKernelSimd(KernelSimd::Best);
 }
 
 // The depth-scanning kernels at every SIMD level (slZMerge.h KernelSimd:
@@ -1598,19 +1598,19 @@ int main(int argc, char* argv[])
 {
   TestKernels();
   TestKernelsInPlace();
-  SetSparseSimd(SparseSimd::Portable); // the fallback kernels, as a CPU without AVX2 runs them
+  SetKernelSimd(KernelSimd::Portable); // the fallback kernels, as a CPU without AVX2 runs them
   TestSparseCodec();
   TestFusedCanonicalEncode();
   TestCanonicalizeExtent();
-  SetSparseSimd(SparseSimd::Best);
+  SetKernelSimd(KernelSimd::Best);
   TestSparseCodec();
   TestFusedCanonicalEncode();
   TestCanonicalizeExtent();
-  SetSparseSimd(SparseSimd::Avx2); // AVX2 without AVX-512
+  SetKernelSimd(KernelSimd::Avx2); // AVX2 without AVX-512
   TestSparseCodec();
   TestFusedCanonicalEncode();
   TestCanonicalizeExtent();
-  SetSparseSimd(SparseSimd::Best);
+  SetKernelSimd(KernelSimd::Best);
   TestKernelLevels();
   TestSimdLevels();
   TestSizes();
