@@ -401,8 +401,8 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
   }
 }
 
-std::size_t Compositor::EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan,
-  bool single, PixelRect* exact, std::vector<PixelKey>& out)
+std::size_t Compositor::EncodeChunk(
+  std::size_t a, std::size_t b, const PixelRect& scan, bool single, PixelRect* exact)
 {
   if (single)
   {
@@ -410,7 +410,7 @@ std::size_t Compositor::EncodeChunk(std::size_t a, std::size_t b, const PixelRec
   }
   StageTimer t(this->Stats.EncodeMs);
   PixelRect bounds;
-  const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, out,
+  const std::size_t bytes = EncodeSparse(this->Color, this->Depth, this->Width, a, b, scan, this->SendBuffer,
     this->RunsScratch, this->RowMap, &bounds);
   *exact = UnionRect(*exact, bounds);
   return bytes;
@@ -423,24 +423,18 @@ bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::siz
   this->PlanChunks(begin, end, this->ChunkBounds, &scan, &learn);
   const bool single = this->ChunkBounds.size() == 2 && !learn;
   bool ok = true;
-  const std::size_t chunks = this->ChunkBounds.size() - 1;
-  if (ahead && chunks > 1)
+  if (ahead && this->ChunkBounds.size() > 2)
   {
     // Encoded whole before anything is sent: chunks would only add hand-offs
     // (a blocking send waits for its receive, which comes after the previous
     // chunk's decode), so one encoding, one message.
     this->ChunkBounds.assign({ begin, end });
-    const std::size_t bytes = this->EncodeChunk(begin, end, scan, false, &exact, this->SendBuffer);
-    ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag);
   }
-  else
+  for (std::size_t k = 0; k + 1 < this->ChunkBounds.size(); ++k)
   {
-    for (std::size_t k = 0; k < chunks; ++k)
-    {
-      const std::size_t bytes = this->EncodeChunk(
-        this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact, this->SendBuffer);
-      ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
-    }
+    const std::size_t bytes =
+      this->EncodeChunk(this->ChunkBounds[k], this->ChunkBounds[k + 1], scan, single, &exact);
+    ok = this->SendBytes(this->SendBuffer.data(), bytes, dest, tag) && ok;
   }
   if (learn && this->ChunkBounds.front() == 0 && this->ChunkBounds.back() == this->N && !this->RowMap)
   {

@@ -289,11 +289,11 @@ private:
   /// (whole image, none known yet).
   void PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
     PixelRect* scan, bool* learn);
-  /// Encodes [a, b): through Encode() into SendBuffer when `single`, else
-  /// inside `scan` into `out`, growing *exact by the chunk's bounds. Returns
-  /// the bytes. (Buffers keep their size between frames: no page faults.)
+  /// Encodes [a, b) into SendBuffer: through Encode() when `single`, else
+  /// inside `scan`, growing *exact by the chunk's bounds. Returns the bytes.
+  /// (SendBuffer keeps its size between frames: no page faults.)
   std::size_t EncodeChunk(std::size_t a, std::size_t b, const PixelRect& scan, bool single,
-    PixelRect* exact, std::vector<PixelKey>& out);
+    PixelRect* exact);
   std::vector<std::size_t> ChunkBounds;
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
   bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
