@@ -3,6 +3,7 @@
 # compositor run over MPI (adapter in Rendering/) or threads (tests).
 set(sortlast_rendering_core_sources
   slImage.cxx
+  slLargeBuffer.cxx
   slCommunicator.cxx
   slCompositor.cxx
   slCompositePairwiseTree.cxx

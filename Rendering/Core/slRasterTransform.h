@@ -21,6 +21,7 @@
 #ifndef slRasterTransform_h
 #define slRasterTransform_h
 
+#include "slLargeBuffer.h"
 #include "slRasterScene.h"
 
 #include <cstddef>
@@ -77,16 +78,18 @@ struct RasterMeshFrame
 };
 
 /// Per-frame vertex arrays of all meshes (mesh m's vertex i is VertexBase+i).
+/// LargeVector (slLargeBuffer.h): 2 MiB aligned, huge-page-advised storage
+/// from 2 MiB on, kept across frames (the setup gathers them by index).
 struct RasterVertices
 {
-  std::vector<std::int32_t> Fixed;      // 2 per vertex (window x, y, 8 fraction bits)
-  std::vector<float> WindowZ;           // window depth
-  std::vector<float> InvW;              // 1 / w
-  std::vector<std::uint16_t> Outcode;   // RasterOutcode bits
-  std::vector<float> EyePosition;       // 3 per vertex
-  std::vector<float> EyeNormal;         // 3 per vertex (unit; 0 if the mesh has none)
-  std::vector<std::uint32_t> Rgba;      // base colour, RGBA8 packed little-endian
-  std::vector<std::uint32_t> Lit;       // lit colour (Gouraud), written by slRasterShade
+  LargeVector<std::int32_t> Fixed;      // 2 per vertex (window x, y, 8 fraction bits)
+  LargeVector<float> WindowZ;           // window depth
+  LargeVector<float> InvW;              // 1 / w
+  LargeVector<std::uint16_t> Outcode;   // RasterOutcode bits
+  LargeVector<float> EyePosition;       // 3 per vertex
+  LargeVector<float> EyeNormal;         // 3 per vertex (unit; 0 if the mesh has none)
+  LargeVector<std::uint32_t> Rgba;      // base colour, RGBA8 packed little-endian
+  LargeVector<std::uint32_t> Lit;       // lit colour (Gouraud), written by slRasterShade
   void Resize(std::size_t n);
 };
 

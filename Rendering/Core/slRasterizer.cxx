@@ -1403,7 +1403,7 @@ struct Rasterizer::Internals
   std::vector<char> UseFlat; // per mesh: lit per triangle
   // With AVX-512, not Phong: the flat meshes' triangles lit beforehand (by
   // global triangle index; FlatInputs + ShadeVertices), for the batched setup
-  std::vector<std::uint32_t> FlatLit;
+  LargeVector<std::uint32_t> FlatLit;
   bool HaveFlatLit = false;
   RasterLighting Lighting;
   RasterLighting Unlit; // Complexity 0, for meshes with Lighting off
@@ -1432,8 +1432,8 @@ struct Rasterizer::Internals
     TieList Ties;
   };
   std::vector<ThreadData> Threads;
-  std::vector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
-  std::vector<float> Bary;               // Phong: 2 per pixel
+  LargeVector<std::uint32_t> Visibility; // Phong: (thread+1) << 26 | local, 0 = none
+  LargeVector<float> Bary;               // Phong: 2 per pixel
 
   // frame state
   const RasterScene* Scene = nullptr;

@@ -32,6 +32,12 @@ sortlast_add_core_test(NAME TestRasterHiddenBackfaces
   SOURCES TestRasterHiddenBackfaces.cxx
   LIBRARIES SortLastRenderingCore)
 
+# The rasterizer's large-array storage (slLargeBuffer): alignment, reuse,
+# huge-page advice, and that the rasterizer's vertex arrays use it.
+sortlast_add_core_test(NAME TestRasterLargeBuffer
+  SOURCES TestRasterLargeBuffer.cxx
+  LIBRARIES SortLastRenderingCore)
+
 # Load balancing: plan, exchange over threads, flattening, against brute force.
 sortlast_add_core_test(NAME TestTriangleBalance
   SOURCES TestTriangleBalance.cxx
