@@ -5,7 +5,10 @@
 // object.
 //
 //   rasterizer_benchmark --scene molecules|isosurface|wavelet --threads N [--frames F] [--size S] [--split 0|1|2]
-//     [--dump-scene FILE]
+//     [--our-frames G] [--dump-scene FILE]
+// F llvmpipe frames and G (default 5 F) of our Gouraud frames, medians; the
+// JSON also lists every one of our frames' CPU ms and the median minor page
+// faults per frame (0 in the steady state: nothing is allocated per frame).
 // --dump-scene: also writes the scene vtkSortLastRasterizer::BuildScene reads
 // (points, normals, colours, triangles, chunk bounds, camera, lights) to FILE,
 // which rasterizer_core_bench replays without VTK (its "file:FILE" scene):
@@ -49,6 +52,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <sys/resource.h>
 #include <time.h>
 #include <type_traits>
 #include <vector>
@@ -67,6 +71,14 @@ double ProcessCpuMs()
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+// Minor page faults of the process so far (a frame that touches freshly
+// mapped memory faults once per 4 KiB page).
+double MinorFaults()
+{
+  rusage u;
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_minflt);
 }
 double Median(std::vector<double> v)
 {
@@ -244,7 +256,7 @@ bool DumpScene(const sortlast::RasterScene& s, const char* path)
 int main(int argc, char* argv[])
 {
   std::string scene = "molecules";
-  int threads = 1, frames = 10, size = 1024, grid = 220, split = 0;
+  int threads = 1, frames = 10, size = 1024, grid = 220, split = 0, ourFrames = -1;
   std::string dump;
   for (int i = 1; i + 1 < argc; i += 2)
   {
@@ -255,6 +267,8 @@ int main(int argc, char* argv[])
       threads = std::atoi(argv[i + 1]);
     else if (a == "--frames")
       frames = std::atoi(argv[i + 1]);
+    else if (a == "--our-frames") // default 5 x --frames
+      ourFrames = std::atoi(argv[i + 1]);
     else if (a == "--size")
       size = std::atoi(argv[i + 1]);
     else if (a == "--grid")
@@ -263,6 +277,14 @@ int main(int argc, char* argv[])
       split = std::atoi(argv[i + 1]);
     else if (a == "--dump-scene")
       dump = argv[i + 1];
+  }
+  if (ourFrames < 1)
+  {
+    // Our Gouraud frames, 5x llvmpipe's count: ~2 s of them instead of
+    // ~0.4, so a burst of the machine's slow periods (whole-VM, seconds
+    // long: they slow unrelated calibration loops at the same moments)
+    // rarely covers most of them; llvmpipe's frames span seconds already.
+    ourFrames = 5 * std::max(1, frames);
   }
   const auto tb = Clock::now();
   vtkSmartPointer<vtkPolyData> pd;
@@ -350,14 +372,15 @@ int main(int argc, char* argv[])
     double Total, Convert, Transform, Shade, Setup, Raster;
   };
   std::vector<Frame> ours;
-  std::vector<double> totals, oursCpu;
-  for (int f = 0; f < frames; ++f)
+  std::vector<double> totals, oursCpu, oursFaults;
+  for (int f = 0; f < ourFrames; ++f)
   {
-    const double c0 = ProcessCpuMs();
+    const double c0 = ProcessCpuMs(), pf0 = MinorFaults();
     t0 = Clock::now();
     r->Render(ren, size, size, im);
     const double ms = Ms(t0, Clock::now());
     oursCpu.push_back(ProcessCpuMs() - c0);
+    oursFaults.push_back(MinorFaults() - pf0);
     ours.push_back({ ms, r->GetConvertTime(), r->GetTransformTime(), r->GetShadeTime(),
       r->GetSetupTime(), r->GetRasterTime() });
     totals.push_back(ms);
@@ -411,21 +434,30 @@ int main(int argc, char* argv[])
     covGL += a;
     disagree += a != b;
   }
+  std::string cpuList; // every steady-state frame's CPU ms, in order
+  for (double c : oursCpu)
+  {
+    char b[32];
+    std::snprintf(b, sizeof b, "%s%.2f", cpuList.empty() ? "" : ", ", c);
+    cpuList += b;
+  }
   const double tris = static_cast<double>(r->GetNumberOfTriangles());
   const double points = static_cast<double>(pd->GetNumberOfPoints());
   std::printf("{\"scene\": \"%s\", \"threads\": %d, \"size\": %d, \"triangles\": %.0f, \"points\": %.0f, "
-              "\"rasterized\": %lld, \"hidden\": %lld, \"reversed\": %d, \"sorted\": %d, \"tie_pixels\": %lld, \"culled\": %lld, \"frames\": %d, \"build_ms\": %.1f, "
+              "\"rasterized\": %lld, \"hidden\": %lld, \"reversed\": %d, \"sorted\": %d, \"tie_pixels\": %lld, \"culled\": %lld, \"frames\": %d, \"our_frames\": %d, \"build_ms\": %.1f, "
               "\"llvmpipe_first_ms\": %.2f, \"llvmpipe_ms\": %.2f, \"ours_first_ms\": %.2f, "
               "\"ours_ms\": %.2f, \"convert_ms\": %.3f, \"transform_ms\": %.3f, \"shade_ms\": %.3f, "
               "\"setup_ms\": %.3f, \"raster_ms\": %.3f, \"covered_px\": %zu, \"coverage_disagree_px\": "
               "%zu, \"ours_flat_ms\": %.2f, \"ours_phong_ms\": %.2f, \"llvmpipe_cpu_ms\": %.2f, "
-              "\"ours_cpu_ms\": %.2f}\n",
+              "\"ours_cpu_ms\": %.2f, \"ours_cpu_min_ms\": %.2f, \"ours_page_faults_per_frame\": %.0f, "
+              "\"ours_cpu_frames_ms\": [%s]}\n",
     scene.c_str(), threads, size, tris, points,
     static_cast<long long>(r->GetNumberOfRasterizedTriangles()),
     static_cast<long long>(r->GetNumberOfHiddenTriangles()), r->GetDrawnInReverse() ? 1 : 0,
     r->GetDrawnSorted() ? 1 : 0, static_cast<long long>(r->GetNumberOfTiePixels()),
-    static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, buildMs, glFirst, Median(gl),
+    static_cast<long long>(r->GetNumberOfCulledTriangles()), frames, ourFrames, buildMs, glFirst, Median(gl),
     oursFirst, oursMed, med.Convert, med.Transform, med.Shade, med.Setup, med.Raster, covGL, disagree,
-    modeMs[0], modeMs[2], Median(glCpu), Median(oursCpu));
+    modeMs[0], modeMs[2], Median(glCpu), Median(oursCpu),
+    *std::min_element(oursCpu.begin(), oursCpu.end()), Median(oursFaults), cpuList.c_str());
   return 0;
 }

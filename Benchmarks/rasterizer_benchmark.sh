@@ -22,7 +22,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
-frames="${SORTLAST_BENCH_FRAMES:-9}"
+frames="${SORTLAST_BENCH_FRAMES:-9}"  # llvmpipe frames; ours: 5x (the driver's --our-frames default)
 procs="${SORTLAST_BENCH_PROCESSES:-3}"
 cmake --build "$build" --target rasterizer_benchmark >/dev/null
 exe="$(find "$build" -name rasterizer_benchmark -type f -perm -u+x | head -n1)"
@@ -78,6 +78,7 @@ for key, ps in groups.items():
                        "ours_cpu_ms": p["ours_cpu_ms"], "llvmpipe_cpu_ms": p["llvmpipe_cpu_ms"],
                        "ratio_ours_over_llvmpipe": p["ours_ms"] / p["llvmpipe_ms"],
                        "cpu_ratio_ours_over_llvmpipe": p["ours_cpu_ms"] / p["llvmpipe_cpu_ms"],
+                       "ours_cpu_frames_ms": p.get("ours_cpu_frames_ms"),
                        "hidden": p.get("hidden")} for p in ps]
     r["load_average_before"] = max(p["load_average_before"] for p in ps)
     rows.append(r)
@@ -141,10 +142,14 @@ for r in rows:
 L.append("")
 L.append("CPU time per frame (process CPU clock, all threads; less sensitive to the shared machine's load):")
 L.append("")
-L.append("| scene | threads | LP_NUM_THREADS | llvmpipe CPU ms | ours CPU ms | ours/llvmpipe (CPU) | Mtri per CPU-second |")
-L.append("|---|---|---|---|---|---|---|")
+L.append("| scene | threads | LP_NUM_THREADS | llvmpipe CPU ms | ours CPU ms | ours CPU ms per process (min / median / max of its frames) | page faults per frame | ours/llvmpipe (CPU) | Mtri per CPU-second |")
+L.append("|---|---|---|---|---|---|---|---|---|")
+def spread(p):
+    x = sorted(p.get("ours_cpu_frames_ms") or [p["ours_cpu_ms"]])
+    return f"{x[0]:.1f}/{x[len(x) // 2]:.1f}/{x[-1]:.1f}"
 for r in rows:
     L.append(f"| {r['scene']} | {r['threads']} | {r['lp_num_threads']} | {r['llvmpipe_cpu_ms']:.1f} | {r['ours_cpu_ms']:.1f} | "
+             + " ".join(spread(p) for p in r["processes"]) + f" | {r.get('ours_page_faults_per_frame', 0):.0f} | "
              f"{r['cpu_ratio_ours_over_llvmpipe']:.3f} | {r['mtri_per_cpu_s']:.1f} |")
 L.append("")
 L.append("Stages per triangle (Gouraud frame, ns per submitted triangle and thread: stage ms x threads / triangles); "
@@ -175,6 +180,14 @@ L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and r
          "raster = the fused pass minus it. LP_NUM_THREADS=1 still gives llvmpipe its "
          "calling thread (vertex work, setup) plus one rasterizer thread; LP_NUM_THREADS=0 "
          "rows run llvmpipe on the calling thread alone, one thread against our one.")
+L.append("")
+L.append("Our frames: 5x llvmpipe's count per process (--our-frames, ~2 s of them), medians. Their spread: "
+         "this VM has slow periods, seconds long, in which our frame's CPU time grows 30-100 % (session 10, "
+         "raster11: calibration loops run between our frames, a dependent integer chain, 8 independent chains and "
+         "random reads in a 1 MiB table, were 17 %, 20-35 % and 20-50 % slower at the same moments; a memory hog "
+         "on the other core did not reproduce it; frames between those periods were 43-46 ms in every process). "
+         "Its large per-vertex arrays are 2 MiB aligned, huge-page-advised mappings (slLargeBuffer.h: ~2 % less "
+         "CPU, paired frames in one process); a frame allocates nothing (page faults per frame above).")
 L.append("")
 L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")
 for r in rows:
