@@ -8,6 +8,36 @@
 
 #include "slCompositor.h"
 
+namespace
+{
+// The controller communicator plus Probe (slCommunicator.h) over MPI's
+// Iprobe, which dynamic pairing's root uses to see every rank that is ready
+// (without MPI, Probe says false and the root pairs ranks in arrival order).
+class ProbingCommunicator : public vtkSortLastControllerCommunicator
+{
+public:
+  explicit ProbingCommunicator(vtkMultiProcessController* c)
+    : vtkSortLastControllerCommunicator(c)
+    , Mpi(c ? vtkMPICommunicator::SafeDownCast(c->GetCommunicator()) : nullptr)
+  {
+  }
+  bool Probe(int source, int tag) override
+  {
+    if (!this->Mpi)
+    {
+      return false;
+    }
+    int flag = 0, actual = 0;
+    const int src = source == AnySource ? vtkMultiProcessController::ANY_SOURCE : source;
+    return this->Mpi->Iprobe(src, vtkSortLastCompositor::TAG_BASE + tag, &flag, &actual) != 0 &&
+      flag != 0;
+  }
+
+private:
+  vtkMPICommunicator* Mpi;
+};
+} // namespace
+
 struct vtkSortLastCompositor::Internals
 {
   std::unique_ptr<sortlast::Compositor> Algorithms[4];
@@ -40,7 +70,7 @@ bool vtkSortLastCompositor::Composite(sortlast::ImageRGBAZ& image)
     slot = sortlast::CreateCompositor(static_cast<sortlast::CompositeAlgorithm>(this->Algorithm));
   }
   const bool single = !this->Controller || this->Controller->GetNumberOfProcesses() <= 1;
-  vtkSortLastControllerCommunicator comm(single ? nullptr : this->Controller);
+  ProbingCommunicator comm(single ? nullptr : this->Controller);
   sortlast::CompositeOptions options;
   options.Sparse = this->Sparse;
   options.BoundedResult = this->BoundedResult;

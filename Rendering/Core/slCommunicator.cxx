@@ -108,6 +108,20 @@ public:
     return true;
   }
 
+  bool Probe(int source, int tag) override
+  {
+    Mailbox& box = *this->Group->Boxes[static_cast<std::size_t>(this->Id)];
+    std::lock_guard<std::mutex> lock(box.Mutex);
+    for (const auto& m : box.Queue)
+    {
+      if (m->Tag == tag && (source == AnySource || m->Source == source))
+      {
+        return true;
+      }
+    }
+    return false;
+  }
+
   bool SendReceive(const void* sendData, std::size_t sendBytes, int dest, int sendTag,
     void* recvData, std::size_t capacity, int source, int recvTag, std::size_t* received) override
   {

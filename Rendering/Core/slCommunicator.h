@@ -56,6 +56,17 @@ public:
   /// order of arrival works; safe when dest == source exchange with us).
   virtual bool SendReceive(const void* sendData, std::size_t sendBytes, int dest, int sendTag,
     void* recvData, std::size_t capacity, int source, int recvTag, std::size_t* received) = 0;
+
+  /// Non-blocking: true when a message with `tag` from `source` (or
+  /// AnySource) has arrived and waits to be received. Optional: this default
+  /// says false, so a caller that uses it only to look ahead (dynamic
+  /// pairing's root, to see every rank that is ready) still works.
+  virtual bool Probe(int source, int tag)
+  {
+    (void)source;
+    (void)tag;
+    return false;
+  }
 };
 
 /// P ranks inside one process: each rank is driven by its own thread and

@@ -41,6 +41,15 @@ class CompositeDynamicPairing : public Compositor
 public:
   const char* Name() const override { return "dynamic-pairing"; }
 
+  /// Sparse mode, P >= 4: the first READY also carries the rank's coverage
+  /// mask, one bit per cell of a ReadyTiles x ReadyTiles grid over the image,
+  /// set when at least half the cell's pixels are active (slSparseImage.h
+  /// ActiveTileCounts; 16 + 512 bytes).
+  static constexpr int ReadyTiles = 64;
+  /// Holders left when pairing stops and each sends to rank 0:
+  /// max(2, floor(log2 P)).
+  static int FinalHolders(int size);
+
   /// For tests: the (sender, receiver) pairs rank 0 ordered in the last frame.
   const std::vector<std::pair<int, int>>& GetLastPairs() const { return this->Pairs; }
 
@@ -52,6 +61,7 @@ private:
   bool RunRoot();
   bool RunOther();
   std::vector<std::pair<int, int>> Pairs;
+  std::vector<std::uint32_t> CellCounts;
 };
 
 } // namespace sortlast

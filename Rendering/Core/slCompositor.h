@@ -204,6 +204,9 @@ protected:
     std::size_t keepBegin, std::size_t keepEnd, SparseDecode mode);
   bool SendSmall(const std::int32_t msg[4], int dest, int tag);
   bool ReceiveSmall(std::int32_t msg[4], int source, int tag, int* from = nullptr);
+  /// Plain byte messages, counted in the statistics.
+  bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
+  bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
 
   Communicator* Comm = nullptr;
   const CompositeOptions* Options = nullptr;
@@ -296,8 +299,6 @@ private:
     PixelRect* exact);
   std::vector<std::size_t> ChunkBounds;
   bool ReceiveSparseChunks(int source, int tag, std::size_t begin, std::size_t end, SparseDecode mode);
-  bool SendBytes(const void* data, std::size_t bytes, int dest, int tag);
-  bool ReceiveBytes(void* data, std::size_t capacity, int source, int tag, std::size_t* got);
 };
 
 std::unique_ptr<Compositor> CreateCompositor(CompositeAlgorithm algorithm);

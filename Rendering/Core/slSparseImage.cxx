@@ -710,6 +710,131 @@ void WriteHeader(PixelKey* out, const SparseHeader& h)
   std::memcpy(out, &h, sizeof(h));
 }
 
+// The smallest and largest of the n ordered depth words at d (n > 0).
+#if SL_SPARSE_AVX2
+SL_TARGET_AVX512 void DepthRangeAvx512(const unsigned char* d, std::size_t n, std::uint32_t* lo,
+  std::uint32_t* hi)
+{
+  __m512i vlo = _mm512_set1_epi32(-1), vhi = _mm512_setzero_si512();
+  for (std::size_t j = 0; j < n; j += 16)
+  {
+    const std::size_t cnt = n - j < 16 ? n - j : 16;
+    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i v = _mm512_maskz_loadu_epi32(m, d + 4 * j);
+    vlo = _mm512_mask_min_epu32(vlo, m, vlo, v);
+    vhi = _mm512_mask_max_epu32(vhi, m, vhi, v);
+  }
+  *lo = static_cast<std::uint32_t>(_mm512_reduce_min_epu32(vlo));
+  *hi = static_cast<std::uint32_t>(_mm512_reduce_max_epu32(vhi));
+}
+
+SL_TARGET_AVX2 std::size_t DepthRangeAvx2(const unsigned char* d, std::size_t n, std::uint32_t* lo,
+  std::uint32_t* hi)
+{
+  __m256i vlo = _mm256_set1_epi32(-1), vhi = _mm256_setzero_si256();
+  std::size_t j = 0;
+  for (; j + 8 <= n; j += 8)
+  {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
+    vlo = _mm256_min_epu32(vlo, v);
+    vhi = _mm256_max_epu32(vhi, v);
+  }
+  alignas(32) std::uint32_t a[8], b[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(a), vlo);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(b), vhi);
+  for (int k = 0; k < 8; ++k)
+  {
+    *lo = std::min(*lo, a[k]);
+    *hi = std::max(*hi, b[k]);
+  }
+  return j;
+}
+
+// CompactDepth24 (below), 16 words a step, the tail masked.
+SL_TARGET_AVX512 void CompactDepth24Avx512(unsigned char* d, std::size_t n, std::uint32_t base)
+{
+  const __m512i shuf = _mm512_broadcast_i32x4(
+    _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128, -128));
+  const __m512i pack = _mm512_setr_epi32(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 15, 15, 15, 15);
+  const __m512i b = _mm512_set1_epi32(static_cast<int>(base));
+  for (std::size_t j = 0; j < n; j += 16)
+  {
+    const std::size_t cnt = n - j < 16 ? n - j : 16;
+    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i v = _mm512_sub_epi32(_mm512_maskz_loadu_epi32(m, d + 4 * j), b);
+    // loaded before the store: the store ends at 3j + 48 <= 4(j + 16)
+    _mm512_mask_storeu_epi8(d + 3 * j, (std::uint64_t(1) << (3 * cnt)) - 1,
+      _mm512_permutexvar_epi32(pack, _mm512_shuffle_epi8(v, shuf)));
+  }
+}
+
+// 8 words a step (32-byte stores: [3j, 3j + 32) ends before the next
+// unread word 4(j + 8)); returns the words done.
+SL_TARGET_AVX2 std::size_t CompactDepth24Avx2(unsigned char* d, std::size_t n, std::uint32_t base)
+{
+  const __m256i shuf = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128,
+    -128, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128, -128);
+  const __m256i perm = _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 7, 7);
+  const __m256i b = _mm256_set1_epi32(static_cast<int>(base));
+  std::size_t j = 0;
+  for (; j + 8 <= n; j += 8)
+  {
+    const __m256i v =
+      _mm256_sub_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j)), b);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + 3 * j),
+      _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(v, shuf), perm));
+  }
+  return j;
+}
+#endif
+
+void DepthRange(const unsigned char* d, std::size_t n, std::uint32_t* lo, std::uint32_t* hi)
+{
+  *lo = ~std::uint32_t(0);
+  *hi = 0;
+  std::size_t j = 0;
+#if SL_SPARSE_AVX2
+  if (UseAvx512())
+  {
+    DepthRangeAvx512(d, n, lo, hi);
+    return;
+  }
+  if (UseAvx2())
+  {
+    j = DepthRangeAvx2(d, n, lo, hi);
+  }
+#endif
+  for (; j < n; ++j)
+  {
+    const std::uint32_t v = LoadBits32(d + 4 * j);
+    *lo = std::min(*lo, v);
+    *hi = std::max(*hi, v);
+  }
+}
+
+// In place: the n ordered depth words at d become n 3-byte little-endian
+// offsets (word - base, < 2^24) at d; byte 3n may be overwritten.
+void CompactDepth24(unsigned char* d, std::size_t n, std::uint32_t base)
+{
+  std::size_t j = 0;
+#if SL_SPARSE_AVX2
+  if (UseAvx512())
+  {
+    CompactDepth24Avx512(d, n, base);
+    return;
+  }
+  if (UseAvx2())
+  {
+    j = CompactDepth24Avx2(d, n, base);
+  }
+#endif
+  for (; j < n; ++j)
+  {
+    // [3j, 3j + 4) ends before the next unread word at 4(j + 1)
+    StoreBits32(d + 3 * j, LoadBits32(d + 4 * j) - base);
+  }
+}
+
 } // namespace
 
 // Walks the span [begin, end) (virtual pixels with rowMap) row piece by row
@@ -861,7 +986,36 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
     ob.Finish();
     const std::size_t pairs = scratchRuns.size() / 2;
     const std::size_t A = ob.NumberOfActive;
-    if (A > 0 && (ob.AlphaAnd >> 24) == 0xffu && 7 * A + 8 * pairs <= 8 * n)
+    const bool opaqueOk = A > 0 && (ob.AlphaAnd >> 24) == 0xffu;
+    std::uint32_t lo = 0, hi = ~std::uint32_t(0);
+    if (opaqueOk && A > 4 && 6 * A + 8 * pairs + 4 <= 8 * n)
+    {
+      DepthRange(bytesOut, A, &lo, &hi);
+    }
+    if (opaqueOk && A > 4 && hi - lo <= 0xffffffu && 6 * A + 8 * pairs + 4 <= 8 * n)
+    {
+      // SparseOpaqueNear: 3-byte depth offsets from lo, 6 bytes per pixel.
+      SparseHeader h;
+      h.Format = SparseHeader::SparseOpaqueNear;
+      h.Pixels = static_cast<std::uint32_t>(n);
+      h.Runs = static_cast<std::uint32_t>(pairs);
+      h.Active = static_cast<std::uint32_t>(A);
+      h.X0 = static_cast<int>(ob.BX0);
+      h.Y0 = static_cast<int>(ob.BY0);
+      h.X1 = static_cast<int>(ob.BX1);
+      h.Y1 = static_cast<int>(ob.BY1);
+      WriteHeader(out.data(), h);
+      CompactDepth24(bytesOut, A, lo);
+      std::memmove(bytesOut + 3 * A, rgb, 3 * A);
+      std::memcpy(bytesOut + 6 * A, scratchRuns.data(), 8 * pairs);
+      std::memcpy(bytesOut + 6 * A + 8 * pairs, &lo, 4);
+      if (bounds)
+      {
+        *bounds = PixelRect{ h.X0, h.Y0, h.X1, h.Y1 };
+      }
+      return sizeof(SparseHeader) + 6 * A + 8 * pairs + 4;
+    }
+    if (opaqueOk && 7 * A + 8 * pairs <= 8 * n)
     {
       SparseHeader h;
       h.Format = SparseHeader::SparseOpaque;
@@ -1002,17 +1156,39 @@ inline std::uint32_t UnorderBits(std::uint32_t m)
   return m ^ (static_cast<std::uint32_t>(static_cast<std::int32_t>(~m) >> 31) | 0x80000000u);
 }
 
+// The ordered depth bits of incoming pixel j: a word at d + 4j, or with
+// Near a 3-byte offset at d + 3j plus base (the 4-byte load stays inside the
+// message: the RGB triples follow).
+template <bool Near>
+inline std::uint32_t LoadOrdered(const unsigned char* d, std::size_t j, std::uint32_t base)
+{
+  return Near ? (LoadBits32(d + 3 * j) & 0x00ffffffu) + base : LoadBits32(d + 4 * j);
+}
+
 #if SL_SPARSE_AVX2
-// 8 RGB triples at c (exactly bytes [0, 24) are read) -> 8 RGBA words, alpha 255.
-SL_TARGET_AVX2 inline __m256i LoadRgb8Avx2(const unsigned char* c)
+// 8 triples at c (exactly bytes [0, 24) are read) -> 8 words, high byte 0.
+SL_TARGET_AVX2 inline __m256i LoadTriples8Avx2(const unsigned char* c)
 {
   const __m256i shuf = _mm256_setr_epi8(0, 1, 2, -128, 3, 4, 5, -128, 6, 7, 8, -128, 9, 10, 11,
     -128, 4, 5, 6, -128, 7, 8, 9, -128, 10, 11, 12, -128, 13, 14, 15, -128);
   const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c));
   const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 8));
   const __m256i rgb = _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
-  return _mm256_or_si256(
-    _mm256_shuffle_epi8(rgb, shuf), _mm256_set1_epi32(static_cast<int>(0xff000000u)));
+  return _mm256_shuffle_epi8(rgb, shuf);
+}
+
+// 8 RGB triples at c (exactly bytes [0, 24) are read) -> 8 RGBA words, alpha 255.
+SL_TARGET_AVX2 inline __m256i LoadRgb8Avx2(const unsigned char* c)
+{
+  return _mm256_or_si256(LoadTriples8Avx2(c), _mm256_set1_epi32(static_cast<int>(0xff000000u)));
+}
+
+// 8 incoming ordered depth words (LoadOrdered).
+template <bool Near>
+SL_TARGET_AVX2 inline __m256i LoadOrdered8Avx2(const unsigned char* d, std::size_t j, __m256i base)
+{
+  return Near ? _mm256_add_epi32(LoadTriples8Avx2(d + 3 * j), base)
+              : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
 }
 
 // Depth bits from ordered bits, 8 at a time (UnorderBits below).
@@ -1024,17 +1200,19 @@ SL_TARGET_AVX2 inline __m256i UnorderBits8Avx2(__m256i m)
 }
 
 // MergeOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
+template <bool Near>
 SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l)
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
   const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
   const __m256i belowOne = _mm256_set1_epi32(0x3f7fffff);
+  const __m256i vbase = _mm256_set1_epi32(static_cast<int>(base));
   std::size_t j = 0;
   for (; j + 8 <= l; j += 8)
   {
     __m256i* pz = reinterpret_cast<__m256i*>(depth + j);
     __m256i* pc = reinterpret_cast<__m256i*>(color + 4 * j);
-    const __m256i mi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
+    const __m256i mi = LoadOrdered8Avx2<Near>(d, j, vbase);
     const __m256i ci = LoadRgb8Avx2(c + 3 * j);
     const __m256i u = _mm256_loadu_si256(pz), oc = _mm256_loadu_si256(pc);
     const __m256i mo = _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), sign));
@@ -1051,13 +1229,15 @@ SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
 }
 
 // WriteOpaque, 8 pixels per step; returns the pixels done.
+template <bool Near>
 SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l)
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
+  const __m256i vbase = _mm256_set1_epi32(static_cast<int>(base));
   std::size_t j = 0;
   for (; j + 8 <= l; j += 8)
   {
-    const __m256i mi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + 4 * j));
+    const __m256i mi = LoadOrdered8Avx2<Near>(d, j, vbase);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(depth + j), UnorderBits8Avx2(mi));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(color + 4 * j), LoadRgb8Avx2(c + 3 * j));
   }
@@ -1066,29 +1246,46 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
 #endif
 
 #if SL_SPARSE_AVX2
-// Up to 16 RGB triples at c (exactly 3 cnt bytes read, masked) -> RGBA
-// words with alpha 255.
-SL_TARGET_AVX512 inline __m512i LoadRgb16Avx512(const unsigned char* c, std::size_t cnt)
+// Up to 16 triples at c (exactly 3 cnt bytes read, masked) -> words, high byte 0.
+SL_TARGET_AVX512 inline __m512i LoadTriples16Avx512(const unsigned char* c, std::size_t cnt)
 {
   const __m512i spread = _mm512_setr_epi32(0, 1, 2, 0, 3, 4, 5, 0, 6, 7, 8, 0, 9, 10, 11, 0);
   const __m512i shuf = _mm512_broadcast_i32x4(
     _mm_setr_epi8(0, 1, 2, -128, 3, 4, 5, -128, 6, 7, 8, -128, 9, 10, 11, -128));
   const __m512i raw = _mm512_maskz_loadu_epi8((std::uint64_t(1) << (3 * cnt)) - 1, c);
-  return _mm512_or_si512(_mm512_shuffle_epi8(_mm512_permutexvar_epi32(spread, raw), shuf),
-    _mm512_set1_epi32(static_cast<int>(0xff000000u)));
+  return _mm512_shuffle_epi8(_mm512_permutexvar_epi32(spread, raw), shuf);
+}
+
+// Up to 16 RGB triples at c (exactly 3 cnt bytes read, masked) -> RGBA
+// words with alpha 255.
+SL_TARGET_AVX512 inline __m512i LoadRgb16Avx512(const unsigned char* c, std::size_t cnt)
+{
+  return _mm512_or_si512(
+    LoadTriples16Avx512(c, cnt), _mm512_set1_epi32(static_cast<int>(0xff000000u)));
+}
+
+// Up to 16 incoming ordered depth words (LoadOrdered), masked by m.
+template <bool Near>
+SL_TARGET_AVX512 inline __m512i LoadOrdered16Avx512(
+  const unsigned char* d, std::size_t j, std::size_t cnt, __mmask16 m, __m512i base)
+{
+  return Near ? _mm512_maskz_add_epi32(m, LoadTriples16Avx512(d + 3 * j, cnt), base)
+              : _mm512_maskz_loadu_epi32(m, d + 4 * j);
 }
 
 // MergeOpaque, 16 pixels a step, the tail masked (any l).
+template <bool Near>
 SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l)
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
   const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
   const __m512i belowOne = _mm512_set1_epi32(0x3f7fffff);
+  const __m512i vbase = _mm512_set1_epi32(static_cast<int>(base));
   for (std::size_t j = 0; j < l; j += 16)
   {
     const std::size_t cnt = l - j < 16 ? l - j : 16;
     const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
-    const __m512i mi = _mm512_maskz_loadu_epi32(m, d + 4 * j);
+    const __m512i mi = LoadOrdered16Avx512<Near>(d, j, cnt, m, vbase);
     const __m512i ci = LoadRgb16Avx512(c + 3 * j, cnt);
     const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
     const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
@@ -1104,15 +1301,17 @@ SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
 }
 
 // WriteOpaque, 16 pixels a step, the tail masked.
+template <bool Near>
 SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l)
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
   const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+  const __m512i vbase = _mm512_set1_epi32(static_cast<int>(base));
   for (std::size_t j = 0; j < l; j += 16)
   {
     const std::size_t cnt = l - j < 16 ? l - j : 16;
     const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
-    const __m512i mi = _mm512_maskz_loadu_epi32(m, d + 4 * j);
+    const __m512i mi = LoadOrdered16Avx512<Near>(d, j, cnt, m, vbase);
     const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
     _mm512_mask_storeu_epi32(
       depth + j, m, _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign)));
@@ -1121,28 +1320,29 @@ SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
 }
 #endif
 
-// z-merge of l opaque incoming pixels (ordered depth bits d, RGB triples c)
-// into (color, depth): the smaller key wins (slZMerge.h), every incoming
-// pixel is active.
+// z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
+// 3-byte offsets from base; RGB triples c) into (color, depth): the smaller
+// key wins (slZMerge.h), every incoming pixel is active.
+template <bool Near>
 inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l)
+  const unsigned char* c, std::size_t l, std::uint32_t base)
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
   if (UseAvx512())
   {
-    MergeOpaqueAvx512(color, depth, d, c, l);
+    MergeOpaqueAvx512<Near>(color, depth, d, c, l, base);
     return;
   }
   if (l >= 8 && UseAvx2())
   {
-    j0 = MergeOpaqueAvx2(color, depth, d, c, l);
+    j0 = MergeOpaqueAvx2<Near>(color, depth, d, c, l, base);
   }
 #endif
   for (std::size_t j = j0; j < l; ++j)
   {
     const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
-    const std::uint32_t mi = LoadBits32(d + 4 * j);
+    const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
     const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
     const std::int32_t su = static_cast<std::int32_t>(u);
     const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
@@ -1152,24 +1352,25 @@ inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* 
   }
 }
 
+template <bool Near>
 inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l)
+  const unsigned char* c, std::size_t l, std::uint32_t base)
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
   if (UseAvx512())
   {
-    WriteOpaqueAvx512(color, depth, d, c, l);
+    WriteOpaqueAvx512<Near>(color, depth, d, c, l, base);
     return;
   }
   if (l >= 8 && UseAvx2())
   {
-    j0 = WriteOpaqueAvx2(color, depth, d, c, l);
+    j0 = WriteOpaqueAvx2<Near>(color, depth, d, c, l, base);
   }
 #endif
   for (std::size_t j = j0; j < l; ++j)
   {
-    StoreBits32(depth + j, UnorderBits(LoadBits32(d + 4 * j)));
+    StoreBits32(depth + j, UnorderBits(LoadOrdered<Near>(d, j, base)));
     StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
   }
 }
@@ -1343,6 +1544,93 @@ void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t
   }
 }
 
+namespace
+{
+// Bits [i, i + 64) of a row's activity: depths z[0, n) (n <= 64).
+inline std::uint64_t RowMask(const float* z, std::size_t n)
+{
+#if SL_SPARSE_AVX2
+  const int width = KernelSimdWidth();
+  if (width == 2)
+  {
+    return n == 64 ? ActiveMask64Avx512(z) : ActiveMaskTailAvx512(z, n);
+  }
+  if (width == 1 && n == 64)
+  {
+    return ActiveMask64Avx2(z);
+  }
+#endif
+  return ActiveMask(z, n);
+}
+
+// Set bits among bits [a, b) of words.
+inline std::size_t CountBits(const std::uint64_t* words, std::size_t a, std::size_t b)
+{
+  std::size_t c = 0;
+  while (a < b)
+  {
+    const std::size_t k = a / 64, lo = a % 64;
+    const std::size_t hi = std::min<std::size_t>(64, lo + (b - a));
+    std::uint64_t m = words[k] >> lo;
+    if (hi - lo < 64)
+    {
+      m &= (std::uint64_t(1) << (hi - lo)) - 1;
+    }
+    c += static_cast<std::size_t>(__builtin_popcountll(m));
+    a += hi - lo;
+  }
+  return c;
+}
+} // namespace
+
+void ActiveTileCounts(const float* depth, int w, int h, int tiles, const PixelRect& rect,
+  std::uint32_t* counts)
+{
+  if (tiles <= 0)
+  {
+    return;
+  }
+  std::fill(counts, counts + static_cast<std::size_t>(tiles) * static_cast<std::size_t>(tiles), 0u);
+  const int x0 = std::max(rect.X0, 0), x1 = std::min(rect.X1, w);
+  const int y0 = std::max(rect.Y0, 0), y1 = std::min(rect.Y1, h);
+  if (x0 >= x1 || y0 >= y1)
+  {
+    return;
+  }
+  auto edge = [tiles](int k, int extent) {
+    return static_cast<int>(static_cast<std::int64_t>(k) * extent / tiles);
+  };
+  // Per row: the activity bits of [x0, x1) (bit i = pixel x0 + i), then per
+  // tile column a popcount of its bits.
+  const std::size_t span = static_cast<std::size_t>(x1 - x0);
+  std::vector<std::uint64_t> bits((span + 63) / 64);
+  std::vector<std::size_t> colA(static_cast<std::size_t>(tiles)), colB(static_cast<std::size_t>(tiles));
+  for (int tx = 0; tx < tiles; ++tx)
+  {
+    const int ca = std::max(edge(tx, w), x0), cb = std::min(edge(tx + 1, w), x1);
+    colA[static_cast<std::size_t>(tx)] = ca < cb ? static_cast<std::size_t>(ca - x0) : 0;
+    colB[static_cast<std::size_t>(tx)] = ca < cb ? static_cast<std::size_t>(cb - x0) : 0;
+  }
+  for (int ty = 0; ty < tiles; ++ty)
+  {
+    const int ra = std::max(edge(ty, h), y0), rb = std::min(edge(ty + 1, h), y1);
+    std::uint32_t* out = counts + static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles);
+    for (int y = ra; y < rb; ++y)
+    {
+      const float* row = depth + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + x0;
+      for (std::size_t i = 0; i < span; i += 64)
+      {
+        bits[i / 64] = RowMask(row + i, std::min<std::size_t>(64, span - i));
+      }
+      for (int tx = 0; tx < tiles; ++tx)
+      {
+        out[tx] += static_cast<std::uint32_t>(
+          CountBits(bits.data(), colA[static_cast<std::size_t>(tx)], colB[static_cast<std::size_t>(tx)]));
+      }
+    }
+  }
+}
+
 bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, float* depth,
   int width, std::size_t begin, std::size_t end, SparseDecode mode, const std::uint8_t* background,
   PixelRect* rect, const std::int32_t* rowMap, const PixelRect* canonicalize, PixelRect* ownActive)
@@ -1388,20 +1676,29 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       k += l;
     });
   }
-  else if (h.Format == SparseHeader::Sparse || h.Format == SparseHeader::SparseOpaque)
+  else if (h.Format == SparseHeader::Sparse || h.Format == SparseHeader::SparseOpaque ||
+    h.Format == SparseHeader::SparseOpaqueNear)
   {
-    const bool opaque = h.Format == SparseHeader::SparseOpaque;
-    const std::size_t payload = (opaque ? 7 : 8) * static_cast<std::size_t>(h.Active);
-    if (h.Active > pixels || bytes != sizeof(SparseHeader) + payload + 8 * std::size_t(h.Runs))
+    const bool near = h.Format == SparseHeader::SparseOpaqueNear;
+    const bool opaque = near || h.Format == SparseHeader::SparseOpaque;
+    const std::size_t payload = (near ? 6 : opaque ? 7 : 8) * static_cast<std::size_t>(h.Active);
+    if (h.Active > pixels ||
+      bytes != sizeof(SparseHeader) + payload + 8 * std::size_t(h.Runs) + (near ? 4 : 0))
     {
       return false;
     }
     const unsigned char* runs =
       static_cast<const unsigned char*>(data) + sizeof(SparseHeader) + payload;
-    // Opaque: ordered depth bits and RGB triples, merged straight from the
-    // message (a 4-byte load per triple: the runs follow, so it stays inside).
+    // Opaque: ordered depth bits (Near: 3-byte offsets from base, stored
+    // after the runs) and RGB triples, merged straight from the message (a
+    // 4-byte load per triple: the runs follow, so it stays inside).
     const unsigned char* od = static_cast<const unsigned char*>(data) + sizeof(SparseHeader);
-    const unsigned char* oc = od + 4 * std::size_t(h.Active);
+    const unsigned char* oc = od + (near ? 3 : 4) * std::size_t(h.Active);
+    std::uint32_t base = 0;
+    if (near)
+    {
+      std::memcpy(&base, runs + 8 * std::size_t(h.Runs), 4);
+    }
     std::size_t pos = 0;
     std::size_t used = 0;
     for (std::uint32_t r = 0; r < h.Runs; ++r)
@@ -1426,17 +1723,32 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
         });
       }
       pos += ia[0];
-      if (opaque)
+      if (near)
       {
         std::size_t k = used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
           if (mode == SparseDecode::Copy)
           {
-            WriteOpaque(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l);
+            WriteOpaque<true>(color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
           }
           else
           {
-            MergeOpaque(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l);
+            MergeOpaque<true>(color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
+          }
+          k += l;
+        });
+      }
+      else if (opaque)
+      {
+        std::size_t k = used;
+        ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
+          if (mode == SparseDecode::Copy)
+          {
+            WriteOpaque<false>(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
+          }
+          else
+          {
+            MergeOpaque<false>(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
           }
           k += l;
         });

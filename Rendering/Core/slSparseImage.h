@@ -10,7 +10,14 @@
 // or, Format SparseOpaque, when every active pixel has alpha 255 (opaque
 // rendering): the same with the keys stored as header.Active ordered-depth
 // uint32s followed by header.Active RGB triples (7 bytes per pixel, 12.5%
-// fewer than 8; the decoder restores alpha 255).
+// fewer than 8; the decoder restores alpha 255), or, Format SparseOpaqueNear,
+// when besides the active pixels' ordered depth bits (slZMerge.h
+// OrderedDepthBits) lie within 2^24 of their minimum `lo` (every depth of the
+// span in [0.25, 1), for one; checked per span, so a span whose depths spread
+// wider takes SparseOpaque): header.Active 3-byte little-endian offsets
+// (bits - lo), header.Active RGB triples, the runs, then lo as a uint32
+// (6 bytes per pixel + 4; lossless: the decoder adds lo back). The encoder
+// takes it only where it is the smaller of the two (more than 4 active).
 //
 // (IceT-like runs of inactive/active pixels; the keys come first so that they
 // stay 8-byte aligned.) The runs cover exactly header.Pixels pixels. The
@@ -58,6 +65,7 @@ struct SparseHeader
   {
     Sparse = 0x53504c31u,       // "1LPS": active pixels as 8-byte keys
     SparseOpaque = 0x4f504c31u, // every active alpha 255: 4-byte depth + 3-byte RGB each
+    SparseOpaqueNear = 0x4e504c31u, // and depths within 2^24 ordered steps: 3 + 3 bytes each
     Raw = 0x52504c31u
   };
   std::uint32_t Format;
@@ -99,6 +107,14 @@ std::size_t EncodeSparseCanonicalize(std::uint8_t* color, float* depth, int widt
   std::size_t begin, std::size_t end, const PixelRect& rect, std::vector<PixelKey>& out,
   std::vector<std::uint32_t>& scratchRuns, const std::uint8_t background[4],
   const std::int32_t* rowMap = nullptr, PixelRect* bounds = nullptr);
+
+/// counts[ty * tiles + tx] = the active pixels (DepthIsActive) of tile (tx,
+/// ty) of a tiles x tiles grid over a w x h depth image: tile column tx holds
+/// x in [tx w / tiles, (tx + 1) w / tiles), rows likewise (tiles may be
+/// empty when w or h < tiles). Only pixels inside `rect` are read; the
+/// others count as inactive. One read of the depths inside rect.
+void ActiveTileCounts(const float* depth, int w, int h, int tiles, const PixelRect& rect,
+  std::uint32_t* counts);
 
 /// Grows *bounds by the bounding rectangle of the active pixels among the
 /// real pixels [offset, offset + n) of an image `width` wide.

@@ -607,6 +607,136 @@ void TestSparseCodec()
   SL_CHECK(!DecodeSparse(bad.data(), bytes, im.C.data(), im.Z.data(), 10, 0, 100, SparseDecode::Merge, bg));
 }
 
+// SparseOpaqueNear (slSparseImage.h): opaque spans whose active ordered
+// depth bits lie within 2^24 of their minimum travel as 3-byte offsets +
+// RGB (6 bytes per pixel + 4). At every SIMD level: the format chosen exactly
+// at the range boundary (2^24 - 1 in, 2^24 out), below 5 active pixels, and
+// with a translucent pixel; the size; depths straddling -0 / +0 and near 1;
+// byte-identical encodings across levels; Copy / Merge / MergeFinal decodes
+// against the reference merge; truncated messages refused.
+void TestNearDepthCodec()
+{
+  const std::uint8_t bg[4] = { 3, 1, 4, 1 };
+  const KernelSimd levels[3] = { KernelSimd::Portable, KernelSimd::Avx2, KernelSimd::Best };
+  std::mt19937 g(1234);
+  std::vector<PixelKey> enc[3];
+  std::vector<std::uint32_t> runs;
+  int nearSeen = 0, wideSeen = 0;
+  // lo: the smallest ordered depth word; spread: the largest - lo.
+  const std::uint32_t los[] = { OrderedDepthBits(0.25f), OrderedDepthBits(0.6f),
+    OrderedDepthBits(1.0f) - 0x1000000u, OrderedDepthBits(-0.0f) - 0x800000u,
+    OrderedDepthBits(-1e-30f), OrderedDepthBits(0.0f) };
+  const std::uint32_t spreads[] = { 0u, 1u, 0xfffffeu, 0xffffffu, 0x1000000u, 0x7fffffffu };
+  int trial = 0;
+  for (std::uint32_t lo : los)
+  {
+    for (std::uint32_t spread : spreads)
+    {
+      for (int variant = 0; variant < 4; ++variant, ++trial)
+      {
+        const int w = 1 + static_cast<int>(g() % 97), h = 1 + static_cast<int>(g() % 7);
+        const std::size_t n = static_cast<std::size_t>(w) * h;
+        SoA im = RandomImage(g, w, h, 0), other = RandomImage(g, w, h, 4);
+        // variant 0: dense runs, 1: sparse pixels, 2: at most 4 active,
+        // 3: dense with one translucent pixel.
+        std::vector<std::size_t> act;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          const bool on = variant == 1 ? g() % 5 == 0 : variant == 2 ? false : (i / 7) % 3 != 1;
+          if (on)
+          {
+            act.push_back(i);
+          }
+        }
+        if (variant == 2)
+        {
+          for (std::size_t k = 0; k < std::min<std::size_t>(n, 1 + g() % 4); ++k)
+          {
+            act.push_back(g() % n);
+          }
+          std::sort(act.begin(), act.end());
+          act.erase(std::unique(act.begin(), act.end()), act.end());
+        }
+        for (std::size_t k = 0; k < act.size(); ++k)
+        {
+          const std::size_t i = act[k];
+          // the first two active pixels carry lo and lo + spread exactly
+          std::uint32_t bits = k == 0 ? lo : k == 1 ? lo + spread : lo + (spread ? g() % (spread + 1u) : 0u);
+          float z = DepthFromOrderedBits(bits);
+          if (!DepthIsActive(z) || std::isnan(z))
+          {
+            z = DepthFromOrderedBits(lo); // keep every chosen pixel active and a number
+          }
+          im.Z[i] = z;
+          im.C[4 * i + 3] = 255;
+        }
+        if (variant == 3 && !act.empty())
+        {
+          im.C[4 * act[act.size() / 2] + 3] = 17;
+        }
+        const PixelRect full{ 0, 0, w, h };
+        std::size_t bytes[3] = { 0, 0, 0 };
+        for (int l = 0; l < 3; ++l)
+        {
+          SetKernelSimd(levels[l]);
+          bytes[l] = EncodeSparse(im.C.data(), im.Z.data(), w, 0, n, full, enc[l], runs);
+        }
+        SetKernelSimd(KernelSimd::Best);
+        SL_CHECK(bytes[0] == bytes[1] && bytes[0] == bytes[2]);
+        SL_CHECK(std::memcmp(enc[0].data(), enc[1].data(), bytes[0]) == 0);
+        SL_CHECK(std::memcmp(enc[0].data(), enc[2].data(), bytes[0]) == 0);
+        SparseHeader hd;
+        std::memcpy(&hd, enc[0].data(), sizeof(hd));
+        // the real spread of the active words (some were clamped above)
+        std::uint32_t rlo = ~0u, rhi = 0;
+        for (std::size_t i : act)
+        {
+          rlo = std::min(rlo, OrderedDepthBits(im.Z[i]));
+          rhi = std::max(rhi, OrderedDepthBits(im.Z[i]));
+        }
+        const std::size_t A = act.size(), R = hd.Runs;
+        const bool opaque = variant != 3;
+        const bool wantNear = opaque && A > 4 && rhi - rlo <= 0xffffffu &&
+          6 * A + 8 * R + 4 <= 8 * n;
+        SL_CHECK(wantNear == (hd.Format == SparseHeader::SparseOpaqueNear));
+        if (hd.Format == SparseHeader::SparseOpaqueNear)
+        {
+          ++nearSeen;
+          SL_CHECK(hd.Active == A);
+          SL_CHECK(bytes[0] == sizeof(SparseHeader) + 6 * A + 8 * R + 4);
+        }
+        else if (opaque && A > 4)
+        {
+          ++wideSeen;
+        }
+        for (int l = 0; l < 3; ++l)
+        {
+          SetKernelSimd(levels[l]);
+          SoA dec = other, want = im;
+          SL_CHECK(DecodeSparse(enc[0].data(), bytes[0], dec.C.data(), dec.Z.data(), w, 0, n, SparseDecode::Copy, bg));
+          CanonicalizeBackground(want.C.data(), want.Z.data(), n, bg);
+          SL_CHECK(dec == want);
+          for (int fin = 0; fin < 2; ++fin)
+          {
+            SoA x = other, y = other;
+            SL_CHECK(DecodeSparse(enc[0].data(), bytes[0], x.C.data(), x.Z.data(), w, 0, n,
+              fin ? SparseDecode::MergeFinal : SparseDecode::Merge, bg));
+            RefMerge(y.C.data(), y.Z.data(), im.C.data(), im.Z.data(), n, fin ? bg : nullptr);
+            SL_CHECK(x == y);
+          }
+          SL_CHECK(!DecodeSparse(enc[0].data(), bytes[0] - 1, dec.C.data(), dec.Z.data(), w, 0, n, SparseDecode::Merge, bg));
+          SL_CHECK(!DecodeSparse(enc[0].data(), bytes[0] + 4, dec.C.data(), dec.Z.data(), w, 0, n, SparseDecode::Merge, bg) ||
+            bytes[0] + 4 > SparseBound(n));
+        }
+        SetKernelSimd(KernelSimd::Best);
+      }
+    }
+  }
+  std::printf("TestNearDepthCodec: %d trials, %d 6-byte (near) encodings, %d opaque ones too wide\n",
+    trial, nearSeen, wideSeen);
+  SL_CHECK(nearSeen > 20 && wideSeen > 10);
+}
+
 // The AVX2 sparse kernels (slZMerge.h KernelSimd::Best) against the
 // portable ones and the scalar reference: byte-identical encodings and
 // decoded images, on images with long runs (the vector loops), negative and
@@ -1303,6 +1433,157 @@ void TestArrivalOrder()
   (void)distinctPairings;
 }
 
+// slSparseImage.h ActiveTileCounts against a brute-force count, at every
+// SIMD level: odd sizes, tiles more than pixels, rectangles clipping tiles.
+void TestTileCounts()
+{
+  std::mt19937 g(77);
+  const KernelSimd levels[3] = { KernelSimd::Portable, KernelSimd::Avx2, KernelSimd::Best };
+  const int sizes[][2] = { { 1, 1 }, { 997, 1 }, { 1, 997 }, { 509, 503 }, { 65, 3 }, { 130, 70 } };
+  int cases = 0;
+  for (const auto& wh : sizes)
+  {
+    const int w = wh[0], h = wh[1];
+    for (int density : { 0, 1, 4, 5 })
+    {
+      SoA im = RandomImage(g, w, h, density);
+      for (int tiles : { 1, 3, 16, 64 })
+      {
+        for (int rt = 0; rt < 3; ++rt)
+        {
+          PixelRect rect{ 0, 0, w, h };
+          if (rt == 1)
+          {
+            rect = PixelRect{ static_cast<int>(g() % w), static_cast<int>(g() % h), 0, 0 };
+            rect.X1 = rect.X0 + 1 + static_cast<int>(g() % (w - rect.X0));
+            rect.Y1 = rect.Y0 + 1 + static_cast<int>(g() % (h - rect.Y0));
+          }
+          else if (rt == 2)
+          {
+            rect = PixelRect{ -5, -3, w + 9, h + 2 }; // clipped to the image
+          }
+          std::vector<std::uint32_t> want(static_cast<std::size_t>(tiles * tiles), 0);
+          for (int y = std::max(rect.Y0, 0); y < std::min(rect.Y1, h); ++y)
+          {
+            for (int x = std::max(rect.X0, 0); x < std::min(rect.X1, w); ++x)
+            {
+              if (DepthIsActive(im.Z[static_cast<std::size_t>(y) * w + x]))
+              {
+                // the tile holding x: the largest tx with tx w / tiles <= x
+                int tx = 0, ty = 0;
+                while (tx + 1 < tiles && static_cast<long long>(tx + 1) * w / tiles <= x)
+                {
+                  ++tx;
+                }
+                while (ty + 1 < tiles && static_cast<long long>(ty + 1) * h / tiles <= y)
+                {
+                  ++ty;
+                }
+                ++want[static_cast<std::size_t>(ty * tiles + tx)];
+              }
+            }
+          }
+          for (KernelSimd l : levels)
+          {
+            SetKernelSimd(l);
+            std::vector<std::uint32_t> got(static_cast<std::size_t>(tiles * tiles), 12345);
+            ActiveTileCounts(im.Z.data(), w, h, tiles, rect, got.data());
+            SL_CHECK(got == want);
+            ++cases;
+          }
+          SetKernelSimd(KernelSimd::Best);
+        }
+      }
+    }
+  }
+  std::printf("TestTileCounts: %d cases\n", cases);
+}
+
+// Dynamic pairing's choice (sparse, P >= 4): every rank draws one vertical
+// band of columns, neighbours' bands overlapping by a few columns, so the
+// union of two ranks' images is smallest for neighbours (the last band is
+// clipped by the image edge: the smallest of all). With rank 0 late, every
+// other rank is ready when it starts pairing: the first pair must be the
+// smallest union (P = 4: ranks 3 and 2, the narrower band 3 sending; P = 8:
+// 7 -> 6), and the pairs rank 0 orders from those first READYs must all be
+// neighbours. Against the serial reference bit for bit, and the busiest
+// rank's bytes against the band geometry. Arrival-order pairing (no
+// coverage information) would pair the first two to arrive.
+void TestPairingChoice()
+{
+  const std::uint8_t bg[4] = { 5, 6, 7, 255 };
+  for (int P : { 4, 8 })
+  {
+    const int w = 256, h = 40, o = 6;
+    std::vector<ImageRGBAZ> inputs(static_cast<std::size_t>(P));
+    for (int r = 0; r < P; ++r)
+    {
+      ImageRGBAZ& im = inputs[static_cast<std::size_t>(r)];
+      im.Resize(w, h);
+      const int x0 = std::max(0, r * w / P - o), x1 = std::min(w, (r + 1) * w / P + o);
+      for (int y = 0; y < h; ++y)
+      {
+        for (int x = 0; x < w; ++x)
+        {
+          const std::size_t i = static_cast<std::size_t>(y) * w + x;
+          const bool on = x >= x0 && x < x1;
+          im.Depth[i] = on ? 0.5f + 0.001f * static_cast<float>((x * 7 + y * 3 + r * 11) % 97) : 1.0f;
+          const std::uint8_t c[4] = { static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y),
+            static_cast<std::uint8_t>(r * 30), 255 };
+          std::memcpy(&im.Color[4 * i], on ? c : bg, 4);
+        }
+      }
+    }
+    ImageRGBAZ ref;
+    test::ReferenceComposite(inputs, bg, ref);
+    for (int trial = 0; trial < 3; ++trial)
+    {
+      auto comps = MakeCompositors(CompositeAlgorithm::DynamicPairing, P);
+      CompositeOptions op;
+      op.Sparse = true;
+      std::memcpy(op.Background, bg, 4);
+      std::vector<int> delay(static_cast<std::size_t>(P), 0);
+      delay[0] = 150; // every other rank is ready before rank 0 pairs
+      Frame f = RunFrame(inputs, comps, op, delay);
+      SL_CHECK(test::SameBytes(f.Result, ref));
+      SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
+      SL_CHECK(f.Pending == 0);
+      const auto& pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
+      SL_CHECK(static_cast<int>(pairs.size()) == P - 1);
+      if (pairs.size() != static_cast<std::size_t>(P - 1))
+      {
+        continue;
+      }
+      SL_CHECK(pairs[0] == std::make_pair(P - 1, P - 2));
+      // P = 8: 7 holders ready, pairing stops at FinalHolders(8) = 3: the
+      // first three pairs come from those 7 and each is of neighbours.
+      const int firstRound = P == 8 ? 3 : 1;
+      SL_CHECK(CompositeDynamicPairing::FinalHolders(P) == (P == 8 ? 3 : 2));
+      for (int k = 0; k < firstRound; ++k)
+      {
+        const auto& pr = pairs[static_cast<std::size_t>(k)];
+        SL_CHECK(pr.second != 0 && std::abs(pr.first - pr.second) == 1);
+      }
+      // Bytes: no rank sends more than the composite of half the bands
+      // would take at 6 bytes a pixel (+ headers, runs, control): the
+      // neighbours' unions are contiguous column ranges.
+      std::int64_t busiest = 0;
+      for (const CompositeStats& st : f.Stats)
+      {
+        busiest = std::max(busiest, st.BytesSent);
+      }
+      const std::int64_t halfBands = static_cast<std::int64_t>(h) * (w / 2 + 2 * o);
+      SL_CHECK(busiest <= 6 * halfBands + 4096);
+      if (trial == 0)
+      {
+        std::printf("TestPairingChoice P=%d: first pair %d->%d, busiest rank sent %lld bytes (half the bands at 6 B/px: %lld)\n",
+          P, pairs[0].first, pairs[0].second, static_cast<long long>(busiest),
+          static_cast<long long>(6 * halfBands));
+      }
+    }
+  }
+}
+
 void TestStats()
 {
   // Byte counts against the cost formulas (full mode, P = 4, 64 x 48).
@@ -1611,12 +1892,15 @@ int main(int argc, char* argv[])
   TestFusedCanonicalEncode();
   TestCanonicalizeExtent();
   SetKernelSimd(KernelSimd::Best);
+  TestNearDepthCodec();
   TestKernelLevels();
   TestSimdLevels();
   TestSizes();
   TestReuseAndSwitch();
   TestMismatch();
   TestArrivalOrder();
+  TestTileCounts();
+  TestPairingChoice();
   TestStats();
   TestHintUsed();
   TestStrongHintUsed();
