@@ -4,16 +4,28 @@
 // Root-coordinated: rank 0 is the coordinator and the final receiver.
 //  - Each rank r > 0 sends READY(r, W, H) to rank 0 when it enters
 //    Composite() (i.e. when it finished rasterizing).
-//  - Rank 0 keeps a FIFO of ready ranks; whenever two are queued it pops
-//    a (earlier) and b and orders "a: send your image to b", "b: receive from
-//    a". b merges and reports READY again; a is done with data. Once only
-//    two holders are left (or one: P <= 3 starts there) pairing stops: every
-//    rank has arrived, so rank 0 orders each remaining holder, as soon as it
-//    is ready, to send to rank 0, which merges it into its own image (the
-//    last one with the final canonicalisation). So the largest message is
-//    the composite of about half the ranks rather than of all but the root
-//    (session 7: P = 8, zoomed molecule, busiest rank 7.33 MB, 1.35x IceT,
-//    before; see Benchmarks/results/compositor.md for after).
+//  - Rank 0 keeps a queue of ready ranks (in arrival order). After each
+//    READY it also takes every other READY that has already arrived
+//    (Communicator::Probe; without it, one at a time). Whenever two or more
+//    are queued it pairs two, a and b, and orders "a: send your image to b",
+//    "b: receive from a". b merges and reports READY again; a is done with
+//    data. Which two: in sparse mode at P >= 4 each rank's first READY
+//    carries a coverage mask of its image (ReadyTiles^2 cells, a bit where
+//    at least half the cell's pixels are active; a merged holder gets the
+//    OR), and rank 0 pairs the two queued holders whose masks' union has the
+//    fewest cells (ties: arrival order), the one with fewer cells sending:
+//    images that overlap on screen merge first, so later messages carry
+//    smaller unions (session 9: pairing in arrival order merged distant
+//    slabs; P = 8 zoomed, busiest rank 1.31x IceT's bytes). With only two
+//    queued there is no choice: ranks are still paired as they finish.
+//  - Once FinalHolders(P) holders are left (max(2, floor(log2 P)); P <= 3
+//    starts there) pairing stops: every rank has arrived, so rank 0 orders
+//    each remaining holder, as soon as it is ready, to send to rank 0, which
+//    merges it into its own image (the last one with the final
+//    canonicalisation). So the largest message is the composite of about
+//    P / FinalHolders ranks rather than of all but the root (session 7: P =
+//    8, zoomed molecule, busiest rank 7.33 MB, 1.35x IceT, with one final
+//    holder; see Benchmarks/results/compositor.md for now).
 //  - The size check rides on READY: rank 0 pairs only ranks whose size
 //    matches its own. On any mismatch it stops pairing, lets the pairs in
 //    flight finish, and once every rank has reported tells every rank
@@ -21,9 +33,10 @@
 //    and once all ranks have arrived. So every rank returns the same verdict
 //    and no rank waits for a message that never comes.
 // Output bytes do not depend on the pairing (slZMerge.h: the merge is min
-// over a total order). Messages: per non-root rank 1 data send, 1 + (number
-// of merges it did) READY, 1 ORDER per action, 1 DONE. Sends are whole
-// images (raw or sparse).
+// over a total order; the masks choose pairs, never pixels). Messages: per
+// non-root rank 1 data send, 1 + (number of merges it did) READY (the first
+// one 16 + 512 bytes with a mask, the others 16), 1 ORDER per action, 1 DONE.
+// Sends are whole images (raw or sparse).
 //
 // Not here: a decentralised tournament. Rank 0 must have entered Composite()
 // before any pairing happens (its own arrival is not waited for otherwise:
