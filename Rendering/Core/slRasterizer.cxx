@@ -2048,6 +2048,21 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             const std::size_t ta = reverse ? (tb >= ti + 16u * dist ? tb - 16u * dist : ti)
                                            : std::min(tb + 16u * dist, tEnd - 16u);
             const std::uint32_t* ia = mesh.Triangles + 3 * ta;
+            {
+              // the 192 index bytes of the batch 12 on (in drawing order),
+              // so the loads of the vertex prefetch below find them in cache
+              // (they missed there, the reverse walk's index stream going
+              // down: isosurface, 1 thread, paired A/B -0.97 -1.22 -1.40 ms
+              // of ~44; distance 6: -0.8, 20: -1.0, 32: -0.5; molecules +0.1)
+              constexpr std::size_t di = 12;
+              const std::size_t tp = reverse ? (tb >= ti + 16u * di ? tb - 16u * di : ti)
+                                             : std::min(tb + 16u * di, tEnd - 16u);
+              const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * tp);
+              __builtin_prefetch(ip);
+              __builtin_prefetch(ip + 64);
+              __builtin_prefetch(ip + 128);
+              __builtin_prefetch(ip + 191);
+            }
             for (int q = 0; q < 6; ++q)
             {
               const std::size_t v = vb + std::min(ia[q < 3 ? q : 3 * 14 + q - 3], np - 1);
