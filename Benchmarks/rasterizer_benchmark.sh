@@ -185,9 +185,10 @@ L.append("Our frames: 5x llvmpipe's count per process (--our-frames, ~2 s of the
          "this VM has slow periods, seconds long, in which our frame's CPU time grows 30-100 % (session 10, "
          "raster11: calibration loops run between our frames, a dependent integer chain, 8 independent chains and "
          "random reads in a 1 MiB table, were 17 %, 20-35 % and 20-50 % slower at the same moments; a memory hog "
-         "on the other core did not reproduce it; frames between those periods were 43-46 ms in every process). "
-         "Its large per-vertex arrays are 2 MiB aligned, huge-page-advised mappings (slLargeBuffer.h: ~2 % less "
-         "CPU, paired frames in one process); a frame allocates nothing (page faults per frame above).")
+         "on the other core did not reproduce it; in that study the isosurface frames outside those periods took "
+         "43-46 ms of CPU in every process, with or without ASLR). "
+         "The rasterizer's large per-vertex arrays are 2 MiB aligned, huge-page-advised mappings (slLargeBuffer.h: "
+         "~2 % less CPU, paired frames in one process); a frame allocates nothing (page faults per frame above).")
 L.append("")
 L.append("Targets: ours <= 1/10 of llvmpipe's frame time; >= 10 M small triangles/s per core.")
 for r in rows:
