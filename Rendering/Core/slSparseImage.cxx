@@ -453,6 +453,10 @@ struct OpaqueBuilder : RunTracker
   /// EncodeSparseCanonicalize: the background inactive pixels scanned become
   /// (the image arrays are then the caller's writable ones).
   const std::uint8_t* CanonBg = nullptr;
+  /// The AVX-512 scan also tracks the smallest / largest ordered depth it
+  /// wrote (for SparseOpaqueNear; other paths find them in a pass after).
+  bool RangeTracked = false;
+  std::uint32_t DLo = ~std::uint32_t(0), DHi = 0;
 
   void Active(const std::uint8_t* c, const float* z, std::size_t len)
   {
@@ -528,6 +532,7 @@ struct OpaqueBuilder : RunTracker
       _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -128, -128, -128, -128));
     const __m512i pack = _mm512_setr_epi32(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 15, 15, 15, 15);
     __m512i alpha = _mm512_set1_epi32(-1);
+    __m512i vlo = _mm512_set1_epi32(-1), vhi = _mm512_setzero_si512();
     unsigned char* d = this->D;
     std::uint8_t* o = this->RGB;
     std::size_t na = this->NumberOfActive;
@@ -581,6 +586,8 @@ struct OpaqueBuilder : RunTracker
         const std::size_t m = static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mk)));
         const __m512i u = _mm512_maskz_loadu_epi32(mk, z + base + k);
         const __m512i ord = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), hi));
+        vlo = _mm512_mask_min_epu32(vlo, mk, vlo, ord);
+        vhi = _mm512_mask_max_epu32(vhi, mk, vhi, ord);
         const __mmask16 out = static_cast<__mmask16>(m == 16 ? 0xffffu : (1u << m) - 1u);
         _mm512_mask_storeu_epi32(d + 4 * na, out, _mm512_maskz_compress_epi32(mk, ord));
         const __m512i px = _mm512_maskz_loadu_epi32(mk, c + 4 * (base + k));
@@ -593,6 +600,9 @@ struct OpaqueBuilder : RunTracker
     }
     this->NumberOfActive = na;
     this->AlphaAnd &= static_cast<std::uint32_t>(_mm512_reduce_and_epi32(alpha));
+    this->RangeTracked = true;
+    this->DLo = std::min(this->DLo, static_cast<std::uint32_t>(_mm512_reduce_min_epu32(vlo)));
+    this->DHi = std::max(this->DHi, static_cast<std::uint32_t>(_mm512_reduce_max_epu32(vhi)));
     if (rowMax)
     {
       this->BX0 = std::min(this->BX0, x + rowMin);
@@ -990,7 +1000,15 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
     std::uint32_t lo = 0, hi = ~std::uint32_t(0);
     if (opaqueOk && A > 4 && 6 * A + 8 * pairs + 4 <= 8 * n)
     {
-      DepthRange(bytesOut, A, &lo, &hi);
+      if (ob.RangeTracked)
+      {
+        lo = ob.DLo;
+        hi = ob.DHi;
+      }
+      else
+      {
+        DepthRange(bytesOut, A, &lo, &hi);
+      }
     }
     if (opaqueOk && A > 4 && hi - lo <= 0xffffffu && 6 * A + 8 * pairs + 4 <= 8 * n)
     {
