@@ -6,7 +6,8 @@
 //
 //   rasterizer_benchmark --scene molecules|isosurface|wavelet --threads N [--frames F] [--size S] [--split 0|1|2]
 //     [--our-frames G] [--dump-scene FILE]
-// F llvmpipe frames and G (default 5 F) of our Gouraud frames, medians; the
+// F llvmpipe frames and G (default 5 F) of our Gouraud frames, interleaved
+// (each llvmpipe frame followed by G / F of ours), medians; the
 // JSON also lists every one of our frames' CPU ms and the median minor page
 // faults per frame (0 in the steady state: nothing is allocated per frame).
 // --dump-scene: also writes the scene vtkSortLastRasterizer::BuildScene reads
@@ -332,24 +333,11 @@ int main(int argc, char* argv[])
   ren->GetActiveCamera()->Zoom(scene == "isosurface" ? 1.1 : (scene == "wavelet" ? 1.0 : 1.2));
   ren->ResetCameraClippingRange();
 
-  // VTK + OpenGL: first frame (uploads) apart, then the steady state.
+  // First frames apart (uploads, allocations), for both.
   auto t0 = Clock::now();
   win->Render();
   win->WaitForCompletion();
   const double glFirst = Ms(t0, Clock::now());
-  std::vector<double> gl, glCpu;
-  for (int f = 0; f < frames; ++f)
-  {
-    const double c0 = ProcessCpuMs();
-    t0 = Clock::now();
-    win->Render();
-    win->WaitForCompletion();
-    gl.push_back(Ms(t0, Clock::now()));
-    glCpu.push_back(ProcessCpuMs() - c0);
-  }
-  // read back once so the comparison below is of finished pixels
-  std::vector<float> glz(static_cast<std::size_t>(size) * size);
-  win->GetZbufferData(0, 0, size - 1, size - 1, glz.data());
 
   vtkNew<vtkSortLastRasterizer> r;
   r->SetNumberOfThreads(threads);
@@ -358,6 +346,47 @@ int main(int argc, char* argv[])
   t0 = Clock::now();
   r->Render(ren, size, size, im);
   const double oursFirst = Ms(t0, Clock::now());
+
+  // Steady state, interleaved: each llvmpipe frame is followed by its share
+  // of our Gouraud frames, so both sides sample the same stretch of time and
+  // a slow period of the VM (seconds long, see rasterizer.md) lands on both
+  // rather than on one side's whole series.
+  struct Frame
+  {
+    double Total, Convert, Transform, Shade, Setup, Raster;
+  };
+  std::vector<Frame> ours;
+  std::vector<double> totals, oursCpu, oursFaults;
+  std::vector<double> gl, glCpu;
+  const int perGl = (ourFrames + frames - 1) / std::max(1, frames);
+  for (int f = 0; f < frames || static_cast<int>(ours.size()) < ourFrames; ++f)
+  {
+    if (f < frames)
+    {
+      const double c0 = ProcessCpuMs();
+      t0 = Clock::now();
+      win->Render();
+      win->WaitForCompletion();
+      gl.push_back(Ms(t0, Clock::now()));
+      glCpu.push_back(ProcessCpuMs() - c0);
+    }
+    for (int k = 0; k < perGl && static_cast<int>(ours.size()) < ourFrames; ++k)
+    {
+      const double c0 = ProcessCpuMs(), pf0 = MinorFaults();
+      t0 = Clock::now();
+      r->Render(ren, size, size, im);
+      const double ms = Ms(t0, Clock::now());
+      oursCpu.push_back(ProcessCpuMs() - c0);
+      oursFaults.push_back(MinorFaults() - pf0);
+      ours.push_back({ ms, r->GetConvertTime(), r->GetTransformTime(), r->GetShadeTime(),
+        r->GetSetupTime(), r->GetRasterTime() });
+      totals.push_back(ms);
+    }
+  }
+  // read back once so the comparison below is of finished pixels
+  std::vector<float> glz(static_cast<std::size_t>(size) * size);
+  win->GetZbufferData(0, 0, size - 1, size - 1, glz.data());
+
   if (!dump.empty())
   {
     sortlast::RasterScene sc;
@@ -366,24 +395,6 @@ int main(int argc, char* argv[])
       std::fprintf(stderr, "cannot write the scene to %s\n", dump.c_str());
       return 1;
     }
-  }
-  struct Frame
-  {
-    double Total, Convert, Transform, Shade, Setup, Raster;
-  };
-  std::vector<Frame> ours;
-  std::vector<double> totals, oursCpu, oursFaults;
-  for (int f = 0; f < ourFrames; ++f)
-  {
-    const double c0 = ProcessCpuMs(), pf0 = MinorFaults();
-    t0 = Clock::now();
-    r->Render(ren, size, size, im);
-    const double ms = Ms(t0, Clock::now());
-    oursCpu.push_back(ProcessCpuMs() - c0);
-    oursFaults.push_back(MinorFaults() - pf0);
-    ours.push_back({ ms, r->GetConvertTime(), r->GetTransformTime(), r->GetShadeTime(),
-      r->GetSetupTime(), r->GetRasterTime() });
-    totals.push_back(ms);
   }
   const double oursMed = Median(totals);
   Frame med{};

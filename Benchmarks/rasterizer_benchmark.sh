@@ -181,7 +181,8 @@ L.append("Stage columns are the Gouraud frame's (ms). The core fuses setup and r
          "calling thread (vertex work, setup) plus one rasterizer thread; LP_NUM_THREADS=0 "
          "rows run llvmpipe on the calling thread alone, one thread against our one.")
 L.append("")
-L.append("Our frames: 5x llvmpipe's count per process (--our-frames, ~2 s of them), medians. Their spread: "
+L.append("Our frames: 5x llvmpipe's count per process (--our-frames), interleaved with llvmpipe's (each llvmpipe "
+         "frame followed by 5 of ours, so both sides sample the same seconds), medians. Their spread: "
          "this VM has slow periods, seconds long, in which our frame's CPU time grows 30-100 % (session 10, "
          "raster11: calibration loops run between our frames, a dependent integer chain, 8 independent chains and "
          "random reads in a 1 MiB table, were 17 %, 20-35 % and 20-50 % slower at the same moments; a memory hog "
