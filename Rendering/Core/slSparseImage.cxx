@@ -1010,11 +1010,10 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
         DepthRange(bytesOut, A, &lo, &hi);
       }
     }
-    if (opaqueOk && A > 4 && hi - lo <= 0xffffffu && 6 * A + 8 * pairs + 4 <= 8 * n)
-    {
-      // SparseOpaqueNear: 3-byte depth offsets from lo, 6 bytes per pixel.
+    // The header of either opaque form (they differ in Format only).
+    const auto opaqueHeader = [&](std::uint32_t format) {
       SparseHeader h;
-      h.Format = SparseHeader::SparseOpaqueNear;
+      h.Format = format;
       h.Pixels = static_cast<std::uint32_t>(n);
       h.Runs = static_cast<std::uint32_t>(pairs);
       h.Active = static_cast<std::uint32_t>(A);
@@ -1022,6 +1021,12 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
       h.Y0 = static_cast<int>(ob.BY0);
       h.X1 = static_cast<int>(ob.BX1);
       h.Y1 = static_cast<int>(ob.BY1);
+      return h;
+    };
+    if (opaqueOk && A > 4 && hi - lo <= 0xffffffu && 6 * A + 8 * pairs + 4 <= 8 * n)
+    {
+      // SparseOpaqueNear: 3-byte depth offsets from lo, 6 bytes per pixel.
+      const SparseHeader h = opaqueHeader(SparseHeader::SparseOpaqueNear);
       WriteHeader(out.data(), h);
       CompactDepth24(bytesOut, A, lo);
       std::memmove(bytesOut + 3 * A, rgb, 3 * A);
@@ -1035,15 +1040,7 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
     }
     if (opaqueOk && 7 * A + 8 * pairs <= 8 * n)
     {
-      SparseHeader h;
-      h.Format = SparseHeader::SparseOpaque;
-      h.Pixels = static_cast<std::uint32_t>(n);
-      h.Runs = static_cast<std::uint32_t>(pairs);
-      h.Active = static_cast<std::uint32_t>(A);
-      h.X0 = static_cast<int>(ob.BX0);
-      h.Y0 = static_cast<int>(ob.BY0);
-      h.X1 = static_cast<int>(ob.BX1);
-      h.Y1 = static_cast<int>(ob.BY1);
+      const SparseHeader h = opaqueHeader(SparseHeader::SparseOpaque);
       WriteHeader(out.data(), h);
       if (4 * A != 4 * n)
       {
