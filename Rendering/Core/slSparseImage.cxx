@@ -440,6 +440,25 @@ SL_TARGET_AVX2 std::uint64_t ActiveMask64Avx2(const float* z)
 }
 #endif
 
+// ActiveMask of n <= 64 depths with the kernels of SIMD width `width`
+// (KernelSimdWidth(), read once by the caller's loop).
+inline std::uint64_t ActiveMaskAt(int width, const float* z, std::size_t n)
+{
+#if SL_SPARSE_AVX2
+  if (width == 2)
+  {
+    return n == 64 ? ActiveMask64Avx512(z) : ActiveMaskTailAvx512(z, n);
+  }
+  if (width == 1 && n == 64)
+  {
+    return ActiveMask64Avx2(z);
+  }
+#else
+  (void)width;
+#endif
+  return ActiveMask(z, n);
+}
+
 // The opaque fast path's builder: active pixels go out as ordered depth bits
 // (into D) and RGB triples (into RGB, 2 bytes of slack at the end), found with
 // 64-pixel activity bit masks; AlphaAnd tells whether every alpha was 255.
@@ -629,20 +648,11 @@ struct OpaqueBuilder : RunTracker
     std::size_t rowMin = ~std::size_t(0), rowMax = 0;
     constexpr std::size_t npos = ~std::size_t(0);
     std::size_t open = npos;
-#if SL_SPARSE_AVX2
     const int width = KernelSimdWidth();
-#endif
     for (std::size_t base = 0; base < n; base += 64)
     {
       const std::size_t cnt = std::min<std::size_t>(64, n - base);
-#if SL_SPARSE_AVX2
-      const std::uint64_t mask = width == 2
-        ? (cnt == 64 ? ActiveMask64Avx512(z + base) : ActiveMaskTailAvx512(z + base, cnt))
-        : cnt == 64 && width == 1 ? ActiveMask64Avx2(z + base)
-                                  : ActiveMask(z + base, cnt);
-#else
-      const std::uint64_t mask = ActiveMask(z + base, cnt);
-#endif
+      const std::uint64_t mask = ActiveMaskAt(width, z + base, cnt);
       // Active runs are emitted whole (one Active() call per run, not per
       // 64-pixel block): `open` is where the current active run began.
       const std::uint64_t valid = cnt == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << cnt) - 1;
@@ -997,8 +1007,12 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
     const std::size_t pairs = scratchRuns.size() / 2;
     const std::size_t A = ob.NumberOfActive;
     const bool opaqueOk = A > 0 && (ob.AlphaAnd >> 24) == 0xffu;
+    // SparseOpaqueNear would be smaller than the full span (and than
+    // SparseOpaque: its 4 extra bytes pay off above 4 pixels) if the depth
+    // range fits in 24 bits.
+    const bool nearSmaller = opaqueOk && A > 4 && 6 * A + 8 * pairs + 4 <= 8 * n;
     std::uint32_t lo = 0, hi = ~std::uint32_t(0);
-    if (opaqueOk && A > 4 && 6 * A + 8 * pairs + 4 <= 8 * n)
+    if (nearSmaller)
     {
       if (ob.RangeTracked)
       {
@@ -1023,7 +1037,7 @@ std::size_t EncodeSparseImpl(const std::uint8_t* color, const float* depth, int 
       h.Y1 = static_cast<int>(ob.BY1);
       return h;
     };
-    if (opaqueOk && A > 4 && hi - lo <= 0xffffffu && 6 * A + 8 * pairs + 4 <= 8 * n)
+    if (nearSmaller && hi - lo <= 0xffffffu)
     {
       // SparseOpaqueNear: 3-byte depth offsets from lo, 6 bytes per pixel.
       const SparseHeader h = opaqueHeader(SparseHeader::SparseOpaqueNear);
@@ -1390,6 +1404,21 @@ inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* 
   }
 }
 
+// Copy (WriteOpaque) or z-merge (MergeOpaque) of l opaque incoming pixels.
+template <bool Near>
+inline void PlaceOpaque(bool copy, std::uint8_t* color, float* depth, const unsigned char* d,
+  const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  if (copy)
+  {
+    WriteOpaque<Near>(color, depth, d, c, l, base);
+  }
+  else
+  {
+    MergeOpaque<Near>(color, depth, d, c, l, base);
+  }
+}
+
 // Calls f(real offset, length) for the real pieces of virtual pixels [v, v + len).
 template <typename F>
 inline void ForSegments(const std::int32_t* rowMap, std::size_t w, std::size_t v, std::size_t len, F&& f)
@@ -1561,23 +1590,6 @@ void CanonicalizeRange(std::uint8_t* color, float* depth, int width, std::size_t
 
 namespace
 {
-// Bits [i, i + 64) of a row's activity: depths z[0, n) (n <= 64).
-inline std::uint64_t RowMask(const float* z, std::size_t n)
-{
-#if SL_SPARSE_AVX2
-  const int width = KernelSimdWidth();
-  if (width == 2)
-  {
-    return n == 64 ? ActiveMask64Avx512(z) : ActiveMaskTailAvx512(z, n);
-  }
-  if (width == 1 && n == 64)
-  {
-    return ActiveMask64Avx2(z);
-  }
-#endif
-  return ActiveMask(z, n);
-}
-
 // Set bits among bits [a, b) of words.
 inline std::size_t CountBits(const std::uint64_t* words, std::size_t a, std::size_t b)
 {
@@ -1626,6 +1638,7 @@ void ActiveTileCounts(const float* depth, int w, int h, int tiles, const PixelRe
     colA[static_cast<std::size_t>(tx)] = ca < cb ? static_cast<std::size_t>(ca - x0) : 0;
     colB[static_cast<std::size_t>(tx)] = ca < cb ? static_cast<std::size_t>(cb - x0) : 0;
   }
+  const int width = KernelSimdWidth();
   for (int ty = 0; ty < tiles; ++ty)
   {
     const int ra = std::max(edge(ty, h), y0), rb = std::min(edge(ty + 1, h), y1);
@@ -1635,7 +1648,7 @@ void ActiveTileCounts(const float* depth, int w, int h, int tiles, const PixelRe
       const float* row = depth + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + x0;
       for (std::size_t i = 0; i < span; i += 64)
       {
-        bits[i / 64] = RowMask(row + i, std::min<std::size_t>(64, span - i));
+        bits[i / 64] = ActiveMaskAt(width, row + i, std::min<std::size_t>(64, span - i));
       }
       for (int tx = 0; tx < tiles; ++tx)
       {
@@ -1738,32 +1751,18 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
         });
       }
       pos += ia[0];
-      if (near)
+      if (opaque)
       {
+        const bool copy = mode == SparseDecode::Copy;
         std::size_t k = used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
-          if (mode == SparseDecode::Copy)
+          if (near)
           {
-            WriteOpaque<true>(color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
+            PlaceOpaque<true>(copy, color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
           }
           else
           {
-            MergeOpaque<true>(color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
-          }
-          k += l;
-        });
-      }
-      else if (opaque)
-      {
-        std::size_t k = used;
-        ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
-          if (mode == SparseDecode::Copy)
-          {
-            WriteOpaque<false>(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
-          }
-          else
-          {
-            MergeOpaque<false>(color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
+            PlaceOpaque<false>(copy, color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
           }
           k += l;
         });
