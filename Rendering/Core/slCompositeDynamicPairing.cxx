@@ -135,15 +135,6 @@ bool CompositeDynamicPairing::RunRoot()
   std::vector<std::uint64_t> cover(static_cast<std::size_t>(size) * MaskWords, 0);
   std::vector<char> known(static_cast<std::size_t>(size), 0);
   auto mask = [&](int r) { return cover.data() + static_cast<std::size_t>(r) * MaskWords; };
-  auto total = [&](int r) {
-    int s = 0;
-    const std::uint64_t* e = mask(r);
-    for (std::size_t k = 0; k < MaskWords; ++k)
-    {
-      s += __builtin_popcountll(e[k]);
-    }
-    return s;
-  };
   auto unionTotal = [&](int a, int b) {
     int s = 0;
     const std::uint64_t* ea = mask(a);
@@ -154,6 +145,7 @@ bool CompositeDynamicPairing::RunRoot()
     }
     return s;
   };
+  auto total = [&](int r) { return unionTotal(r, r); };
 
   auto order = [&](int r, std::int32_t kind, std::int32_t peer, std::int32_t verdict) {
     const std::int32_t m[4] = { kind, peer, verdict, 0 };
