@@ -2037,6 +2037,12 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
           int box[4] = { td.BoxX0, td.BoxY0, td.BoxX1, td.BoxY1 };
           if (np > 0)
           {
+            // the first triangle of the batch `dist` on in drawing order,
+            // clamped to this segment's first / last batch
+            const auto ahead = [&](std::size_t dist) {
+              return reverse ? (tb >= ti + 16u * dist ? tb - 16u * dist : ti)
+                             : std::min(tb + 16u * dist, tEnd - 16u);
+            };
             // the vertex data of the batch 6 on (in drawing order) fetched
             // ahead, for the vertices of its triangles 0 and 14: they lie in
             // the 2-3 places (isosurface: this slice and the previous one)
@@ -2044,20 +2050,14 @@ void Rasterizer::Internals::SetupRange(int t, std::size_t gbegin, std::size_t ge
             // prefetch misses many of these lines (the first gather of a
             // batch was its slowest instruction). (Triangle 0 alone: ~1 ms
             // less gained; 0, 7 and 14: ~1 ms less)
-            constexpr std::size_t dist = 6;
-            const std::size_t ta = reverse ? (tb >= ti + 16u * dist ? tb - 16u * dist : ti)
-                                           : std::min(tb + 16u * dist, tEnd - 16u);
-            const std::uint32_t* ia = mesh.Triangles + 3 * ta;
+            const std::uint32_t* ia = mesh.Triangles + 3 * ahead(6);
             {
               // the 192 index bytes of the batch 12 on (in drawing order),
               // so the loads of the vertex prefetch below find them in cache
               // (they missed there, the reverse walk's index stream going
               // down: isosurface, 1 thread, paired A/B -0.97 -1.22 -1.40 ms
               // of ~44; distance 6: -0.8, 20: -1.0, 32: -0.5; molecules +0.1)
-              constexpr std::size_t di = 12;
-              const std::size_t tp = reverse ? (tb >= ti + 16u * di ? tb - 16u * di : ti)
-                                             : std::min(tb + 16u * di, tEnd - 16u);
-              const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * tp);
+              const char* ip = reinterpret_cast<const char*>(mesh.Triangles + 3 * ahead(12));
               __builtin_prefetch(ip);
               __builtin_prefetch(ip + 64);
               __builtin_prefetch(ip + 128);
