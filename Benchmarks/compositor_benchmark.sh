@@ -194,6 +194,18 @@ md.append("- Time within 1.5x of the limit (P <= %d, not oversubscribed): %d of 
           " per-frame ratios), %d of %d by best / best." % (
     cores, sum(1 for t in tl if t["ratio"] <= 1.5), len(tl),
     sum(1 for t in tl if t["best_ratio"] <= 1.5), len(tl)))
+# The same count split by what the compositor is given: IceT gets each rank's
+# active rectangle (its bounds), as our full and hinted modes do; the no-hint
+# modes must find the active pixels themselves, a read the limit leaves out.
+hinted = [t for t in tl if t["mode"] in ("full", "sparse+hint", "sparse+canon")]
+unhinted = [t for t in tl if t["mode"] in ("sparse", "sparse+bounded")]
+md.append("  By input: with a bounds hint or whole spans (full, sparse+hint, sparse+canon; IceT gets"
+          " the same rectangles) %d of %d within 1.5x (worst %s); without a hint (sparse,"
+          " sparse+bounded) %d of %d, %d of %d with the depth scan added (below)." % (
+              sum(1 for t in hinted if t["ratio"] <= 1.5), len(hinted),
+              fmt(max([t["ratio"] for t in hinted] or [float("nan")])),
+              sum(1 for t in unhinted if t["ratio"] <= 1.5), len(unhinted),
+              sum(1 for t in unhinted if t["ratio_with_scan"] <= 1.5), len(unhinted)))
 md.append("\n  | scene | size | method | " + " | ".join("%s (median / best)" % m for m in MODES) + " |")
 md.append("  |---|---|---|" + "---|" * len(MODES))
 for (scene, size) in sorted({(t["scene"], t["size"]) for t in tl}, key=lambda k: (k[0] != "molecular", k[1])):
