@@ -29,6 +29,17 @@ std::int64_t CellArea(int tx, int ty, int w, int h)
   auto edge = [](int k, int extent) { return static_cast<std::int64_t>(k) * extent / Tiles; };
   return (edge(tx + 1, w) - edge(tx, w)) * (edge(ty + 1, h) - edge(ty, h));
 }
+
+// Cells in the union of two coverage masks.
+int UnionCells(const std::uint64_t* a, const std::uint64_t* b)
+{
+  int s = 0;
+  for (std::size_t k = 0; k < MaskWords; ++k)
+  {
+    s += __builtin_popcountll(a[k] | b[k]);
+  }
+  return s;
+}
 } // namespace
 
 int CompositeDynamicPairing::FinalHolders(int size)
@@ -39,6 +50,88 @@ int CompositeDynamicPairing::FinalHolders(int size)
     ++k;
   }
   return std::max(2, k); // floor(log2 P), at least 2
+}
+
+std::pair<int, int> CompositeDynamicPairing::PlanPair(
+  int finalHolders, const std::vector<const std::uint64_t*>& masks, std::size_t ready)
+{
+  const std::size_t h = masks.size();
+  const std::size_t groups = static_cast<std::size_t>(std::max(finalHolders, 1));
+  if (h <= groups || ready < 2)
+  {
+    return { -1, -1 };
+  }
+  // The plan: join the two groups whose union has the fewest cells (ties:
+  // the earliest pair) until `groups` are left. u holds the groups' pairwise
+  // union cells, updated for the joined group only: O(h^2) unions in all.
+  std::vector<int> group(h);
+  std::vector<std::uint64_t> gm(h * MaskWords);
+  for (std::size_t i = 0; i < h; ++i)
+  {
+    group[i] = static_cast<int>(i);
+    std::memcpy(&gm[i * MaskWords], masks[i], 8 * MaskWords);
+  }
+  std::vector<int> u(h * h, 0);
+  for (std::size_t i = 0; i < h; ++i)
+  {
+    for (std::size_t j = i + 1; j < h; ++j)
+    {
+      u[i * h + j] = UnionCells(&gm[i * MaskWords], &gm[j * MaskWords]);
+    }
+  }
+  std::vector<char> alive(h, 1);
+  for (std::size_t left = h; left > groups; --left)
+  {
+    std::size_t bi = 0, bj = 0;
+    int best = -1;
+    for (std::size_t i = 0; i < h; ++i)
+    {
+      for (std::size_t j = i + 1; alive[i] && j < h; ++j)
+      {
+        if (alive[j] && (best < 0 || u[i * h + j] < best))
+        {
+          best = u[i * h + j];
+          bi = i;
+          bj = j;
+        }
+      }
+    }
+    alive[bj] = 0;
+    for (std::size_t k = 0; k < MaskWords; ++k)
+    {
+      gm[bi * MaskWords + k] |= gm[bj * MaskWords + k];
+    }
+    for (std::size_t k = 0; k < h; ++k)
+    {
+      if (group[k] == static_cast<int>(bj))
+      {
+        group[k] = static_cast<int>(bi);
+      }
+      if (alive[k] && k != bi)
+      {
+        u[std::min(k, bi) * h + std::max(k, bi)] = UnionCells(&gm[bi * MaskWords], &gm[k * MaskWords]);
+      }
+    }
+  }
+  // Of the ready holders, the pair of one group whose union is smallest.
+  std::pair<int, int> pick{ -1, -1 };
+  int best = -1;
+  for (std::size_t i = 0; i < ready && i < h; ++i)
+  {
+    for (std::size_t j = i + 1; j < ready && j < h; ++j)
+    {
+      if (group[i] == group[j])
+      {
+        const int c = UnionCells(masks[i], masks[j]);
+        if (best < 0 || c < best)
+        {
+          best = c;
+          pick = { static_cast<int>(i), static_cast<int>(j) };
+        }
+      }
+    }
+  }
+  return pick;
 }
 
 bool CompositeDynamicPairing::Run()
@@ -134,18 +227,9 @@ bool CompositeDynamicPairing::RunRoot()
   // pairs, never the result.
   std::vector<std::uint64_t> cover(static_cast<std::size_t>(size) * MaskWords, 0);
   std::vector<char> known(static_cast<std::size_t>(size), 0);
+  std::vector<char> holding(static_cast<std::size_t>(size), 0); // arrived, data not sent yet
   auto mask = [&](int r) { return cover.data() + static_cast<std::size_t>(r) * MaskWords; };
-  auto unionTotal = [&](int a, int b) {
-    int s = 0;
-    const std::uint64_t* ea = mask(a);
-    const std::uint64_t* eb = mask(b);
-    for (std::size_t k = 0; k < MaskWords; ++k)
-    {
-      s += __builtin_popcountll(ea[k] | eb[k]);
-    }
-    return s;
-  };
-  auto total = [&](int r) { return unionTotal(r, r); };
+  auto total = [&](int r) { return UnionCells(mask(r), mask(r)); };
 
   auto order = [&](int r, std::int32_t kind, std::int32_t peer, std::int32_t verdict) {
     const std::int32_t m[4] = { kind, peer, verdict, 0 };
@@ -182,10 +266,14 @@ bool CompositeDynamicPairing::RunRoot()
       {
         sizesOk = false;
       }
-      else if (got == sizeof(m))
+      else
       {
-        std::memcpy(mask(r), m + 4, 8 * MaskWords);
-        known[static_cast<std::size_t>(r)] = 1;
+        holding[static_cast<std::size_t>(r)] = 1;
+        if (got == sizeof(m))
+        {
+          std::memcpy(mask(r), m + 4, 8 * MaskWords);
+          known[static_cast<std::size_t>(r)] = 1;
+        }
       }
     }
     else
@@ -235,6 +323,7 @@ bool CompositeDynamicPairing::RunRoot()
           // canonicalises chunk by chunk while it encodes the next one.
           this->CanonicalizeOwn();
         }
+        holding[static_cast<std::size_t>(next)] = 0;
         this->Pairs.emplace_back(next, 0);
         order(next, OrderSend, 0, 0);
         --holders;
@@ -269,34 +358,38 @@ bool CompositeDynamicPairing::RunRoot()
     }
     while (sizesOk && queue.size() >= 2 && holders > finalHolders)
     {
-      // Of the holders ready now, the pair whose union is smallest: the
-      // fewest cells in the union of their coverage masks (ties: arrival
-      // order); without masks, the first two. Of the pair, the holder with
-      // fewer covered cells sends (ties: the earlier one).
+      // With every queued holder's coverage known: PlanPair over the known
+      // holders (the queued ones first, in arrival order, then those still
+      // merging), which may say wait. Without masks, the first two.
       std::size_t bi = 0, bj = 1;
       bool allKnown = true;
       for (int r : queue)
       {
         allKnown = allKnown && known[static_cast<std::size_t>(r)];
       }
-      if (allKnown && queue.size() > 2)
+      if (allKnown)
       {
-        int best = 0;
-        bool have = false;
-        for (std::size_t i = 0; i < queue.size(); ++i)
+        std::vector<int> who(queue.begin(), queue.end());
+        for (int r = 1; r < size; ++r)
         {
-          for (std::size_t j = i + 1; j < queue.size(); ++j)
+          if (holding[static_cast<std::size_t>(r)] && known[static_cast<std::size_t>(r)] &&
+            std::find(queue.begin(), queue.end(), r) == queue.end())
           {
-            const int u = unionTotal(queue[i], queue[j]);
-            if (!have || u < best)
-            {
-              best = u;
-              bi = i;
-              bj = j;
-              have = true;
-            }
+            who.push_back(r);
           }
         }
+        std::vector<const std::uint64_t*> masks;
+        for (int r : who)
+        {
+          masks.push_back(mask(r));
+        }
+        const std::pair<int, int> pr = PlanPair(finalHolders, masks, queue.size());
+        if (pr.first < 0)
+        {
+          break; // wait for more READYs
+        }
+        bi = static_cast<std::size_t>(std::min(pr.first, pr.second));
+        bj = static_cast<std::size_t>(std::max(pr.first, pr.second));
       }
       int a = queue[bi], b = queue[bj];
       if (allKnown && total(b) < total(a))
@@ -318,6 +411,7 @@ bool CompositeDynamicPairing::RunRoot()
       {
         known[static_cast<std::size_t>(b)] = 0;
       }
+      holding[static_cast<std::size_t>(a)] = 0;
       this->Pairs.emplace_back(a, b);
       order(a, OrderSend, b, 0);
       order(b, OrderReceive, a, 0);

@@ -6,18 +6,26 @@
 //    Composite() (i.e. when it finished rasterizing).
 //  - Rank 0 keeps a queue of ready ranks (in arrival order). After each
 //    READY it also takes every other READY that has already arrived
-//    (Communicator::Probe; without it, one at a time). Whenever two or more
-//    are queued it pairs two, a and b, and orders "a: send your image to b",
+//    (Communicator::Probe; without it, one at a time). With two or more
+//    queued it may pair two, a and b, ordering "a: send your image to b",
 //    "b: receive from a". b merges and reports READY again; a is done with
 //    data. Which two: in sparse mode at P >= 4 each rank's first READY
 //    carries a coverage mask of its image (ReadyTiles^2 cells, a bit where
 //    at least half the cell's pixels are active; a merged holder gets the
-//    OR), and rank 0 pairs the two queued holders whose masks' union has the
-//    fewest cells (ties: arrival order), the one with fewer cells sending:
-//    images that overlap on screen merge first, so later messages carry
-//    smaller unions (session 9: pairing in arrival order merged distant
-//    slabs; P = 8 zoomed, busiest rank 1.31x IceT's bytes). With only two
-//    queued there is no choice: ranks are still paired as they finish.
+//    OR), and rank 0 plans (PlanPair): the holders whose masks it knows are
+//    split into FinalHolders(P) groups by joining, again and again, the two
+//    groups whose union has the fewest cells; it pairs two queued holders of
+//    one planned group (the smallest union; ties: arrival order), the one
+//    with fewer cells sending, and otherwise waits for the next READY. Each
+//    holder's data ends in one message to rank 0, its group's union, so the
+//    busiest rank's bytes are those of the largest planned group, whatever
+//    the arrival order. Session 10 paired the two queued holders with the
+//    smallest union (session 9: in arrival order): early arrivals made
+//    groups of distant slabs and left one of 4-5 ranks (P = 8 zoomed: 1.06-
+//    1.10x IceT's bytes, up to 1.16 over simulated orders; now 0.88 for all).
+//    Ranks are still paired as they finish: the plan waits only while the
+//    known holders are no more than FinalHolders, or for a holder of the
+//    same group that is still merging. Without masks: the first two queued.
 //  - Once FinalHolders(P) holders are left (max(2, floor(log2 P)); P <= 3
 //    starts there) pairing stops: every rank has arrived, so rank 0 orders
 //    each remaining holder, as soon as it is ready, to send to rank 0, which
@@ -62,6 +70,15 @@ public:
   /// Holders left when pairing stops and each sends to rank 0:
   /// max(2, floor(log2 P)).
   static int FinalHolders(int size);
+
+  /// The pairing rule (rank 0; public for tests and simulations). masks: the
+  /// coverage masks (ReadyTiles^2 / 64 words) of the holders rank 0 knows,
+  /// the first `ready` of them queued now. Plans them into finalHolders
+  /// groups (see the file comment) and returns the indices (i < j) of the
+  /// two queued holders of one group whose union has the fewest cells, or
+  /// (-1, -1) to wait. O(h^2) mask unions for h holders.
+  static std::pair<int, int> PlanPair(
+    int finalHolders, const std::vector<const std::uint64_t*>& masks, std::size_t ready);
 
   /// For tests: the (sender, receiver) pairs rank 0 ordered in the last frame.
   const std::vector<std::pair<int, int>>& GetLastPairs() const { return this->Pairs; }
