@@ -9,7 +9,8 @@
 // (DisplayNoDraw), all ranks empty, W*H < P. Plus: the same compositor
 // reused over frames switching full/sparse; sizes disagreeing (false on every
 // rank, no message left behind); dynamic pairing under shuffled arrival
-// orders; the kernels (against scalar definitions) and the sparse codec.
+// orders, its choice of pairs and its plan (PlanPair, over every order of
+// arrival); the kernels (against scalar definitions) and the sparse codec.
 // Every case also runs with a bounds hint on the inputs (slImage.h
 // ImageBounds, clear colour = background or not), and the hint is shown to be
 // used (a pixel outside it is not sent).
@@ -1581,7 +1582,150 @@ void TestPairingChoice()
           static_cast<long long>(6 * halfBands));
       }
     }
+    if (P == 8)
+    {
+      // Ranks 1 and 5 (distant bands) first, the others 120 ms later: rank 0
+      // knows two holders, no more than FinalHolders, and waits; pairing
+      // the two queued (session 10) joined them first.
+      auto comps = MakeCompositors(CompositeAlgorithm::DynamicPairing, P);
+      CompositeOptions op;
+      op.Sparse = true;
+      std::memcpy(op.Background, bg, 4);
+      std::vector<int> delay(static_cast<std::size_t>(P), 120);
+      delay[0] = delay[1] = delay[5] = 0;
+      Frame f = RunFrame(inputs, comps, op, delay);
+      SL_CHECK(test::SameBytes(f.Result, ref));
+      SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
+      SL_CHECK(f.Pending == 0);
+      const auto& pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
+      SL_CHECK(static_cast<int>(pairs.size()) == P - 1);
+      // Ranks 1 and 5 are never paired while each holds only its own band
+      // (later, as holders of merged groups, they may be).
+      std::vector<int> held(static_cast<std::size_t>(P), 1);
+      for (const auto& pr : pairs)
+      {
+        const bool alone = held[static_cast<std::size_t>(pr.first)] == 1 && held[static_cast<std::size_t>(pr.second)] == 1;
+        SL_CHECK(!(alone && std::min(pr.first, pr.second) == 1 && std::max(pr.first, pr.second) == 5));
+        held[static_cast<std::size_t>(pr.second)] += held[static_cast<std::size_t>(pr.first)];
+      }
+      std::printf("TestPairingChoice P=8, ranks 1 and 5 first: pairs");
+      for (const auto& pr : pairs)
+      {
+        std::printf(" %d->%d", pr.first, pr.second);
+      }
+      std::printf("\n");
+    }
   }
+}
+
+// Dynamic pairing's plan (PlanPair) on its own, without threads: seven
+// holders whose coverage masks are overlapping vertical bands of the 64 x 64
+// grid (band r: tile columns [8r - 1, 8r + 9), clipped; rank 0 holds band 0),
+// FinalHolders(8) = 3. Every holder's data ends in its group's one message to
+// rank 0, so the largest group union is the busiest rank's send.
+//  - Two distant holders queued and nothing else known: wait (pairing them,
+//    as the smallest queued union did, starts a group of distant bands).
+//  - Every holder known, only 1 and 5 queued: wait (different groups).
+//  - Every order of arrival one at a time, each merge done before the next
+//    arrival (the order alone decides): no group covers more than 3 bands
+//    can (ceil(7 / 3) holders a group; the best split, by brute force, needs
+//    25 tile columns, 3 bands 30); the smallest-queued-union rule, which
+//    pairs each arrival with the one holder queued, ends with a group of 5
+//    bands for every order.
+void TestPairingPlan()
+{
+  constexpr int Words = CompositeDynamicPairing::ReadyTiles * CompositeDynamicPairing::ReadyTiles / 64;
+  const int H = 7, F = CompositeDynamicPairing::FinalHolders(8);
+  std::vector<std::vector<std::uint64_t>> band(H + 1, std::vector<std::uint64_t>(Words, 0));
+  for (int r = 1; r <= H; ++r)
+  {
+    for (int ty = 0; ty < 64; ++ty)
+    {
+      for (int tx = std::max(0, 8 * r - 1); tx < std::min(64, 8 * r + 9); ++tx)
+      {
+        band[r][static_cast<std::size_t>((ty * 64 + tx) / 64)] |= std::uint64_t(1) << ((ty * 64 + tx) % 64);
+      }
+    }
+  }
+  auto cells = [&](const std::vector<std::uint64_t>& m) {
+    int c = 0;
+    for (std::uint64_t w : m)
+    {
+      c += __builtin_popcountll(w);
+    }
+    return c;
+  };
+  auto unite = [](std::vector<std::uint64_t> a, const std::vector<std::uint64_t>& b) {
+    for (std::size_t k = 0; k < a.size(); ++k)
+    {
+      a[k] |= b[k];
+    }
+    return a;
+  };
+  SL_CHECK(CompositeDynamicPairing::PlanPair(F, { band[1].data(), band[5].data() }, 2) ==
+    std::make_pair(-1, -1));
+  {
+    std::vector<const std::uint64_t*> m = { band[1].data(), band[5].data() };
+    for (int r : { 2, 3, 4, 6, 7 })
+    {
+      m.push_back(band[static_cast<std::size_t>(r)].data());
+    }
+    SL_CHECK(CompositeDynamicPairing::PlanPair(F, m, 2) == std::make_pair(-1, -1));
+    // All queued (in that order): the narrowest neighbours, 6 and 7.
+    SL_CHECK(CompositeDynamicPairing::PlanPair(F, m, m.size()) == std::make_pair(5, 6));
+  }
+  // The best split into F groups, by brute force over group labels.
+  int best = 1 << 30;
+  for (int code = 0; code < 2187; ++code) // 3^7
+  {
+    std::vector<std::vector<std::uint64_t>> g(3, std::vector<std::uint64_t>(Words, 0));
+    for (int r = 1, c = code; r <= H; ++r, c /= 3)
+    {
+      g[static_cast<std::size_t>(c % 3)] = unite(g[static_cast<std::size_t>(c % 3)], band[r]);
+    }
+    best = std::min(best, std::max({ cells(g[0]), cells(g[1]), cells(g[2]) }));
+  }
+  std::vector<int> order = { 1, 2, 3, 4, 5, 6, 7 };
+  int worst = 0, orders = 0;
+  do
+  {
+    // Rank 0's loop with instantaneous merges: holders in queue order.
+    std::vector<std::vector<std::uint64_t>> queue;
+    int holders = H;
+    for (std::size_t k = 0; k < order.size(); ++k)
+    {
+      queue.push_back(band[static_cast<std::size_t>(order[k])]);
+      while (holders > F && queue.size() >= 2)
+      {
+        std::vector<const std::uint64_t*> m;
+        for (const auto& q : queue)
+        {
+          m.push_back(q.data());
+        }
+        const auto pr = CompositeDynamicPairing::PlanPair(F, m, m.size());
+        if (pr.first < 0)
+        {
+          break;
+        }
+        SL_CHECK(pr.first < pr.second && pr.second < static_cast<int>(queue.size()));
+        auto merged = unite(queue[static_cast<std::size_t>(pr.first)], queue[static_cast<std::size_t>(pr.second)]);
+        queue.erase(queue.begin() + pr.second);
+        queue.erase(queue.begin() + pr.first);
+        queue.push_back(std::move(merged)); // the receiver reports READY again
+        --holders;
+      }
+    }
+    SL_CHECK(static_cast<int>(queue.size()) == F);
+    for (const auto& q : queue)
+    {
+      worst = std::max(worst, cells(q));
+    }
+    ++orders;
+  } while (std::next_permutation(order.begin(), order.end()));
+  SL_CHECK(best == 25 * 64);
+  SL_CHECK(worst <= 3 * cells(band[2])); // 3 bands of 10 columns
+  std::printf("TestPairingPlan: %d arrival orders, largest group %d cells (best split %d, 3 bands %d)\n",
+    orders, worst, best, 3 * cells(band[2]));
 }
 
 void TestStats()
@@ -1901,6 +2045,7 @@ int main(int argc, char* argv[])
   TestArrivalOrder();
   TestTileCounts();
   TestPairingChoice();
+  TestPairingPlan();
   TestStats();
   TestHintUsed();
   TestStrongHintUsed();
