@@ -382,7 +382,7 @@ int main(int argc, char* argv[])
 
   vtkNew<vtkSortLastCompositor> comp;
   std::uint64_t refHash = 0;
-  sortlast::ImageRGBAZ ours; // rank 0: the composite of the first variant
+  sortlast::ImageRGBAZ ours; // rank 0: the composite of the first variant run
   const char* names[] = { "pairwise-tree", "binary-swap", "dynamic-pairing", "direct-send" };
   // Buffers for the limit.
   std::vector<std::uint64_t> sendBuf, recvBuf, dstBuf;
@@ -522,7 +522,7 @@ int main(int argc, char* argv[])
       {
         im.FillOutsideBounds(); // the bounded result, made real (outside the timed frames)
         const std::uint64_t h = Hash(im);
-        if (algorithm == 0 && sparse == 0)
+        if (ours.Depth.empty()) // the first variant run (pairwise full, or --only's first)
         {
           refHash = h;
           ours = im;

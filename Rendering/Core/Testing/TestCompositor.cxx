@@ -1537,20 +1537,27 @@ void TestPairingChoice()
     }
     ImageRGBAZ ref;
     test::ReferenceComposite(inputs, bg, ref);
-    for (int trial = 0; trial < 3; ++trial)
-    {
+    // One sparse frame with these start delays, checked against the
+    // reference; returns the pairs rank 0 ordered.
+    auto runFrame = [&](const std::vector<int>& delay, Frame& f) {
       auto comps = MakeCompositors(CompositeAlgorithm::DynamicPairing, P);
       CompositeOptions op;
       op.Sparse = true;
       std::memcpy(op.Background, bg, 4);
-      std::vector<int> delay(static_cast<std::size_t>(P), 0);
-      delay[0] = 150; // every other rank is ready before rank 0 pairs
-      Frame f = RunFrame(inputs, comps, op, delay);
+      f = RunFrame(inputs, comps, op, delay);
       SL_CHECK(test::SameBytes(f.Result, ref));
       SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
       SL_CHECK(f.Pending == 0);
-      const auto& pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
+      const auto pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
       SL_CHECK(static_cast<int>(pairs.size()) == P - 1);
+      return pairs;
+    };
+    for (int trial = 0; trial < 3; ++trial)
+    {
+      std::vector<int> delay(static_cast<std::size_t>(P), 0);
+      delay[0] = 150; // every other rank is ready before rank 0 pairs
+      Frame f;
+      const auto pairs = runFrame(delay, f);
       if (pairs.size() != static_cast<std::size_t>(P - 1))
       {
         continue;
@@ -1587,18 +1594,10 @@ void TestPairingChoice()
       // Ranks 1 and 5 (distant bands) first, the others 120 ms later: rank 0
       // knows two holders, no more than FinalHolders, and waits; pairing
       // the two queued (session 10) joined them first.
-      auto comps = MakeCompositors(CompositeAlgorithm::DynamicPairing, P);
-      CompositeOptions op;
-      op.Sparse = true;
-      std::memcpy(op.Background, bg, 4);
       std::vector<int> delay(static_cast<std::size_t>(P), 120);
       delay[0] = delay[1] = delay[5] = 0;
-      Frame f = RunFrame(inputs, comps, op, delay);
-      SL_CHECK(test::SameBytes(f.Result, ref));
-      SL_CHECK(std::all_of(f.Returned.begin(), f.Returned.end(), [](int v) { return v == 1; }));
-      SL_CHECK(f.Pending == 0);
-      const auto& pairs = static_cast<CompositeDynamicPairing*>(comps[0].get())->GetLastPairs();
-      SL_CHECK(static_cast<int>(pairs.size()) == P - 1);
+      Frame f;
+      const auto pairs = runFrame(delay, f);
       // Ranks 1 and 5 are never paired while each holds only its own band
       // (later, as holders of merged groups, they may be).
       std::vector<int> held(static_cast<std::size_t>(P), 1);
