@@ -16,13 +16,16 @@
 //    split into FinalHolders(P) groups by joining, again and again, the two
 //    groups whose union has the fewest cells; it pairs two queued holders of
 //    one planned group (the smallest union; ties: arrival order), the one
-//    with fewer cells sending, and otherwise waits for the next READY. Each
-//    holder's data ends in one message to rank 0, its group's union, so the
-//    busiest rank's bytes are those of the largest planned group, whatever
-//    the arrival order. Session 10 paired the two queued holders with the
-//    smallest union (session 9: in arrival order): early arrivals made
+//    with fewer cells sending, and otherwise waits for the next READY.
+//    Why: each holder's data reaches rank 0 inside one message, its final
+//    group's union, so the busiest rank sends the largest final group; the
+//    plan keeps those groups of overlapping images and balanced (before
+//    every mask is in, a plan of the known ones: a late rank joins a group
+//    later, which the plan then allows for). Session 10 paired
+//    the two queued holders with the smallest union: early arrivals made
 //    groups of distant slabs and left one of 4-5 ranks (P = 8 zoomed: 1.06-
-//    1.10x IceT's bytes, up to 1.16 over simulated orders; now 0.88 for all).
+//    1.10x IceT's bytes measured, up to 1.16 over simulated arrival orders;
+//    with the plan 0.88 for every simulated order and measured, session 11).
 //    Ranks are still paired as they finish: the plan waits only while the
 //    known holders are no more than FinalHolders, or for a holder of the
 //    same group that is still merging. Without masks: the first two queued.
