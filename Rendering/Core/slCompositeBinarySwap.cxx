@@ -80,19 +80,27 @@ bool CompositeBinarySwap::Run()
   std::size_t lo = 0, hi = this->N;
   ok = this->Exchange(rank, p2, &lo, &hi) && ok;
 
-  // Gather to rank 0. When this rank's active rectangle covers at most half
-  // the image, rank 0's canonicalising last merge (8 bytes per pixel of its
-  // span, active or not) outlasts this encode: the span is encoded whole
-  // meanwhile and sent as one message (EncodeAhead). With a larger
-  // rectangle (a view full of geometry) the encode is the longer part and
-  // the chunks stay pipelined with rank 0's decodes.
+  // Gather to rank 0, in chunks: rank 0 decodes chunk k while this rank
+  // encodes chunk k + 1; twice SendSpan's default chunk size (each chunk is
+  // a hand-off, a blocking send waits for its receive, and a header).
+  // Except when rank 0's last merge canonicalises every inactive pixel of
+  // its span (8 bytes per pixel; no bounds hint and no bounded result,
+  // assuming rank 0's input is like this rank's) and this rank's rectangle
+  // covers at most half the image: that merge outlasts this encode, so the
+  // span is encoded whole meanwhile and goes as one message.
+  // Measured (P = 2, molecular, ms / limit, 3 runs each, same session):
+  // sparse+hint 1024^2 1.61-1.93 whole -> 1.45-1.65, 2048^2 1.43-1.45 ->
+  // 1.26-1.30; sparse+canon 1.59-1.85 -> 1.37-1.64, 1.37-1.46 -> 1.23-1.31;
+  // sparse+bounded 2048^2 2.06-2.10 -> 1.72-1.80; plain sparse 1024^2
+  // whole 2.04-2.19, in chunks 2.10-2.56 (direct send: slower).
   if (rank != 0)
   {
     const std::size_t area = this->RectKnown && !this->Rect.Empty()
       ? static_cast<std::size_t>(this->Rect.X1 - this->Rect.X0) *
         static_cast<std::size_t>(this->Rect.Y1 - this->Rect.Y0)
       : this->N;
-    this->EncodeAhead = 2 * area <= this->N;
+    const bool whole = !this->HintKnown && !this->Options->BoundedResult && 2 * area <= this->N;
+    this->ChunkPixels = whole ? this->N : 2 * DefaultChunkPixels;
     return this->SendSpan(0, TagGather, lo, hi) && ok;
   }
   const SparseDecode gather = this->GatherMode();

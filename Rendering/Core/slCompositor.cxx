@@ -55,7 +55,7 @@ bool Compositor::Composite(
     this->TrackOwnRect = false;
     this->OwnActiveRect = PixelRect();
     this->LazyRows = false;
-    this->EncodeAhead = false;
+    this->ChunkPixels = DefaultChunkPixels;
     this->LazyRect = PixelRect();
     this->CanonicalSpans.clear();
     this->ReceivedRect = PixelRect();
@@ -313,21 +313,21 @@ void Compositor::LearnRect()
 bool Compositor::SendSpan(int dest, int tag, std::size_t begin, std::size_t end)
 {
   const std::size_t n = end - begin;
-  const bool ahead = this->EncodeAhead;
-  this->EncodeAhead = false;
+  const std::size_t minPixels = this->ChunkPixels;
+  this->ChunkPixels = DefaultChunkPixels;
   if (!this->Options->Sparse)
   {
     return this->SendBytes(this->Color + 4 * begin, 4 * n, dest, tag) &&
       this->SendBytes(this->Depth + begin, 4 * n, dest, tag);
   }
-  return this->SendSparseChunks(dest, tag, begin, end, ahead);
+  return this->SendSparseChunks(dest, tag, begin, end, minPixels);
 }
 
 namespace
 {
-// Chunking of sparse spans into whole rows: at least this many pixels to
-// scan per chunk (per-message cost stays small), at most this many chunks.
-constexpr std::size_t MinChunkPixels = 16384;
+// Chunking of sparse spans into whole rows: at most this many chunks (and
+// at least ChunkPixels, by default DefaultChunkPixels, pixels to scan per
+// chunk: the per-message cost stays small).
 constexpr std::size_t MaxChunks = 16;
 
 // End of chunk k (1-based) of `chunks` over rows [yA, yB): the first and the
@@ -346,15 +346,15 @@ std::size_t ChunkEndRow(std::size_t yA, std::size_t yB, std::size_t k, std::size
 }
 } // namespace
 
-void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
-  PixelRect* scanRect, bool* learn)
+void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::size_t minPixels,
+  std::vector<std::size_t>& bounds, PixelRect* scanRect, bool* learn)
 {
   bounds.clear();
   bounds.push_back(begin);
   const std::size_t w = static_cast<std::size_t>(this->Width > 0 ? this->Width : 1);
   const bool whole = begin == 0 && end == this->N && !this->RowMap;
   *learn = false;
-  if (end - begin < 2 * MinChunkPixels)
+  if (end - begin < 2 * minPixels)
   {
     *scanRect = this->Rect; // one chunk; Encode() knows what to do
     bounds.push_back(end);
@@ -362,9 +362,11 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
   }
   // Rows to scan: the known rectangle's, else the whole span's (learning the
   // exact rectangle on the way; kept for later encodes only when the span is
-  // the whole image). With a row map the span's rows are virtual
-  // (spread over the image): chunks split them evenly, and the rectangle
-  // only serves to estimate the pixels to scan.
+  // the whole image). With a row map the span's rows are virtual (spread
+  // over the image): chunks split those between the first and the last
+  // that lie in the rectangle evenly (the rows before and after go with the
+  // first and the last chunk: no message for rows known empty), and the
+  // rows in the rectangle give the pixels to scan.
   *learn = !this->RectKnown;
   const PixelRect scan = *learn ? PixelRect{ 0, 0, this->Width, this->Height } : this->Rect;
   *scanRect = scan;
@@ -372,10 +374,23 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
   std::size_t scanPixels = 0;
   if (this->RowMap)
   {
-    scanPixels = (scan.Empty() || this->Height <= 0)
-      ? 0
-      : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0) *
-        static_cast<std::size_t>(scan.Y1 - scan.Y0) / static_cast<std::size_t>(this->Height);
+    const auto inRect = [&](std::size_t v) {
+      return this->RowMap[v] >= scan.Y0 && this->RowMap[v] < scan.Y1;
+    };
+    std::size_t rows = 0;
+    for (std::size_t v = yA; v < yB && !scan.Empty(); ++v)
+    {
+      rows += inRect(v) ? 1 : 0;
+    }
+    while (rows && !inRect(yA))
+    {
+      ++yA;
+    }
+    while (rows && !inRect(yB - 1))
+    {
+      --yB;
+    }
+    scanPixels = rows * static_cast<std::size_t>(scan.X1 - scan.X0);
   }
   else
   {
@@ -386,7 +401,7 @@ void Compositor::PlanChunks(std::size_t begin, std::size_t end, std::vector<std:
     }
     scanPixels = (scan.Empty() || yB <= yA) ? 0 : (yB - yA) * static_cast<std::size_t>(scan.X1 - scan.X0);
   }
-  const std::size_t chunks = std::max<std::size_t>(1, std::min(MaxChunks, scanPixels / MinChunkPixels));
+  const std::size_t chunks = std::max<std::size_t>(1, std::min(MaxChunks, scanPixels / minPixels));
   for (std::size_t k = 1; k < chunks; ++k)
   {
     const std::size_t b = std::min(end, std::max(bounds.back(), ChunkEndRow(yA, yB, k, chunks) * w));
@@ -416,20 +431,14 @@ std::size_t Compositor::EncodeChunk(
   return bytes;
 }
 
-bool Compositor::SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end, bool ahead)
+bool Compositor::SendSparseChunks(
+  int dest, int tag, std::size_t begin, std::size_t end, std::size_t minPixels)
 {
   PixelRect scan, exact;
   bool learn = false;
-  this->PlanChunks(begin, end, this->ChunkBounds, &scan, &learn);
+  this->PlanChunks(begin, end, minPixels, this->ChunkBounds, &scan, &learn);
   const bool single = this->ChunkBounds.size() == 2 && !learn;
   bool ok = true;
-  if (ahead && this->ChunkBounds.size() > 2)
-  {
-    // Encoded whole before anything is sent: chunks would only add hand-offs
-    // (a blocking send waits for its receive, which comes after the previous
-    // chunk's decode), so one encoding, one message.
-    this->ChunkBounds.assign({ begin, end });
-  }
   for (std::size_t k = 0; k + 1 < this->ChunkBounds.size(); ++k)
   {
     const std::size_t bytes =

@@ -193,11 +193,11 @@ protected:
   /// of the whole image (slSparseImage.h ActiveRect, one read of the depths),
   /// RectKnown; later encodes scan only inside it.
   void LearnRect();
-  /// Set for one SendSpan: a sparse span is encoded whole and sent as one
-  /// message instead of chunks pipelined with the receiver's decodes (for a
-  /// receiver known to be busy: the encode overlaps its work, and the span
-  /// then goes in one hand-off). Reset by SendSpan.
-  bool EncodeAhead = false;
+  /// Set for one SendSpan: a sparse chunk scans at least this many pixels
+  /// (more: fewer, larger chunks, each one hand-off and one header less).
+  /// Reset to DefaultChunkPixels by SendSpan.
+  static constexpr std::size_t DefaultChunkPixels = 16384;
+  std::size_t ChunkPixels = DefaultChunkPixels;
   /// Sends [sendBegin, sendEnd) to partner while receiving its version of
   /// [keepBegin, keepEnd) and merging it in.
   bool ExchangeSpan(int partner, int tag, std::size_t sendBegin, std::size_t sendEnd,
@@ -286,12 +286,12 @@ private:
   /// its own pixel count; the first and last chunks half as tall), so that
   /// the receiver decodes chunk k while the sender encodes chunk k + 1. The
   /// receiver learns each chunk's size from its header.
-  bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end, bool ahead);
-  /// The chunk boundaries of a sparse span (bounds[0] = begin, last = end),
-  /// the rectangle to scan, and whether the scan learns the exact rectangle
-  /// (whole image, none known yet).
-  void PlanChunks(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
-    PixelRect* scan, bool* learn);
+  bool SendSparseChunks(int dest, int tag, std::size_t begin, std::size_t end, std::size_t minPixels);
+  /// The chunk boundaries of a sparse span (bounds[0] = begin, last = end;
+  /// chunks of at least minPixels to scan), the rectangle to scan, and
+  /// whether the scan learns the exact rectangle (whole image, none known yet).
+  void PlanChunks(std::size_t begin, std::size_t end, std::size_t minPixels,
+    std::vector<std::size_t>& bounds, PixelRect* scan, bool* learn);
   /// Encodes [a, b) into SendBuffer: through Encode() when `single`, else
   /// inside `scan`, growing *exact by the chunk's bounds. Returns the bytes.
   /// (SendBuffer keeps its size between frames: no page faults.)
