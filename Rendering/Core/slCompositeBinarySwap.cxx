@@ -142,6 +142,21 @@ SparseDecode CompositeBinarySwap::GatherMode() const
   return SparseDecode::MergeFinal;
 }
 
+SparseDecode CompositeBinarySwap::KeepMode(int rank, int partner, bool last) const
+{
+  // What rank 0 sends in the swap it never merges into again: at the gather
+  // its image there still holds exactly those pixels, and merges the
+  // gathered span into them. So the receiver need not take rank 0's pixels
+  // in, only drop its own that they beat (Cull): its span, merged with what
+  // else it receives and sends, then carries only the pixels that change
+  // rank 0's; the gather and any swap round after this one move fewer bytes.
+  if (this->Options->Sparse && partner == 0)
+  {
+    return SparseDecode::Cull;
+  }
+  return last ? this->LastMergeMode(rank) : SparseDecode::Merge;
+}
+
 bool CompositeBinarySwap::Exchange(int rank, int p2, std::size_t* lo, std::size_t* hi)
 {
   bool ok = true;
@@ -150,7 +165,7 @@ bool CompositeBinarySwap::Exchange(int rank, int p2, std::size_t* lo, std::size_
     const int partner = rank ^ bit;
     const std::size_t mid = *lo + (*hi - *lo) / 2;
     // The last round also writes the canonical background of the final span.
-    const SparseDecode mode = bit == 1 ? this->LastMergeMode(rank) : SparseDecode::Merge;
+    const SparseDecode mode = this->KeepMode(rank, partner, bit == 1);
     if (rank & bit)
     {
       ok = this->ExchangeSpan(partner, TagSwap, *lo, mid, mid, *hi, mode) && ok;

@@ -51,6 +51,10 @@ protected:
   /// plain Merge on ranks other than 0 in sparse mode (their span travels as
   /// active pixels only; rank 0 writes the background under inactive runs).
   SparseDecode LastMergeMode(int rank) const;
+  /// The decode mode of a merge in Exchange into the span this rank keeps,
+  /// of `partner`'s pixels (`last`: this rank's last merge): sparse and from
+  /// rank 0, SparseDecode::Cull; else LastMergeMode or Merge.
+  SparseDecode KeepMode(int rank, int partner, bool last) const;
   /// How rank 0 takes in the gathered spans: full mode Copy (overwrite),
   /// sparse mode MergeFinal (the composite never loses to rank 0's pixel;
   /// only inactive pixels that are not canonical are rewritten, and only

@@ -13,7 +13,7 @@ bool CompositeDirectSend::Exchange(int rank, int p2, std::size_t* lo, std::size_
     const int partner = rank ^ k;
     std::size_t b, e;
     FinalSpan(partner, p2, this->N, &b, &e);
-    const SparseDecode mode = k == p2 - 1 ? this->LastMergeMode(rank) : SparseDecode::Merge;
+    const SparseDecode mode = this->KeepMode(rank, partner, k == p2 - 1);
     ok = this->ExchangeSpan(partner, TagSwap, b, e, *lo, *hi, mode) && ok;
   }
   return ok;

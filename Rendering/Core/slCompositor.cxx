@@ -571,12 +571,9 @@ bool Compositor::Decode(
       static_cast<int>((end + w - 1) / w), this->Options->Background, this->RowFirst.data(),
       this->RowLast.data(), &this->LazyRect);
   }
-  if (ok && this->RectKnown)
+  if (ok && mode != SparseDecode::Cull) // a cull writes none of the sender's pixels
   {
-    this->Rect = UnionRect(this->Rect, r);
-  }
-  if (ok)
-  {
+    this->Rect = this->RectKnown ? UnionRect(this->Rect, r) : this->Rect;
     this->ReceivedRect = UnionRect(this->ReceivedRect, r);
   }
   return ok;

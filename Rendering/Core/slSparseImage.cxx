@@ -1272,6 +1272,33 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
   }
   return j;
 }
+
+// CullOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
+template <bool Near>
+SL_TARGET_AVX2 std::size_t CullOpaqueAvx2(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i one = _mm256_set1_epi32(0x3f800000);
+  const __m256i vbase = _mm256_set1_epi32(static_cast<int>(base));
+  std::size_t j = 0;
+  for (; j + 8 <= l; j += 8)
+  {
+    const __m256i mi = LoadOrdered8Avx2<Near>(d, j, vbase);
+    const __m256i ci = LoadRgb8Avx2(c + 3 * j);
+    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(depth + j));
+    const __m256i oc = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(color + 4 * j));
+    const __m256i mo = _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), sign));
+    // incoming key <= own key, own active (as signed compares of sign-flipped values)
+    const __m256i lt = _mm256_cmpgt_epi32(_mm256_xor_si256(mo, sign), _mm256_xor_si256(mi, sign));
+    const __m256i eq = _mm256_cmpeq_epi32(mi, mo);
+    const __m256i cgt = _mm256_cmpgt_epi32(_mm256_xor_si256(ci, sign), _mm256_xor_si256(oc, sign));
+    const __m256i active = _mm256_cmpgt_epi32(one, u);
+    const __m256i cull = _mm256_and_si256(active, _mm256_or_si256(lt, _mm256_andnot_si256(cgt, eq)));
+    _mm256_maskstore_epi32(reinterpret_cast<int*>(depth + j), cull, one);
+  }
+  return j;
+}
 #endif
 
 #if SL_SPARSE_AVX2
@@ -1347,6 +1374,29 @@ SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
     _mm512_mask_storeu_epi32(color + 4 * j, m, LoadRgb16Avx512(c + 3 * j, cnt));
   }
 }
+
+// CullOpaque, 16 pixels a step, the tail masked.
+template <bool Near>
+SL_TARGET_AVX512 void CullOpaqueAvx512(std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+  const __m512i one = _mm512_set1_epi32(0x3f800000);
+  const __m512i vbase = _mm512_set1_epi32(static_cast<int>(base));
+  for (std::size_t j = 0; j < l; j += 16)
+  {
+    const std::size_t cnt = l - j < 16 ? l - j : 16;
+    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
+    const __m512i mi = LoadOrdered16Avx512<Near>(d, j, cnt, m, vbase);
+    const __m512i ci = LoadRgb16Avx512(c + 3 * j, cnt);
+    const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
+    const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
+    const __m512i mo = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), sign));
+    const __mmask16 cull = static_cast<__mmask16>(m & _mm512_cmplt_epi32_mask(u, one) &
+      (_mm512_cmplt_epu32_mask(mi, mo) | (_mm512_cmpeq_epi32_mask(mi, mo) & _mm512_cmple_epu32_mask(ci, oc))));
+    _mm512_mask_storeu_epi32(depth + j, cull, one);
+  }
+}
 #endif
 
 // z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
@@ -1404,18 +1454,87 @@ inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* 
   }
 }
 
-// Copy (WriteOpaque) or z-merge (MergeOpaque) of l opaque incoming pixels.
+// SparseDecode::Cull of l opaque incoming pixels: an active destination
+// pixel whose key is >= the incoming one's gets depth 1.0f (inactive); no
+// other write.
 template <bool Near>
-inline void PlaceOpaque(bool copy, std::uint8_t* color, float* depth, const unsigned char* d,
+inline void CullOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
   const unsigned char* c, std::size_t l, std::uint32_t base)
 {
-  if (copy)
+  std::size_t j0 = 0;
+#if SL_SPARSE_AVX2
+  if (UseAvx512())
+  {
+    CullOpaqueAvx512<Near>(color, depth, d, c, l, base);
+    return;
+  }
+  if (l >= 8 && UseAvx2())
+  {
+    j0 = CullOpaqueAvx2<Near>(color, depth, d, c, l, base);
+  }
+#endif
+  for (std::size_t j = j0; j < l; ++j)
+  {
+    const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
+    const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
+    const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
+    const std::int32_t su = static_cast<std::int32_t>(u);
+    const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
+    if ((su < 0x3f800000) & ((mi < mo) | ((mi == mo) & (ci <= oc))))
+    {
+      StoreBits32(depth + j, 0x3f800000u);
+    }
+  }
+}
+
+// SparseDecode::Cull of n incoming keys (any, BackgroundKey allowed).
+inline void CullKeys(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n)
+{
+  for (std::size_t j = 0; j < n; ++j)
+  {
+    if (DepthIsActive(depth[j]) && in[j] <= MakeKey(depth[j], color + 4 * j))
+    {
+      StoreBits32(depth + j, 0x3f800000u);
+    }
+  }
+}
+
+// Copy (WriteOpaque), cull (CullOpaque) or z-merge (MergeOpaque) of l
+// opaque incoming pixels.
+template <bool Near>
+inline void PlaceOpaque(SparseDecode mode, std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  if (mode == SparseDecode::Copy)
   {
     WriteOpaque<Near>(color, depth, d, c, l, base);
+  }
+  else if (mode == SparseDecode::Cull)
+  {
+    CullOpaque<Near>(color, depth, d, c, l, base);
   }
   else
   {
     MergeOpaque<Near>(color, depth, d, c, l, base);
+  }
+}
+
+// Copy, cull or z-merge (MergeFinal's canonicalisation aside: `finalBg`) of
+// l incoming keys.
+inline void PlaceKeys(SparseDecode mode, std::uint8_t* color, float* depth, const PixelKey* k,
+  std::size_t l, const std::uint8_t* background, const std::uint8_t* finalBg)
+{
+  if (mode == SparseDecode::Copy)
+  {
+    WriteKeysToImage(color, depth, k, l, background);
+  }
+  else if (mode == SparseDecode::Cull)
+  {
+    CullKeys(color, depth, k, l);
+  }
+  else
+  {
+    MergeKeysIntoImage(color, depth, k, l, finalBg);
   }
 }
 
@@ -1669,7 +1788,8 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
   }
   const std::size_t pixels = end > begin ? end - begin : 0;
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
-  if (bytes < sizeof(SparseHeader) || (mode != SparseDecode::Merge && !background))
+  if (bytes < sizeof(SparseHeader) ||
+    ((mode == SparseDecode::MergeFinal || mode == SparseDecode::Copy) && !background))
   {
     return false;
   }
@@ -1689,17 +1809,10 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
     }
     const PixelKey* k = keys;
     ForSegments(rowMap, w, begin, pixels, [&](std::size_t r, std::size_t l) {
-      if (mode == SparseDecode::Copy)
+      PlaceKeys(mode, color + 4 * r, depth + r, k, l, background, finalBg);
+      if (ownActive)
       {
-        WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
-      }
-      else
-      {
-        MergeKeysIntoImage(color + 4 * r, depth + r, k, l, finalBg);
-        if (ownActive)
-        {
-          GrowActiveBounds(depth, width, r, l, ownActive); // the result's own: a superset, exact
-        }
+        GrowActiveBounds(depth, width, r, l, ownActive); // the result's own: a superset, exact
       }
       k += l;
     });
@@ -1737,7 +1850,7 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       {
         return false;
       }
-      if (mode != SparseDecode::Merge)
+      if (mode == SparseDecode::Copy || mode == SparseDecode::MergeFinal)
       {
         ForSegments(rowMap, w, begin + pos, ia[0], [&](std::size_t r, std::size_t l) {
           if (mode == SparseDecode::Copy)
@@ -1753,16 +1866,15 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       pos += ia[0];
       if (opaque)
       {
-        const bool copy = mode == SparseDecode::Copy;
         std::size_t k = used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
           if (near)
           {
-            PlaceOpaque<true>(copy, color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
+            PlaceOpaque<true>(mode, color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
           }
           else
           {
-            PlaceOpaque<false>(copy, color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
+            PlaceOpaque<false>(mode, color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
           }
           k += l;
         });
@@ -1771,14 +1883,7 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       {
         const PixelKey* k = keys + used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
-          if (mode == SparseDecode::Copy)
-          {
-            WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
-          }
-          else
-          {
-            MergeKeysIntoImage(color + 4 * r, depth + r, k, l, nullptr);
-          }
+          PlaceKeys(mode, color + 4 * r, depth + r, k, l, background, nullptr);
           k += l;
         });
       }

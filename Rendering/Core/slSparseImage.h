@@ -150,7 +150,13 @@ enum class SparseDecode
 {
   Merge,      // z-merge into the destination
   MergeFinal, // z-merge, then inactive destination pixels become the background
-  Copy        // overwrite: active pixels exactly, inactive ones as the background
+  Copy,       // overwrite: active pixels exactly, inactive ones as the background
+  // Cull: nothing of the sender's is written; every active destination pixel
+  // whose key is >= an incoming pixel's becomes inactive (depth 1.0f, colour
+  // left), so what stays active is where the destination beats the sender.
+  // For a span whose sender holds its pixels until the end: merged with what
+  // the culled span has left, it gives the same as with the whole span.
+  Cull
 };
 
 /// Decodes the encoding of pixels [begin, end) (virtual ones with `rowMap`,

@@ -346,6 +346,20 @@ void RefMerge(std::uint8_t* c, float* z, const std::uint8_t* ci, const float* zi
   }
 }
 
+// SparseDecode::Cull by brute force: an active destination pixel whose key
+// is >= the incoming pixel's gets depth 1.0f (its colour stays); nothing else
+// changes.
+void RefCull(std::uint8_t* c, float* z, const std::uint8_t* ci, const float* zi, std::size_t n)
+{
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (DepthIsActive(z[i]) && MakeKey(zi[i], ci + 4 * i) <= MakeKey(z[i], c + 4 * i))
+    {
+      z[i] = 1.0f;
+    }
+  }
+}
+
 struct SoA
 {
   std::vector<std::uint8_t> C;
@@ -519,6 +533,25 @@ void TestSparseCodec()
           RefMerge(y.C.data(), y.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m, fin ? bg : nullptr);
           SL_CHECK(x == y);
         }
+        // Cull (no background needed), also against a copy of the encoded
+        // span itself: every active pixel ties, so all are culled.
+        for (int self = 0; self < 2; ++self)
+        {
+          const SoA& dst = self ? im : other;
+          SoA x, y;
+          x.C.assign(dst.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), dst.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
+          x.Z.assign(dst.Z.begin() + static_cast<std::ptrdiff_t>(b), dst.Z.begin() + static_cast<std::ptrdiff_t>(e));
+          y = x;
+          SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), w, 0, m, SparseDecode::Cull, nullptr));
+          RefCull(y.C.data(), y.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m);
+          SL_CHECK(x == y);
+          bool none = true;
+          for (std::size_t i = 0; self && i < m; ++i)
+          {
+            none = none && !DepthIsActive(x.Z[i]);
+          }
+          SL_CHECK(none);
+        }
         // Malformed input is refused, not read past.
         SL_CHECK(!DecodeSparse(enc.data(), bytes - 8, dec.C.data(), dec.Z.data(), w, 0, m, SparseDecode::Merge, bg));
         SL_CHECK(!DecodeSparse(enc.data(), bytes, dec.C.data(), dec.Z.data(), w, 0, m + 1, SparseDecode::Merge, bg));
@@ -573,15 +606,22 @@ void TestSparseCodec()
       {
         const auto [b, e] = RandomSpan(g, n, false);
         const std::size_t bytes = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, exact, enc, runs, map.data());
-        for (int mode = 0; mode < 3; ++mode)
+        for (int mode = 0; mode < 4; ++mode)
         {
           SoA x = other, y = other;
-          const SparseDecode dm = mode == 0 ? SparseDecode::Merge : (mode == 1 ? SparseDecode::MergeFinal : SparseDecode::Copy);
+          const SparseDecode dm = mode == 0 ? SparseDecode::Merge
+            : mode == 1                     ? SparseDecode::MergeFinal
+            : mode == 2                     ? SparseDecode::Copy
+                                            : SparseDecode::Cull;
           SL_CHECK(DecodeSparse(enc.data(), bytes, x.C.data(), x.Z.data(), w, b, e, dm, bg, nullptr, map.data()));
           for (std::size_t v = b; v < e; ++v)
           {
             const std::size_t r = static_cast<std::size_t>(map[v / w]) * w + v % w;
-            if (mode == 2)
+            if (mode == 3)
+            {
+              RefCull(&y.C[4 * r], &y.Z[r], &im.C[4 * r], &im.Z[r], 1);
+            }
+            else if (mode == 2)
             {
               std::memcpy(&y.C[4 * r], &im.C[4 * r], 4);
               y.Z[r] = im.Z[r];
@@ -612,8 +652,8 @@ void TestSparseCodec()
 // RGB (6 bytes per pixel + 4). At every SIMD level: the format chosen exactly
 // at the range boundary (2^24 - 1 in, 2^24 out), below 5 active pixels, and
 // with a translucent pixel; the size; depths straddling -0 / +0 and near 1;
-// byte-identical encodings across levels; Copy / Merge / MergeFinal decodes
-// against the reference merge; truncated messages refused.
+// byte-identical encodings across levels; Copy / Merge / MergeFinal / Cull
+// decodes against the references; truncated messages refused.
 void TestNearDepthCodec()
 {
   const std::uint8_t bg[4] = { 3, 1, 4, 1 };
@@ -722,6 +762,26 @@ void TestNearDepthCodec()
             SL_CHECK(DecodeSparse(enc[0].data(), bytes[0], x.C.data(), x.Z.data(), w, 0, n,
               fin ? SparseDecode::MergeFinal : SparseDecode::Merge, bg));
             RefMerge(y.C.data(), y.Z.data(), im.C.data(), im.Z.data(), n, fin ? bg : nullptr);
+            SL_CHECK(x == y);
+          }
+          // Cull into `other` and into the span itself with each active
+          // pixel's key nudged: equal, one ordered depth step up or down,
+          // or the colour one up or down at equal depth (the compare's edges).
+          SoA near = im;
+          std::mt19937 gn(static_cast<unsigned>(trial));
+          for (std::size_t i : act)
+          {
+            const unsigned k = gn() % 5;
+            const std::uint32_t bits = OrderedDepthBits(im.Z[i]);
+            const float z = k == 1 ? DepthFromOrderedBits(bits + 1) : k == 2 ? DepthFromOrderedBits(bits - 1) : im.Z[i];
+            near.Z[i] = DepthIsActive(z) && !std::isnan(z) ? z : im.Z[i];
+            near.C[4 * i] = static_cast<std::uint8_t>(im.C[4 * i] + (k == 3 ? 1 : k == 4 ? 255 : 0));
+          }
+          for (const SoA* dst : { &other, &near })
+          {
+            SoA x = *dst, y = *dst;
+            SL_CHECK(DecodeSparse(enc[0].data(), bytes[0], x.C.data(), x.Z.data(), w, 0, n, SparseDecode::Cull, nullptr));
+            RefCull(y.C.data(), y.Z.data(), im.C.data(), im.Z.data(), n);
             SL_CHECK(x == y);
           }
           SL_CHECK(!DecodeSparse(enc[0].data(), bytes[0] - 1, dec.C.data(), dec.Z.data(), w, 0, n, SparseDecode::Merge, bg));
@@ -1032,14 +1092,21 @@ void TestSimdLevels()
     const std::size_t bytesB = EncodeSparse(im.C.data(), im.Z.data(), w, b, e, rect, encB, runs);
     SL_CHECK(bytesP == bytesB && std::memcmp(encP.data(), encB.data(), bytesP) == 0);
     const std::size_t m = e - b;
-    for (int mode = 0; mode < 3; ++mode)
+    for (int mode = 0; mode < 4; ++mode)
     {
-      const SparseDecode dm = mode == 0 ? SparseDecode::Merge : (mode == 1 ? SparseDecode::MergeFinal : SparseDecode::Copy);
+      const SparseDecode dm = mode == 0 ? SparseDecode::Merge
+        : mode == 1                     ? SparseDecode::MergeFinal
+        : mode == 2                     ? SparseDecode::Copy
+                                        : SparseDecode::Cull;
       SoA ref;
       ref.C.assign(other.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), other.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
       ref.Z.assign(other.Z.begin() + static_cast<std::ptrdiff_t>(b), other.Z.begin() + static_cast<std::ptrdiff_t>(e));
       SoA xP = ref, xB = ref;
-      if (mode == 2)
+      if (mode == 3)
+      {
+        RefCull(ref.C.data(), ref.Z.data(), im.C.data() + 4 * b, im.Z.data() + b, m);
+      }
+      else if (mode == 2)
       {
         ref.C.assign(im.C.begin() + 4 * static_cast<std::ptrdiff_t>(b), im.C.begin() + 4 * static_cast<std::ptrdiff_t>(e));
         ref.Z.assign(im.Z.begin() + static_cast<std::ptrdiff_t>(b), im.Z.begin() + static_cast<std::ptrdiff_t>(e));
