@@ -9,7 +9,12 @@
 // keeps and merge what arrives. After log2 P2 rounds each rank owns about
 // N/P2 pixels of the final image. Gather: ranks 1..P2-1 send their span to
 // rank 0, which places it (GatherMode: overwrite, or in sparse mode a
-// merge, which gives the same bytes and writes less).
+// merge, which gives the same bytes and writes less). In sparse mode the
+// rank that receives rank 0's pixels in a round culls its own by them
+// instead of merging them in (KeepMode, SparseDecode::Cull): rank 0 still
+// holds exactly those pixels when the gather merges into them, so what is
+// sent on from there need only carry the pixels that beat rank 0's (at
+// P = 2 rank 1's gather is its own winners, not the merged half).
 //
 // Spans are contiguous pixel ranges of the row-major image, not rectangles,
 // so any W x H (1 x 1, 997 x 1, W*H not divisible by P) works; spans may be
@@ -20,6 +25,8 @@
 //
 // Cost (full mode, S = image bytes): (1 - 1/P2) S sent per swapping rank in
 // log2 P2 messages, + S/P2 in the gather; the fold adds S for each extra rank.
+// Molecular scene, 2048^2, P = 2, sparse: busiest rank 5.50 -> 3.35 MB with
+// the cull (P = 4: -7 %, zoomed P = 4: -15 %, P = 8: -3 % / 0 %).
 //
 // Not here: radix-k, telescoping (the fold is simpler and, per Moreland
 // 2018, about as good for small remainders).

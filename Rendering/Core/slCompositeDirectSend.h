@@ -8,7 +8,9 @@
 // image: P2 - 1 pairwise exchanges, partner = rank XOR k for k = 1..P2-1
 // (each exchange is a SendReceive, so the all-to-all cannot deadlock). Each
 // rank merges what arrives into its span; the last merge writes the canonical
-// background. Gather as binary swap.
+// background; the exchange with rank 0 is a cull (binary swap's KeepMode:
+// rank 0's own pixels of this span stay in its image until the gather).
+// Gather as binary swap.
 //
 // Cost (S = image bytes, full mode): (1 - 1/P2) S sent per rank in P2 - 1
 // messages, + S/P2 in the gather: the same bytes as binary swap in full mode,
