@@ -1228,8 +1228,9 @@ SL_TARGET_AVX2 inline __m256i UnorderBits8Avx2(__m256i m)
   return _mm256_xor_si256(m, _mm256_or_si256(_mm256_srai_epi32(notm, 31), sign));
 }
 
-// MergeOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
-template <bool Near>
+// MergeOpaque (with Cull, SparseDecode::Cull), 8 pixels per step; returns the pixels
+// done (a multiple of 8).
+template <bool Near, bool Cull>
 SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
   const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
@@ -1248,11 +1249,21 @@ SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
     // unsigned comparisons as signed ones of sign-flipped values
     const __m256i lt = _mm256_cmpgt_epi32(_mm256_xor_si256(mo, sign), _mm256_xor_si256(mi, sign));
     const __m256i eq = _mm256_cmpeq_epi32(mi, mo);
-    const __m256i clt = _mm256_cmpgt_epi32(_mm256_xor_si256(oc, sign), _mm256_xor_si256(ci, sign));
     const __m256i inactive = _mm256_cmpgt_epi32(u, belowOne);
-    const __m256i take = _mm256_or_si256(_mm256_or_si256(inactive, lt), _mm256_and_si256(eq, clt));
-    _mm256_storeu_si256(pz, _mm256_blendv_epi8(u, UnorderBits8Avx2(mi), take));
-    _mm256_storeu_si256(pc, _mm256_blendv_epi8(oc, ci, take));
+    if constexpr (Cull)
+    {
+      // own active, incoming key <= own key
+      const __m256i cgt = _mm256_cmpgt_epi32(_mm256_xor_si256(ci, sign), _mm256_xor_si256(oc, sign));
+      const __m256i cull = _mm256_andnot_si256(inactive, _mm256_or_si256(lt, _mm256_andnot_si256(cgt, eq)));
+      _mm256_maskstore_epi32(reinterpret_cast<int*>(depth + j), cull, _mm256_set1_epi32(0x3f800000));
+    }
+    else
+    {
+      const __m256i clt = _mm256_cmpgt_epi32(_mm256_xor_si256(oc, sign), _mm256_xor_si256(ci, sign));
+      const __m256i take = _mm256_or_si256(_mm256_or_si256(inactive, lt), _mm256_and_si256(eq, clt));
+      _mm256_storeu_si256(pz, _mm256_blendv_epi8(u, UnorderBits8Avx2(mi), take));
+      _mm256_storeu_si256(pc, _mm256_blendv_epi8(oc, ci, take));
+    }
   }
   return j;
 }
@@ -1273,32 +1284,6 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
   return j;
 }
 
-// CullOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
-template <bool Near>
-SL_TARGET_AVX2 std::size_t CullOpaqueAvx2(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
-{
-  const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
-  const __m256i one = _mm256_set1_epi32(0x3f800000);
-  const __m256i vbase = _mm256_set1_epi32(static_cast<int>(base));
-  std::size_t j = 0;
-  for (; j + 8 <= l; j += 8)
-  {
-    const __m256i mi = LoadOrdered8Avx2<Near>(d, j, vbase);
-    const __m256i ci = LoadRgb8Avx2(c + 3 * j);
-    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(depth + j));
-    const __m256i oc = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(color + 4 * j));
-    const __m256i mo = _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), sign));
-    // incoming key <= own key, own active (as signed compares of sign-flipped values)
-    const __m256i lt = _mm256_cmpgt_epi32(_mm256_xor_si256(mo, sign), _mm256_xor_si256(mi, sign));
-    const __m256i eq = _mm256_cmpeq_epi32(mi, mo);
-    const __m256i cgt = _mm256_cmpgt_epi32(_mm256_xor_si256(ci, sign), _mm256_xor_si256(oc, sign));
-    const __m256i active = _mm256_cmpgt_epi32(one, u);
-    const __m256i cull = _mm256_and_si256(active, _mm256_or_si256(lt, _mm256_andnot_si256(cgt, eq)));
-    _mm256_maskstore_epi32(reinterpret_cast<int*>(depth + j), cull, one);
-  }
-  return j;
-}
 #endif
 
 #if SL_SPARSE_AVX2
@@ -1329,8 +1314,9 @@ SL_TARGET_AVX512 inline __m512i LoadOrdered16Avx512(
               : _mm512_maskz_loadu_epi32(m, d + 4 * j);
 }
 
-// MergeOpaque, 16 pixels a step, the tail masked (any l).
-template <bool Near>
+// MergeOpaque (with Cull, SparseDecode::Cull), 16 pixels a step, the tail
+// masked (any l).
+template <bool Near, bool Cull>
 SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
   const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
@@ -1346,13 +1332,23 @@ SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
     const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
     const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
     const __m512i mo = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), sign));
-    const __mmask16 take = static_cast<__mmask16>(m &
-      (_mm512_cmpgt_epi32_mask(u, belowOne) | _mm512_cmplt_epu32_mask(mi, mo) |
-        (_mm512_cmpeq_epi32_mask(mi, mo) & _mm512_cmplt_epu32_mask(ci, oc))));
-    const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
-    const __m512i z = _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign));
-    _mm512_mask_storeu_epi32(depth + j, take, z);
-    _mm512_mask_storeu_epi32(color + 4 * j, take, ci);
+    const __mmask16 inactive = _mm512_cmpgt_epi32_mask(u, belowOne);
+    const __mmask16 lt = _mm512_cmplt_epu32_mask(mi, mo), eq = _mm512_cmpeq_epi32_mask(mi, mo);
+    if constexpr (Cull)
+    {
+      const __mmask16 cull = static_cast<__mmask16>(
+        m & ~inactive & (lt | (eq & _mm512_cmple_epu32_mask(ci, oc))));
+      _mm512_mask_storeu_epi32(depth + j, cull, _mm512_set1_epi32(0x3f800000));
+    }
+    else
+    {
+      const __mmask16 take =
+        static_cast<__mmask16>(m & (inactive | lt | (eq & _mm512_cmplt_epu32_mask(ci, oc))));
+      const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
+      const __m512i z = _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign));
+      _mm512_mask_storeu_epi32(depth + j, take, z);
+      _mm512_mask_storeu_epi32(color + 4 * j, take, ci);
+    }
   }
 }
 
@@ -1375,116 +1371,86 @@ SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
   }
 }
 
-// CullOpaque, 16 pixels a step, the tail masked.
-template <bool Near>
-SL_TARGET_AVX512 void CullOpaqueAvx512(std::uint8_t* color, float* depth,
-  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
-{
-  const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
-  const __m512i one = _mm512_set1_epi32(0x3f800000);
-  const __m512i vbase = _mm512_set1_epi32(static_cast<int>(base));
-  for (std::size_t j = 0; j < l; j += 16)
-  {
-    const std::size_t cnt = l - j < 16 ? l - j : 16;
-    const __mmask16 m = static_cast<__mmask16>(cnt == 16 ? 0xffffu : (1u << cnt) - 1u);
-    const __m512i mi = LoadOrdered16Avx512<Near>(d, j, cnt, m, vbase);
-    const __m512i ci = LoadRgb16Avx512(c + 3 * j, cnt);
-    const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
-    const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
-    const __m512i mo = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), sign));
-    const __mmask16 cull = static_cast<__mmask16>(m & _mm512_cmplt_epi32_mask(u, one) &
-      (_mm512_cmplt_epu32_mask(mi, mo) | (_mm512_cmpeq_epi32_mask(mi, mo) & _mm512_cmple_epu32_mask(ci, oc))));
-    _mm512_mask_storeu_epi32(depth + j, cull, one);
-  }
-}
 #endif
 
-// z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
-// 3-byte offsets from base; RGB triples c) into (color, depth): the smaller
-// key wins (slZMerge.h), every incoming pixel is active.
-template <bool Near>
-inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l, std::uint32_t base)
+// The SIMD dispatch of the opaque kernels below: the AVX-512 form does all
+// l pixels (masked tail); else the AVX2 form the multiple of 8 it returns;
+// the scalar form pixel by pixel does the rest. (SL_SIMD_ONLY: the vector
+// forms' calls exist only where they are compiled.)
+#if SL_SPARSE_AVX2
+#define SL_SIMD_ONLY(...) __VA_ARGS__
+#else
+#define SL_SIMD_ONLY(...)
+#endif
+template <typename Avx512, typename Avx2, typename Scalar>
+inline void DispatchOpaque(std::size_t l, Avx512&& avx512, Avx2&& avx2, Scalar&& scalar)
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
   if (UseAvx512())
   {
-    MergeOpaqueAvx512<Near>(color, depth, d, c, l, base);
+    avx512();
     return;
   }
   if (l >= 8 && UseAvx2())
   {
-    j0 = MergeOpaqueAvx2<Near>(color, depth, d, c, l, base);
+    j0 = avx2();
   }
+#else
+  (void)avx512;
+  (void)avx2;
 #endif
   for (std::size_t j = j0; j < l; ++j)
   {
-    const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
-    const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
-    const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
-    const std::int32_t su = static_cast<std::int32_t>(u);
-    const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
-    const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
-    StoreBits32(depth + j, take ? UnorderBits(mi) : u);
-    StoreBits32(color + 4 * j, take ? ci : oc);
+    scalar(j);
   }
+}
+
+// z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
+// 3-byte offsets from base; RGB triples c) into (color, depth): the smaller
+// key wins (slZMerge.h), every incoming pixel is active. With Cull,
+// SparseDecode::Cull instead: an active destination pixel whose key is >=
+// the incoming one's gets depth 1.0f (inactive); no other write.
+template <bool Near, bool Cull>
+inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
+  const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  DispatchOpaque(
+    l, [&] { SL_SIMD_ONLY(MergeOpaqueAvx512<Near, Cull>(color, depth, d, c, l, base);) },
+    [&]() -> std::size_t { SL_SIMD_ONLY(return MergeOpaqueAvx2<Near, Cull>(color, depth, d, c, l, base);) return 0; },
+    [&](std::size_t j) {
+      const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
+      const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
+      const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
+      const std::int32_t su = static_cast<std::int32_t>(u);
+      const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
+      if constexpr (Cull)
+      {
+        if ((su < 0x3f800000) & ((mi < mo) | ((mi == mo) & (ci <= oc))))
+        {
+          StoreBits32(depth + j, 0x3f800000u);
+        }
+      }
+      else
+      {
+        const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
+        StoreBits32(depth + j, take ? UnorderBits(mi) : u);
+        StoreBits32(color + 4 * j, take ? ci : oc);
+      }
+    });
 }
 
 template <bool Near>
 inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
   const unsigned char* c, std::size_t l, std::uint32_t base)
 {
-  std::size_t j0 = 0;
-#if SL_SPARSE_AVX2
-  if (UseAvx512())
-  {
-    WriteOpaqueAvx512<Near>(color, depth, d, c, l, base);
-    return;
-  }
-  if (l >= 8 && UseAvx2())
-  {
-    j0 = WriteOpaqueAvx2<Near>(color, depth, d, c, l, base);
-  }
-#endif
-  for (std::size_t j = j0; j < l; ++j)
-  {
-    StoreBits32(depth + j, UnorderBits(LoadOrdered<Near>(d, j, base)));
-    StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
-  }
-}
-
-// SparseDecode::Cull of l opaque incoming pixels: an active destination
-// pixel whose key is >= the incoming one's gets depth 1.0f (inactive); no
-// other write.
-template <bool Near>
-inline void CullOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l, std::uint32_t base)
-{
-  std::size_t j0 = 0;
-#if SL_SPARSE_AVX2
-  if (UseAvx512())
-  {
-    CullOpaqueAvx512<Near>(color, depth, d, c, l, base);
-    return;
-  }
-  if (l >= 8 && UseAvx2())
-  {
-    j0 = CullOpaqueAvx2<Near>(color, depth, d, c, l, base);
-  }
-#endif
-  for (std::size_t j = j0; j < l; ++j)
-  {
-    const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
-    const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
-    const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
-    const std::int32_t su = static_cast<std::int32_t>(u);
-    const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
-    if ((su < 0x3f800000) & ((mi < mo) | ((mi == mo) & (ci <= oc))))
-    {
-      StoreBits32(depth + j, 0x3f800000u);
-    }
-  }
+  DispatchOpaque(
+    l, [&] { SL_SIMD_ONLY(WriteOpaqueAvx512<Near>(color, depth, d, c, l, base);) },
+    [&]() -> std::size_t { SL_SIMD_ONLY(return WriteOpaqueAvx2<Near>(color, depth, d, c, l, base);) return 0; },
+    [&](std::size_t j) {
+      StoreBits32(depth + j, UnorderBits(LoadOrdered<Near>(d, j, base)));
+      StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
+    });
 }
 
 // SparseDecode::Cull of n incoming keys (any, BackgroundKey allowed).
@@ -1499,8 +1465,8 @@ inline void CullKeys(std::uint8_t* color, float* depth, const PixelKey* in, std:
   }
 }
 
-// Copy (WriteOpaque), cull (CullOpaque) or z-merge (MergeOpaque) of l
-// opaque incoming pixels.
+// Copy (WriteOpaque), cull or z-merge (MergeOpaque) of l opaque incoming
+// pixels.
 template <bool Near>
 inline void PlaceOpaque(SparseDecode mode, std::uint8_t* color, float* depth,
   const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
@@ -1511,11 +1477,11 @@ inline void PlaceOpaque(SparseDecode mode, std::uint8_t* color, float* depth,
   }
   else if (mode == SparseDecode::Cull)
   {
-    CullOpaque<Near>(color, depth, d, c, l, base);
+    MergeOpaque<Near, true>(color, depth, d, c, l, base);
   }
   else
   {
-    MergeOpaque<Near>(color, depth, d, c, l, base);
+    MergeOpaque<Near, false>(color, depth, d, c, l, base);
   }
 }
 
