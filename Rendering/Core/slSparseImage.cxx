@@ -1228,8 +1228,9 @@ SL_TARGET_AVX2 inline __m256i UnorderBits8Avx2(__m256i m)
   return _mm256_xor_si256(m, _mm256_or_si256(_mm256_srai_epi32(notm, 31), sign));
 }
 
-// MergeOpaque, 8 pixels per step; returns the pixels done (a multiple of 8).
-template <bool Near>
+// MergeOpaque (with Cull, SparseDecode::Cull), 8 pixels per step; returns the pixels
+// done (a multiple of 8).
+template <bool Near, bool Cull>
 SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
   const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
@@ -1248,11 +1249,21 @@ SL_TARGET_AVX2 std::size_t MergeOpaqueAvx2(std::uint8_t* color, float* depth,
     // unsigned comparisons as signed ones of sign-flipped values
     const __m256i lt = _mm256_cmpgt_epi32(_mm256_xor_si256(mo, sign), _mm256_xor_si256(mi, sign));
     const __m256i eq = _mm256_cmpeq_epi32(mi, mo);
-    const __m256i clt = _mm256_cmpgt_epi32(_mm256_xor_si256(oc, sign), _mm256_xor_si256(ci, sign));
     const __m256i inactive = _mm256_cmpgt_epi32(u, belowOne);
-    const __m256i take = _mm256_or_si256(_mm256_or_si256(inactive, lt), _mm256_and_si256(eq, clt));
-    _mm256_storeu_si256(pz, _mm256_blendv_epi8(u, UnorderBits8Avx2(mi), take));
-    _mm256_storeu_si256(pc, _mm256_blendv_epi8(oc, ci, take));
+    if constexpr (Cull)
+    {
+      // own active, incoming key <= own key
+      const __m256i cgt = _mm256_cmpgt_epi32(_mm256_xor_si256(ci, sign), _mm256_xor_si256(oc, sign));
+      const __m256i cull = _mm256_andnot_si256(inactive, _mm256_or_si256(lt, _mm256_andnot_si256(cgt, eq)));
+      _mm256_maskstore_epi32(reinterpret_cast<int*>(depth + j), cull, _mm256_set1_epi32(0x3f800000));
+    }
+    else
+    {
+      const __m256i clt = _mm256_cmpgt_epi32(_mm256_xor_si256(oc, sign), _mm256_xor_si256(ci, sign));
+      const __m256i take = _mm256_or_si256(_mm256_or_si256(inactive, lt), _mm256_and_si256(eq, clt));
+      _mm256_storeu_si256(pz, _mm256_blendv_epi8(u, UnorderBits8Avx2(mi), take));
+      _mm256_storeu_si256(pc, _mm256_blendv_epi8(oc, ci, take));
+    }
   }
   return j;
 }
@@ -1272,6 +1283,7 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
   }
   return j;
 }
+
 #endif
 
 #if SL_SPARSE_AVX2
@@ -1302,8 +1314,9 @@ SL_TARGET_AVX512 inline __m512i LoadOrdered16Avx512(
               : _mm512_maskz_loadu_epi32(m, d + 4 * j);
 }
 
-// MergeOpaque, 16 pixels a step, the tail masked (any l).
-template <bool Near>
+// MergeOpaque (with Cull, SparseDecode::Cull), 16 pixels a step, the tail
+// masked (any l).
+template <bool Near, bool Cull>
 SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
   const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
@@ -1319,13 +1332,23 @@ SL_TARGET_AVX512 void MergeOpaqueAvx512(std::uint8_t* color, float* depth,
     const __m512i u = _mm512_maskz_loadu_epi32(m, depth + j);
     const __m512i oc = _mm512_maskz_loadu_epi32(m, color + 4 * j);
     const __m512i mo = _mm512_xor_si512(u, _mm512_or_si512(_mm512_srai_epi32(u, 31), sign));
-    const __mmask16 take = static_cast<__mmask16>(m &
-      (_mm512_cmpgt_epi32_mask(u, belowOne) | _mm512_cmplt_epu32_mask(mi, mo) |
-        (_mm512_cmpeq_epi32_mask(mi, mo) & _mm512_cmplt_epu32_mask(ci, oc))));
-    const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
-    const __m512i z = _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign));
-    _mm512_mask_storeu_epi32(depth + j, take, z);
-    _mm512_mask_storeu_epi32(color + 4 * j, take, ci);
+    const __mmask16 inactive = _mm512_cmpgt_epi32_mask(u, belowOne);
+    const __mmask16 lt = _mm512_cmplt_epu32_mask(mi, mo), eq = _mm512_cmpeq_epi32_mask(mi, mo);
+    if constexpr (Cull)
+    {
+      const __mmask16 cull = static_cast<__mmask16>(
+        m & ~inactive & (lt | (eq & _mm512_cmple_epu32_mask(ci, oc))));
+      _mm512_mask_storeu_epi32(depth + j, cull, _mm512_set1_epi32(0x3f800000));
+    }
+    else
+    {
+      const __mmask16 take =
+        static_cast<__mmask16>(m & (inactive | lt | (eq & _mm512_cmplt_epu32_mask(ci, oc))));
+      const __m512i notm = _mm512_xor_si512(mi, _mm512_set1_epi32(-1));
+      const __m512i z = _mm512_xor_si512(mi, _mm512_or_si512(_mm512_srai_epi32(notm, 31), sign));
+      _mm512_mask_storeu_epi32(depth + j, take, z);
+      _mm512_mask_storeu_epi32(color + 4 * j, take, ci);
+    }
   }
 }
 
@@ -1347,75 +1370,137 @@ SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
     _mm512_mask_storeu_epi32(color + 4 * j, m, LoadRgb16Avx512(c + 3 * j, cnt));
   }
 }
+
 #endif
 
-// z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
-// 3-byte offsets from base; RGB triples c) into (color, depth): the smaller
-// key wins (slZMerge.h), every incoming pixel is active.
-template <bool Near>
-inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l, std::uint32_t base)
+// The SIMD dispatch of the opaque kernels below: the AVX-512 form does all
+// l pixels (masked tail); else the AVX2 form the multiple of 8 it returns;
+// the scalar form pixel by pixel does the rest. (SL_SIMD_ONLY: the vector
+// forms' calls exist only where they are compiled.)
+#if SL_SPARSE_AVX2
+#define SL_SIMD_ONLY(...) __VA_ARGS__
+#else
+#define SL_SIMD_ONLY(...)
+#endif
+template <typename Avx512, typename Avx2, typename Scalar>
+inline void DispatchOpaque(std::size_t l, Avx512&& avx512, Avx2&& avx2, Scalar&& scalar)
 {
   std::size_t j0 = 0;
 #if SL_SPARSE_AVX2
   if (UseAvx512())
   {
-    MergeOpaqueAvx512<Near>(color, depth, d, c, l, base);
+    avx512();
     return;
   }
   if (l >= 8 && UseAvx2())
   {
-    j0 = MergeOpaqueAvx2<Near>(color, depth, d, c, l, base);
+    j0 = avx2();
   }
+#else
+  (void)avx512;
+  (void)avx2;
 #endif
   for (std::size_t j = j0; j < l; ++j)
   {
-    const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
-    const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
-    const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
-    const std::int32_t su = static_cast<std::int32_t>(u);
-    const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
-    const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
-    StoreBits32(depth + j, take ? UnorderBits(mi) : u);
-    StoreBits32(color + 4 * j, take ? ci : oc);
+    scalar(j);
   }
+}
+
+// z-merge of l opaque incoming pixels (ordered depth bits d, or with Near
+// 3-byte offsets from base; RGB triples c) into (color, depth): the smaller
+// key wins (slZMerge.h), every incoming pixel is active. With Cull,
+// SparseDecode::Cull instead: an active destination pixel whose key is >=
+// the incoming one's gets depth 1.0f (inactive); no other write.
+template <bool Near, bool Cull>
+inline void MergeOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
+  const unsigned char* c, std::size_t l, std::uint32_t base)
+{
+  DispatchOpaque(
+    l, [&] { SL_SIMD_ONLY(MergeOpaqueAvx512<Near, Cull>(color, depth, d, c, l, base);) },
+    [&]() -> std::size_t { SL_SIMD_ONLY(return MergeOpaqueAvx2<Near, Cull>(color, depth, d, c, l, base);) return 0; },
+    [&](std::size_t j) {
+      const std::uint32_t u = LoadBits32(depth + j), oc = LoadBits32(color + 4 * j);
+      const std::uint32_t mi = LoadOrdered<Near>(d, j, base);
+      const std::uint32_t ci = (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u;
+      const std::int32_t su = static_cast<std::int32_t>(u);
+      const std::uint32_t mo = u ^ (static_cast<std::uint32_t>(su >> 31) | 0x80000000u);
+      if constexpr (Cull)
+      {
+        if ((su < 0x3f800000) & ((mi < mo) | ((mi == mo) & (ci <= oc))))
+        {
+          StoreBits32(depth + j, 0x3f800000u);
+        }
+      }
+      else
+      {
+        const bool take = (su >= 0x3f800000) | (mi < mo) | ((mi == mo) & (ci < oc));
+        StoreBits32(depth + j, take ? UnorderBits(mi) : u);
+        StoreBits32(color + 4 * j, take ? ci : oc);
+      }
+    });
 }
 
 template <bool Near>
 inline void WriteOpaque(std::uint8_t* color, float* depth, const unsigned char* d,
   const unsigned char* c, std::size_t l, std::uint32_t base)
 {
-  std::size_t j0 = 0;
-#if SL_SPARSE_AVX2
-  if (UseAvx512())
+  DispatchOpaque(
+    l, [&] { SL_SIMD_ONLY(WriteOpaqueAvx512<Near>(color, depth, d, c, l, base);) },
+    [&]() -> std::size_t { SL_SIMD_ONLY(return WriteOpaqueAvx2<Near>(color, depth, d, c, l, base);) return 0; },
+    [&](std::size_t j) {
+      StoreBits32(depth + j, UnorderBits(LoadOrdered<Near>(d, j, base)));
+      StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
+    });
+}
+
+// SparseDecode::Cull of n incoming keys (any, BackgroundKey allowed).
+inline void CullKeys(std::uint8_t* color, float* depth, const PixelKey* in, std::size_t n)
+{
+  for (std::size_t j = 0; j < n; ++j)
   {
-    WriteOpaqueAvx512<Near>(color, depth, d, c, l, base);
-    return;
-  }
-  if (l >= 8 && UseAvx2())
-  {
-    j0 = WriteOpaqueAvx2<Near>(color, depth, d, c, l, base);
-  }
-#endif
-  for (std::size_t j = j0; j < l; ++j)
-  {
-    StoreBits32(depth + j, UnorderBits(LoadOrdered<Near>(d, j, base)));
-    StoreBits32(color + 4 * j, (LoadBits32(c + 3 * j) & 0x00ffffffu) | 0xff000000u);
+    if (DepthIsActive(depth[j]) && in[j] <= MakeKey(depth[j], color + 4 * j))
+    {
+      StoreBits32(depth + j, 0x3f800000u);
+    }
   }
 }
 
-// Copy (WriteOpaque) or z-merge (MergeOpaque) of l opaque incoming pixels.
+// Copy (WriteOpaque), cull or z-merge (MergeOpaque) of l opaque incoming
+// pixels.
 template <bool Near>
-inline void PlaceOpaque(bool copy, std::uint8_t* color, float* depth, const unsigned char* d,
-  const unsigned char* c, std::size_t l, std::uint32_t base)
+inline void PlaceOpaque(SparseDecode mode, std::uint8_t* color, float* depth,
+  const unsigned char* d, const unsigned char* c, std::size_t l, std::uint32_t base)
 {
-  if (copy)
+  if (mode == SparseDecode::Copy)
   {
     WriteOpaque<Near>(color, depth, d, c, l, base);
   }
+  else if (mode == SparseDecode::Cull)
+  {
+    MergeOpaque<Near, true>(color, depth, d, c, l, base);
+  }
   else
   {
-    MergeOpaque<Near>(color, depth, d, c, l, base);
+    MergeOpaque<Near, false>(color, depth, d, c, l, base);
+  }
+}
+
+// Copy, cull or z-merge (MergeFinal's canonicalisation aside: `finalBg`) of
+// l incoming keys.
+inline void PlaceKeys(SparseDecode mode, std::uint8_t* color, float* depth, const PixelKey* k,
+  std::size_t l, const std::uint8_t* background, const std::uint8_t* finalBg)
+{
+  if (mode == SparseDecode::Copy)
+  {
+    WriteKeysToImage(color, depth, k, l, background);
+  }
+  else if (mode == SparseDecode::Cull)
+  {
+    CullKeys(color, depth, k, l);
+  }
+  else
+  {
+    MergeKeysIntoImage(color, depth, k, l, finalBg);
   }
 }
 
@@ -1669,7 +1754,8 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
   }
   const std::size_t pixels = end > begin ? end - begin : 0;
   const std::size_t w = static_cast<std::size_t>(width > 0 ? width : 1);
-  if (bytes < sizeof(SparseHeader) || (mode != SparseDecode::Merge && !background))
+  if (bytes < sizeof(SparseHeader) ||
+    ((mode == SparseDecode::MergeFinal || mode == SparseDecode::Copy) && !background))
   {
     return false;
   }
@@ -1689,17 +1775,10 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
     }
     const PixelKey* k = keys;
     ForSegments(rowMap, w, begin, pixels, [&](std::size_t r, std::size_t l) {
-      if (mode == SparseDecode::Copy)
+      PlaceKeys(mode, color + 4 * r, depth + r, k, l, background, finalBg);
+      if (ownActive)
       {
-        WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
-      }
-      else
-      {
-        MergeKeysIntoImage(color + 4 * r, depth + r, k, l, finalBg);
-        if (ownActive)
-        {
-          GrowActiveBounds(depth, width, r, l, ownActive); // the result's own: a superset, exact
-        }
+        GrowActiveBounds(depth, width, r, l, ownActive); // the result's own: a superset, exact
       }
       k += l;
     });
@@ -1737,7 +1816,7 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       {
         return false;
       }
-      if (mode != SparseDecode::Merge)
+      if (mode == SparseDecode::Copy || mode == SparseDecode::MergeFinal)
       {
         ForSegments(rowMap, w, begin + pos, ia[0], [&](std::size_t r, std::size_t l) {
           if (mode == SparseDecode::Copy)
@@ -1753,16 +1832,15 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       pos += ia[0];
       if (opaque)
       {
-        const bool copy = mode == SparseDecode::Copy;
         std::size_t k = used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
           if (near)
           {
-            PlaceOpaque<true>(copy, color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
+            PlaceOpaque<true>(mode, color + 4 * r, depth + r, od + 3 * k, oc + 3 * k, l, base);
           }
           else
           {
-            PlaceOpaque<false>(copy, color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
+            PlaceOpaque<false>(mode, color + 4 * r, depth + r, od + 4 * k, oc + 3 * k, l, 0);
           }
           k += l;
         });
@@ -1771,14 +1849,7 @@ bool DecodeSparse(const void* data, std::size_t bytes, std::uint8_t* color, floa
       {
         const PixelKey* k = keys + used;
         ForSegments(rowMap, w, begin + pos, ia[1], [&](std::size_t r, std::size_t l) {
-          if (mode == SparseDecode::Copy)
-          {
-            WriteKeysToImage(color + 4 * r, depth + r, k, l, background);
-          }
-          else
-          {
-            MergeKeysIntoImage(color + 4 * r, depth + r, k, l, nullptr);
-          }
+          PlaceKeys(mode, color + 4 * r, depth + r, k, l, background, nullptr);
           k += l;
         });
       }
