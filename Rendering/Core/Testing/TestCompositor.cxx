@@ -1665,15 +1665,17 @@ void TestPairingChoice()
       delay[0] = delay[1] = delay[5] = 0;
       Frame f;
       const auto pairs = runFrame(delay, f);
-      // Ranks 1 and 5 are never paired while each holds only its own band
-      // (later, as holders of merged groups, they may be).
-      std::vector<int> held(static_cast<std::size_t>(P), 1);
-      for (const auto& pr : pairs)
-      {
-        const bool alone = held[static_cast<std::size_t>(pr.first)] == 1 && held[static_cast<std::size_t>(pr.second)] == 1;
-        SL_CHECK(!(alone && std::min(pr.first, pr.second) == 1 && std::max(pr.first, pr.second) == 5));
-        held[static_cast<std::size_t>(pr.second)] += held[static_cast<std::size_t>(pr.first)];
-      }
+      // The first pair is not 1 and 5. Only the first: once the others
+      // arrive, the plan may legitimately group the two single bands (e.g.
+      // 3 and 7 known besides: unions 1+3, 1+5 and 3+5 tie, and the tie goes
+      // to the earliest queued; seen once in a loaded run as 7->6 1->5), and
+      // which ones arrive first is up to the scheduler. Every first pair has
+      // an overlapping partner among >= 4 known bands of 1..7 (the one set
+      // without neighbours, 1 3 5 7, joins 5 and 7, band 7 being clipped: 22
+      // tile columns against 24 for 1 and 5). TestPairingPlan checks the plan
+      // itself for every arrival order.
+      SL_CHECK(!pairs.empty() &&
+        !(std::min(pairs[0].first, pairs[0].second) == 1 && std::max(pairs[0].first, pairs[0].second) == 5));
       std::printf("TestPairingChoice P=8, ranks 1 and 5 first: pairs");
       for (const auto& pr : pairs)
       {
