@@ -93,6 +93,12 @@ bool CompositeBinarySwap::Run()
   // 1.26-1.30; sparse+canon 1.59-1.85 -> 1.37-1.64, 1.37-1.46 -> 1.23-1.31;
   // sparse+bounded 2048^2 2.06-2.10 -> 1.72-1.80; plain sparse 1024^2
   // whole 2.04-2.19, in chunks 2.10-2.56 (direct send: slower).
+  // With the cull (rank 1's span is its winners only) no other size was
+  // better beyond noise: at least 16384 / 65536 / 131072 pixels, at most 6 /
+  // 8 chunks, or whole (P = 2, molecular and zoomed, 1024^2 / 2048^2, 3-6
+  // alternated runs each); 8192 was slower at 1024^2. At P = 2 both ranks
+  // are busy to the end (rank 1 culls and encodes while rank 0 merges and
+  // decodes): the time is the sum of the passes, not the schedule.
   if (rank != 0)
   {
     const std::size_t area = this->RectKnown && !this->Rect.Empty()
