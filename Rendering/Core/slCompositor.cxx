@@ -573,7 +573,10 @@ bool Compositor::Decode(
   }
   if (ok && mode != SparseDecode::Cull) // a cull writes none of the sender's pixels
   {
-    this->Rect = this->RectKnown ? UnionRect(this->Rect, r) : this->Rect;
+    if (this->RectKnown)
+    {
+      this->Rect = UnionRect(this->Rect, r);
+    }
     this->ReceivedRect = UnionRect(this->ReceivedRect, r);
   }
   return ok;

@@ -1283,7 +1283,6 @@ SL_TARGET_AVX2 std::size_t WriteOpaqueAvx2(std::uint8_t* color, float* depth,
   }
   return j;
 }
-
 #endif
 
 #if SL_SPARSE_AVX2
@@ -1370,7 +1369,6 @@ SL_TARGET_AVX512 void WriteOpaqueAvx512(std::uint8_t* color, float* depth,
     _mm512_mask_storeu_epi32(color + 4 * j, m, LoadRgb16Avx512(c + 3 * j, cnt));
   }
 }
-
 #endif
 
 // The SIMD dispatch of the opaque kernels below: the AVX-512 form does all

@@ -1696,7 +1696,7 @@ void TestPairingChoice()
 //  - Every holder known, only 1 and 5 queued: wait (different groups).
 //  - Every order of arrival one at a time, each merge done before the next
 //    arrival (the order alone decides): no group covers more than 3 bands
-//    can (ceil(7 / 3) holders a group; the best split, by brute force, needs
+//    (ceil(7 / 3) holders a group; the best split, by brute force, needs
 //    25 tile columns, 3 bands 30); the smallest-queued-union rule, which
 //    pairs each arrival with the one holder queued, ends with a group of 5
 //    bands for every order.
